@@ -1,0 +1,1 @@
+"""toonrig's desktop application (PySide6)."""

@@ -1,0 +1,1 @@
+"""toonrig's pipeline: SVG in, correspondence, handles, weights, in-betweens out. No Qt here."""

@@ -1,0 +1,118 @@
+"""The one frozen configuration object: every parameter and tolerance of the pipeline.
+
+Stage code takes a :class:`Config` and reads its fields; it holds no numbers of its own.
+Distances called "units" are in the solver's normalised space, where the reference drawing's
+bounding-box diagonal is :attr:`Config.scale_size` (thesis section 4.3, "Uniform Scaling").
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+
+@dataclass(frozen=True)
+class Config:
+    """Every parameter of toonrig, with the thesis's values where it gives them.
+
+    Attributes are grouped by pipeline stage; see ``docs/parameters.md`` for when to change them.
+    """
+
+    # --- 2. sampling (thesis 4.2) -------------------------------------------------------------
+    samples_per_curve: int = 8
+    #: Adapt the sample count to curve length: a curve gets between ``min_samples_per_curve`` and
+    #: ``samples_per_curve`` samples, in proportion to its length relative to the median curve.
+    adaptive_samples: bool = True
+    min_samples_per_curve: int = 3
+    #: Points used per curve to measure arc length before placing samples.
+    arclength_resolution: int = 64
+
+    # --- 3. scale (thesis 4.3) ----------------------------------------------------------------
+    #: Diagonal of the reference drawing's bounding box after the shared uniform scaling.
+    scale_size: float = 100.0
+
+    # --- 4. candidates (thesis 4.4, Algorithms 2-3) -------------------------------------------
+    #: Keep at most this many candidate transforms for the first iteration (the best explainers).
+    max_candidates: int = 3000
+    #: Candidates whose rotation (rad) and translation (units) both differ less than these are merged.
+    dedup_angle: float = 0.02
+    dedup_translation: float = 0.5
+    #: Points per reference sample considered as partners, chosen by local shape similarity.
+    partners_per_sample: int = 48
+
+    # --- 5. data cost (eq. 4.3) ---------------------------------------------------------------
+    #: Distances are truncated at this many units (robust cost; a wrong match costs at most this).
+    data_cost_cap: float = 10.0
+    #: Weight of the tangent disagreement term added to the distance (units per unit of 1-|cos|).
+    tangent_weight: float = 2.0
+    #: Resolution (cells along the longest side) of the distance field used for nearest points.
+    distance_grid: int = 256
+
+    # --- 6-9. graph cuts (eqs. 4.1-4.9) -------------------------------------------------------
+    smooth_weight: float = 10.0  # eq. 4.5, Potts weight between neighbours
+    reliable_weight: float = 100.0  # eq. 4.9, within-frame neighbours
+    unreliable_weight: float = 10.0  # eq. 4.9, matched pairs across frames
+    #: Cost per label in use (Delong et al. 2012); sets how many handles come out.
+    label_cost: float = 400.0
+    #: Curves whose endpoints lie closer than this (units) are neighbours (and joints).
+    endpoint_tolerance: float = 0.5
+    #: Cap on alpha-expansion cycles (gco can loop forever on float energies).
+    gco_max_cycles: int = 8
+
+    # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
+    iterations: int = 5
+    #: Random labels from the initial pool put back each iteration ("n random labels" in 4.8);
+    #: ``None`` means as many as there are reference samples.
+    random_labels: int | None = None
+    #: Clusters with fewer samples than this are dissolved before re-fitting.
+    min_cluster_size: int = 3
+    seed: int = 0
+
+    # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
+    #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.
+    weight_smoothness: float = 1.0
+    #: At most this many handles influence a point (``None``: no cap).
+    max_handles_per_point: int | None = None
+
+    # --- limits (refused with a clear message before memory runs out) -------------------------
+    max_file_bytes: int = 50_000_000
+    max_curves: int = 5000
+    max_samples: int = 20000
+    max_nesting_depth: int = 200
+
+    def replace(self, **changes: Any) -> Config:
+        """Return a copy with some fields changed (validated)."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """All fields as a JSON-ready dict."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Config:
+        """Build from a dict, ignoring unknown keys (forward compatible rig files)."""
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in names})
+
+    def __post_init__(self) -> None:
+        problems = []
+        if self.samples_per_curve < 1:
+            problems.append("samples_per_curve must be at least 1")
+        if self.min_samples_per_curve < 1:
+            problems.append("min_samples_per_curve must be at least 1")
+        if self.iterations < 1:
+            problems.append("iterations must be at least 1")
+        for name in ("smooth_weight", "reliable_weight", "unreliable_weight", "label_cost",
+                     "weight_smoothness", "data_cost_cap", "tangent_weight"):
+            value = getattr(self, name)
+            if not (value >= 0.0) or value != value or value == float("inf"):
+                problems.append(f"{name} must be a finite number >= 0")
+        if self.max_candidates < 1:
+            problems.append("max_candidates must be at least 1")
+        if self.max_handles_per_point is not None and self.max_handles_per_point < 1:
+            problems.append("max_handles_per_point must be at least 1")
+        if problems:
+            raise ValueError("; ".join(problems))
+
+
+DEFAULT_CONFIG = Config()

@@ -1,0 +1,98 @@
+"""What the solver yields (per-stage snapshots) and returns (the solved correspondence)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..geometry import Array
+from ..sampling import Samples
+
+#: Stage names, in the order a snapshot reports them within one iteration.
+STAGES = ("candidates", "forward", "reverse", "bidirectional", "refit")
+
+
+@dataclass(frozen=True, eq=False)
+class Snapshot:
+    """An immutable picture of the solver after one stage of one iteration.
+
+    Attributes
+    ----------
+    stage : str
+        One of :data:`STAGES`.
+    iteration : int
+        0-based iteration index.
+    iterations : int
+        Total number of iterations planned.
+    ref_labels : (n,) int64
+        Handle index per reference sample (``-1`` before any labelling). Handle indices refer
+        to :attr:`handles` of this snapshot.
+    def_labels : (m,) int64
+        Handle index per deformed sample, same handle numbering.
+    handles : (H, 2, 3) float64
+        The handle transforms in play (reference -> deformed, root user space).
+    energy : float
+        Energy of the stage's optimisation (data + smoothness + label cost), ``nan`` if none.
+    n_labels : int
+        Number of candidate labels the stage optimised over.
+    elapsed : float
+        Seconds since the solve started.
+    """
+
+    stage: str
+    iteration: int
+    iterations: int
+    ref_labels: NDArray[np.int64]
+    def_labels: NDArray[np.int64]
+    handles: Array
+    energy: float
+    n_labels: int
+    elapsed: float
+
+    @property
+    def progress(self) -> float:
+        """Fraction of the whole solve done, 0..1."""
+        done = self.iteration * len(STAGES) + STAGES.index(self.stage) + 1
+        return done / (self.iterations * len(STAGES))
+
+
+@dataclass(frozen=True, eq=False)
+class SolveResult:
+    """The solved correspondence and handles (before skinning weights).
+
+    Attributes
+    ----------
+    ref_samples, def_samples : Samples
+        Samples of the reference (``n``) and deformed (``m``) frames, root user space.
+    handles : (H, 2, 3) float64
+        One rigid transform per handle, reference -> deformed, root user space.
+    pivots : (H, 2) float64
+        Each handle's pivot: its cluster's centroid in the reference frame.
+    ref_labels : (n,) int64
+        Handle of each reference sample.
+    def_labels : (m,) int64
+        Handle of each deformed sample.
+    correspondence : (n,) int64
+        Index of the deformed sample matched to each reference sample.
+    energies : tuple of float
+        Bidirectional energy per iteration.
+    timings : dict
+        Seconds spent per stage name, summed over iterations.
+    """
+
+    ref_samples: Samples
+    def_samples: Samples
+    handles: Array
+    pivots: Array
+    ref_labels: NDArray[np.int64]
+    def_labels: NDArray[np.int64]
+    correspondence: NDArray[np.int64]
+    energies: tuple[float, ...]
+    timings: dict[str, float]
+
+    @property
+    def n_handles(self) -> int:
+        """Number of handles ``H``."""
+        return int(self.handles.shape[0])

@@ -1,0 +1,27 @@
+"""Test setup: headless Qt, shared fixtures and paths."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+# GUI tests run offscreen, with no display (set before anything imports Qt).
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+FIXTURES = Path(__file__).parent / "fixtures"
+
+
+@pytest.fixture
+def fixtures() -> Path:
+    """Folder of hand-written test SVGs."""
+    return FIXTURES
+
+
+@pytest.fixture
+def examples() -> Path:
+    """Folder of the bundled example key frames (installed with the package)."""
+    from toonrig.resources import examples_dir
+
+    return examples_dir()
