@@ -73,6 +73,8 @@ class Config:
     weight_smoothness: float = 1.0
     #: At most this many handles influence a point (``None``: no cap).
     max_handles_per_point: int | None = None
+    #: Weights below this are set to 0 and the rest renormalised (the QP solver leaves ~1e-8 dust).
+    weight_floor: float = 1e-6
 
     # --- limits (refused with a clear message before memory runs out) -------------------------
     max_file_bytes: int = 50_000_000

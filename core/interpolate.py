@@ -1,0 +1,151 @@
+"""Stage 13: interpolating handle transforms and linear blend skinning (Algorithm 5, corrected).
+
+The thesis's Algorithm 5 scales each handle's rotation angle and translation by ``t``, so the
+rotation is about the document origin and a part's path depends on where the origin happens to
+be. DESIGN step 13 corrects it: each handle rotates by ``t·θ`` about its *pivot* ``c`` (its
+cluster's centroid in the reference) and the pivot moves by ``t`` of its displacement::
+
+    M_j(t) : x -> R(t θ_j) (x - c_j) + c_j + t (M_j c_j - c_j)
+
+``M_j(0)`` is the identity and ``M_j(1) = M_j``. Points are then skinned by the per-point
+linear blend of the interpolated transforms (Algorithm 5, lines 12-15).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .geometry import IDENTITY, Array, apply, rigid, rotation_angle
+
+#: Easing curves ``t -> s`` with ``s(0) = 0`` and ``s(1) = 1``.
+EASINGS: dict[str, Callable[[float], float]] = {
+    "linear": lambda t: t,
+    "ease-in": lambda t: t * t,
+    "ease-out": lambda t: 1.0 - (1.0 - t) * (1.0 - t),
+    "ease-in-out": lambda t: t * t * (3.0 - 2.0 * t),
+}
+
+
+def ease(t: float, easing: str = "linear") -> float:
+    """Apply an easing curve (one of :data:`EASINGS`) to ``t`` in [0, 1] (clamped).
+
+    Raises
+    ------
+    ValueError
+        For an unknown easing name.
+    """
+    if easing not in EASINGS:
+        raise ValueError(f"unknown easing {easing!r} (choose from {', '.join(EASINGS)})")
+    t = min(max(float(t), 0.0), 1.0)
+    if t in (0.0, 1.0):
+        return t
+    return float(EASINGS[easing](t))
+
+
+def frame_times(inbetweens: int) -> Array:
+    """Times ``i / (K + 1)`` for ``i = 0 … K + 1`` (both key frames included).
+
+    Returns
+    -------
+    (K + 2,) float64
+    """
+    if inbetweens < 0:
+        raise ValueError("the number of in-betweens must be >= 0")
+    return np.arange(inbetweens + 2, dtype=np.float64) / (inbetweens + 1)
+
+
+def interpolate_handles(targets: Array, pivots: Array, t: float) -> Array:
+    """Handle transforms at time ``t``: rotation ``t·θ`` about the pivot, pivot moved by ``t``.
+
+    Algorithm 5 lines 3-8, corrected as DESIGN step 13 (origin independent).
+
+    Parameters
+    ----------
+    targets : (H, 2, 3) float64
+        Rigid transforms reference -> target pose (the solved handles or a pose).
+    pivots : (H, 2) float64
+        Pivot of each handle in the reference frame.
+    t : float
+        Time (already eased); 0 gives identities, 1 gives ``targets`` exactly.
+
+    Returns
+    -------
+    (H, 2, 3) float64
+    """
+    targets = np.asarray(targets, dtype=np.float64)
+    pivots = np.asarray(pivots, dtype=np.float64)
+    if t == 0.0:
+        return np.broadcast_to(IDENTITY, targets.shape).copy()
+    if t == 1.0:
+        return targets.copy()
+    theta = rotation_angle(targets)
+    if targets.shape[0] == 0:
+        return targets.copy()
+    displacement = apply(targets, pivots) - pivots
+    return rigid(t * theta, t * displacement, pivot=pivots)
+
+
+def blend(weights: Array, transforms: Array) -> Array:
+    """Per-point linear blend of transforms (Algorithm 5 lines 13-14).
+
+    Parameters
+    ----------
+    weights : (P, H) float64
+    transforms : (H, 2, 3) float64
+
+    Returns
+    -------
+    (P, 2, 3) float64
+    """
+    return np.einsum("ph,hij->pij", weights, transforms)
+
+
+def skin(points: Array, weights: Array, transforms: Array) -> Array:
+    """Linear blend skinning of points: ``x_p -> Σ_h w_ph (A_h x_p + t_h)``.
+
+    Parameters
+    ----------
+    points : (P, 2) float64
+    weights : (P, H) float64
+    transforms : (H, 2, 3) float64
+
+    Returns
+    -------
+    (P, 2) float64
+    """
+    points = np.asarray(points, dtype=np.float64)
+    return apply(blend(weights, transforms), points)
+
+
+def inbetween(curves: Array, weights: Array, targets: Array, pivots: Array, t: float,
+              easing: str = "linear") -> Array:
+    """The in-between drawing at time ``t`` (Algorithm 5, corrected), skinning control points.
+
+    Parameters
+    ----------
+    curves : (n, 4, 2) float64
+        Reference control points.
+    weights : (n, 4, H) float64
+        Control-point weights.
+    targets : (H, 2, 3) float64
+        Transforms of the target pose (reference -> target).
+    pivots : (H, 2) float64
+    t : float
+        Time in [0, 1] before easing.
+    easing : str
+        One of :data:`EASINGS`.
+
+    Returns
+    -------
+    (n, 4, 2) float64
+        ``curves`` exactly at ``t = 0``; the target pose's skinning at ``t = 1``.
+    """
+    curves = np.asarray(curves, dtype=np.float64)
+    s = ease(t, easing)
+    if s == 0.0:
+        return curves.copy()
+    transforms = interpolate_handles(targets, pivots, s)
+    flat_w = np.asarray(weights, dtype=np.float64).reshape(-1, transforms.shape[0])
+    return skin(curves.reshape(-1, 2), flat_w, transforms).reshape(curves.shape)

@@ -1,0 +1,313 @@
+"""Stage 12: skinning weights (thesis section 4.9, eq. 4.10, plus a smoothness term).
+
+The thesis solves, per reference sample ``p_i`` matched to deformed sample ``q_i``,
+
+    min  Σ_i || q_i - Σ_j w_ij (R_j p_i + T_j) ||²      s.t.  w_ij >= 0,  Σ_j w_ij = 1   (4.10)
+
+With that alone the weights come out one-hot, and a drag tears a curve where two handles meet.
+DESIGN step 12 adds ``weight_smoothness × Σ_(i,k) ||w_i - w_k||²`` over the neighbour graph
+(consecutive samples of a curve, and the end samples of curves sharing an endpoint). The data
+term is measured in the solver's normalised units (reference diagonal = ``Config.scale_size``)
+so ``weight_smoothness`` means the same at any drawing size. All samples are ONE problem,
+solved by Clarabel through cvxpy (imported lazily: it takes ~2 s to import).
+
+Control points then get weights from their curve's samples (linear in the Bézier parameter),
+and curve endpoints that coincide get the average of their weights, so joints never open.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .config import Config
+from .geometry import Array, apply, diagonal
+from .sampling import Samples
+from .solver.result import SolveResult
+
+#: Bézier parameters of the four control points, for interpolating weights along a curve.
+_CONTROL_T = np.array([0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0])
+
+
+def user_tolerance(curves: Array, config: Config) -> float:
+    """``config.endpoint_tolerance`` (normalised units) converted to root user space.
+
+    Parameters
+    ----------
+    curves : (n, 4, 2) float64
+        The reference drawing's curves (its diagonal defines the normalisation).
+    """
+    diag = diagonal(curves) if np.asarray(curves).size else 0.0
+    scale = diag / config.scale_size if diag > 0 else 1.0
+    return float(config.endpoint_tolerance * scale)
+
+
+def endpoint_groups(curves: Array, tolerance: float) -> NDArray[np.int64]:
+    """Group curve endpoints that lie within ``tolerance`` of each other (transitively).
+
+    Parameters
+    ----------
+    curves : (n, 4, 2) float64
+    tolerance : float
+        Distance in the curves' space.
+
+    Returns
+    -------
+    (n, 2) int64
+        Group id of the start (column 0) and end (column 1) point of each curve; endpoints with
+        the same id form one joint.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    curves = np.asarray(curves, dtype=np.float64)
+    n = curves.shape[0]
+    if n == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    ends = curves[:, [0, 3]].reshape(-1, 2)  # (2n, 2): start0, end0, start1, ...
+    pairs = cKDTree(ends).query_pairs(max(tolerance, 0.0), output_type="ndarray")
+    graph = coo_matrix(
+        (np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])) if len(pairs) else ([], ([], [])),
+        shape=(2 * n, 2 * n),
+    )
+    _, ids = connected_components(graph, directed=False)
+    return ids.astype(np.int64).reshape(n, 2)
+
+
+def _curve_end_samples(samples: Samples, n_curves: int) -> tuple[NDArray[np.int64], ...]:
+    """Index of the lowest-``t`` and highest-``t`` sample of every curve (-1 if none)."""
+    first = np.full(n_curves, -1, dtype=np.int64)
+    last = np.full(n_curves, -1, dtype=np.int64)
+    order = np.lexsort((samples.t, samples.curve))
+    curve_sorted = samples.curve[order]
+    if order.size:
+        starts = np.flatnonzero(np.r_[True, curve_sorted[1:] != curve_sorted[:-1]])
+        ends = np.r_[starts[1:], order.size] - 1
+        first[curve_sorted[starts]] = order[starts]
+        last[curve_sorted[starts]] = order[ends]
+    return first, last
+
+
+def neighbor_edges(samples: Samples, curves: Array, config: Config) -> NDArray[np.int64]:
+    """The weights' neighbour graph over samples (the same graph as the solver's eq. 4.5).
+
+    Consecutive samples of a curve are neighbours, and so are the end samples of two curves whose
+    endpoints coincide within ``config.endpoint_tolerance`` (normalised units).
+
+    Parameters
+    ----------
+    samples : Samples
+        ``N`` samples of the drawing.
+    curves : (n, 4, 2) float64
+        The drawing's curves.
+
+    Returns
+    -------
+    (E, 2) int64
+        Undirected edges ``i < k``, each listed once.
+    """
+    curves = np.asarray(curves, dtype=np.float64)
+    order = np.lexsort((samples.t, samples.curve))
+    same = samples.curve[order][1:] == samples.curve[order][:-1]
+    edges = [np.stack([order[:-1][same], order[1:][same]], 1)]
+    first, last = _curve_end_samples(samples, curves.shape[0])
+    groups = endpoint_groups(curves, user_tolerance(curves, config)).ravel()
+    end_sample = np.stack([first, last], 1).ravel()
+    keep = end_sample >= 0
+    groups, end_sample = groups[keep], end_sample[keep]
+    by_group = np.argsort(groups, kind="stable")
+    g_sorted = groups[by_group]
+    # Connect every endpoint sample of a joint to the first endpoint sample of that joint.
+    heads = np.flatnonzero(np.r_[True, g_sorted[1:] != g_sorted[:-1]])
+    head_of = np.repeat(heads, np.diff(np.r_[heads, g_sorted.size]))
+    joint = np.stack([end_sample[by_group[head_of]], end_sample[by_group]], 1)
+    edges.append(joint)
+    all_edges = np.concatenate(edges).astype(np.int64)
+    all_edges = np.sort(all_edges, axis=1)
+    all_edges = all_edges[all_edges[:, 0] != all_edges[:, 1]]
+    return np.unique(all_edges, axis=0) if all_edges.size else all_edges.reshape(0, 2)
+
+
+def _one_hot(labels: NDArray[np.int64], n_handles: int) -> Array:
+    weights = np.zeros((labels.shape[0], n_handles))
+    weights[np.arange(labels.shape[0]), np.clip(labels, 0, n_handles - 1)] = 1.0
+    return weights
+
+
+def _normalise_rows(weights: Array, floor: float = 0.0) -> Array:
+    """Zero weights below ``floor`` and rescale every row to sum to 1 (up to rounding)."""
+    weights = np.clip(np.asarray(weights, dtype=np.float64), 0.0, None)
+    weights[weights < floor] = 0.0
+    total = weights.sum(1, keepdims=True)
+    bad = total[:, 0] <= 0
+    weights[bad] = 1.0 / max(weights.shape[1], 1)
+    total[bad] = 1.0
+    return weights / total
+
+
+def cap_handles(weights: Array, max_handles: int | None) -> Array:
+    """Keep the ``max_handles`` largest weights of each row and renormalise.
+
+    Parameters
+    ----------
+    weights : (P, H) float64
+
+    Returns
+    -------
+    (P, H) float64
+    """
+    weights = np.asarray(weights, dtype=np.float64)
+    if max_handles is None or max_handles >= weights.shape[1]:
+        return weights
+    drop = np.argsort(-weights, axis=1, kind="stable")[:, max_handles:]
+    capped = weights.copy()
+    np.put_along_axis(capped, drop, 0.0, axis=1)
+    return _normalise_rows(capped)
+
+
+def solve_weights(result: SolveResult, reference_curves: Array, config: Config) -> Array:
+    """Per-sample skinning weights (eq. 4.10 + neighbour smoothness), one QP for all samples.
+
+    Parameters
+    ----------
+    result : SolveResult
+        The solved handles, labels and correspondence.
+    reference_curves : (n, 4, 2) float64
+        The reference drawing's curves (for the neighbour graph and the normalisation).
+    config : Config
+        Uses ``weight_smoothness``, ``max_handles_per_point``, ``endpoint_tolerance``,
+        ``scale_size``, ``weight_floor``.
+
+    Returns
+    -------
+    (N, H) float64
+        ``w >= 0`` with rows summing to 1; falls back to one-hot labels if the QP fails.
+    """
+    samples = result.ref_samples
+    n, n_handles = len(samples), result.n_handles
+    if n_handles == 0:
+        return np.zeros((n, 0))
+    if n == 0 or n_handles == 1:
+        return np.ones((n, n_handles))
+    diag = diagonal(reference_curves)
+    scale = config.scale_size / diag if diag > 0 else 1.0
+    p = samples.xy
+    q = result.def_samples.xy[result.correspondence] * scale
+    # (H, N, 2) -> (N, H, 2): where each handle sends each sample, in normalised units.
+    predicted = np.stack([apply(h, p) for h in result.handles], 1) * scale
+    edges = neighbor_edges(samples, reference_curves, config)
+    weights = _solve_qp(predicted, q, edges, config.weight_smoothness)
+    if weights is None:
+        weights = _one_hot(result.ref_labels, n_handles)
+    weights = _normalise_rows(weights, config.weight_floor)
+    return cap_handles(weights, config.max_handles_per_point)
+
+
+def _solve_qp(predicted: Array, target: Array, edges: NDArray[np.int64],
+              smoothness: float) -> Array | None:
+    """The QP of :func:`solve_weights` via cvxpy + Clarabel; ``None`` if it does not solve."""
+    import cvxpy as cp
+    import scipy.sparse as sp
+
+    n, n_handles = predicted.shape[:2]
+    w = cp.Variable((n, n_handles), nonneg=True)
+    fit_x = cp.sum(cp.multiply(w, predicted[:, :, 0]), axis=1) - target[:, 0]
+    fit_y = cp.sum(cp.multiply(w, predicted[:, :, 1]), axis=1) - target[:, 1]
+    objective = cp.sum_squares(fit_x) + cp.sum_squares(fit_y)
+    if smoothness > 0 and len(edges):
+        rows = np.repeat(np.arange(len(edges)), 2)
+        diff = sp.csr_matrix((np.tile([1.0, -1.0], len(edges)), (rows, edges.ravel())),
+                             shape=(len(edges), n))
+        objective = objective + smoothness * cp.sum_squares(diff @ w)
+    problem = cp.Problem(cp.Minimize(objective), [cp.sum(w, axis=1) == 1])
+    try:
+        problem.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError:
+        return None
+    if problem.status not in ("optimal", "optimal_inaccurate") or w.value is None:
+        return None
+    return np.asarray(w.value, dtype=np.float64)
+
+
+def control_weights(samples: Samples, sample_weights: Array, curves: Array,
+                    config: Config) -> Array:
+    """Weights of every control point, from its curve's samples, joints made identical.
+
+    Each control point ``k`` of a curve sits at Bézier parameter ``k/3`` and gets its curve's
+    sample weights linearly interpolated at that parameter (clamped to the end samples). Curve
+    endpoints within ``config.endpoint_tolerance`` of each other (a joint, including the joins
+    between segments of one path) then all get the average of their weights, so skinning moves
+    them identically and a joint never opens. A curve without samples takes the weights of the
+    nearest sample.
+
+    Parameters
+    ----------
+    samples : Samples
+        ``N`` samples of the reference drawing.
+    sample_weights : (N, H) float64
+    curves : (n, 4, 2) float64
+
+    Returns
+    -------
+    (n, 4, H) float64
+        Non-negative, each control point's weights summing to 1.
+    """
+    curves = np.asarray(curves, dtype=np.float64)
+    sample_weights = np.asarray(sample_weights, dtype=np.float64)
+    n, n_handles = curves.shape[0], sample_weights.shape[1]
+    out = np.zeros((n, 4, n_handles))
+    if n == 0 or len(samples) == 0:
+        return out + (1.0 / n_handles if n_handles else 0.0)
+    order = np.lexsort((samples.t, samples.curve))
+    s_curve, s_t = samples.curve[order], samples.t[order]
+    s_w = sample_weights[order]
+    start = np.searchsorted(s_curve, np.arange(n), side="left")
+    stop = np.searchsorted(s_curve, np.arange(n), side="right")  # exclusive
+    has = stop > start
+    idx = np.flatnonzero(has)
+    # Sorted key curve*2 + t is increasing; locate each control parameter within its curve.
+    key = s_curve * 2.0 + s_t
+    query = idx[:, None] * 2.0 + _CONTROL_T[None, :]  # (c, 4)
+    hi = np.searchsorted(key, query, side="left")
+    hi = np.clip(hi, (start[idx] + 1)[:, None], (stop[idx] - 1)[:, None])
+    lo = np.maximum(hi - 1, start[idx][:, None])
+    t_lo, t_hi = s_t[lo], s_t[hi]
+    span = t_hi - t_lo
+    frac = np.where(span > 0, (_CONTROL_T[None, :] - t_lo) / np.where(span > 0, span, 1), 0.0)
+    frac = np.clip(frac, 0.0, 1.0)[..., None]
+    out[idx] = (1 - frac) * s_w[lo] + frac * s_w[hi]
+    if not has.all():
+        from scipy.spatial import cKDTree
+
+        missing = np.flatnonzero(~has)
+        _, nearest = cKDTree(samples.xy).query(curves[missing].reshape(-1, 2))
+        out[missing] = sample_weights[nearest].reshape(len(missing), 4, n_handles)
+    return share_joint_weights(out, curves, config)
+
+
+def share_joint_weights(weights: Array, curves: Array, config: Config) -> Array:
+    """Give coinciding curve endpoints the average of their weights (joints stay closed).
+
+    Parameters
+    ----------
+    weights : (n, 4, H) float64
+        Control-point weights.
+    curves : (n, 4, 2) float64
+
+    Returns
+    -------
+    (n, 4, H) float64
+    """
+    weights = np.array(weights, dtype=np.float64)
+    n = curves.shape[0]
+    if n == 0:
+        return weights
+    groups = endpoint_groups(curves, user_tolerance(curves, config)).ravel()
+    ends = weights[:, [0, 3]].reshape(2 * n, -1)
+    sums = np.zeros((int(groups.max()) + 1, ends.shape[1]))
+    np.add.at(sums, groups, ends)
+    counts = np.bincount(groups)[:, None]
+    shared = sums / counts
+    weights[:, [0, 3]] = shared[groups].reshape(n, 2, -1)
+    return _normalise_rows(weights.reshape(n * 4, -1)).reshape(weights.shape)

@@ -1,0 +1,75 @@
+"""Test helpers: hand-built Drawings, Samples and SolveResults with known answers.
+
+Imported by the weights / interpolation / pose / rig-file / export / CLI tests via
+``sys.path`` (pytest runs with ``--import-mode=importlib``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from toonrig.core.drawing import Drawing, DrawnElement
+from toonrig.core.geometry import IDENTITY, apply, bezier_derivative, bezier_points, rigid
+from toonrig.core.sampling import Samples
+from toonrig.core.solver.result import SolveResult
+
+
+def line_curves(points: np.ndarray) -> np.ndarray:
+    """Straight cubic segments through consecutive ``points`` ``(k, 2)`` -> ``(k-1, 4, 2)``."""
+    points = np.asarray(points, dtype=np.float64)
+    a, b = points[:-1], points[1:]
+    return np.stack([a, a + (b - a) / 3, a + 2 * (b - a) / 3, b], 1)
+
+
+def drawing_from_curves(curves: np.ndarray, element_of: np.ndarray | None = None) -> Drawing:
+    """A Drawing of ``curves`` ``(n, 4, 2)``; one path element per distinct ``element_of``."""
+    curves = np.asarray(curves, dtype=np.float64)
+    n = curves.shape[0]
+    element_of = np.zeros(n, np.int64) if element_of is None else np.asarray(element_of)
+    n_el = int(element_of.max()) + 1 if n else 0
+    segment = np.zeros(n, np.int64)
+    start = np.zeros(n, bool)
+    for e in range(n_el):
+        idx = np.flatnonzero(element_of == e)
+        segment[idx] = np.arange(idx.size)
+        start[idx[:1]] = True
+    elements = tuple(
+        DrawnElement("path", f"p{e}", IDENTITY.copy(), {"stroke": "#000", "fill": "none"})
+        for e in range(n_el)
+    )
+    lo, hi = curves.reshape(-1, 2).min(0), curves.reshape(-1, 2).max(0)
+    return Drawing(curves, element_of.astype(np.int64), segment, start, np.zeros(n, bool),
+                   elements, np.r_[lo - 5, hi - lo + 10])
+
+
+def samples_of(curves: np.ndarray, k: int = 5, inset: bool = False) -> Samples:
+    """``k`` samples per curve at uniform parameters (endpoints included unless ``inset``)."""
+    curves = np.asarray(curves, dtype=np.float64)
+    n = curves.shape[0]
+    ts = (np.arange(k) + 0.5) / k if inset else np.linspace(0, 1, k)
+    t = np.tile(ts, (n, 1))
+    xy = bezier_points(curves, t).reshape(-1, 2)
+    d = bezier_derivative(curves, t).reshape(-1, 2)
+    tangent = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+    return Samples(xy, tangent, np.repeat(np.arange(n), k).astype(np.int64), t.ravel())
+
+
+def arm(angle: float = np.pi / 3, offset=(0.0, 0.0), k: int = 5, inset: bool = False):
+    """A two-part arm (upper arm 4 curves, forearm 4 curves) and its elbow bent by ``angle``.
+
+    Returns ``(reference Drawing, deformed Drawing, SolveResult)``: handle 0 is the identity,
+    handle 1 rotates the forearm about the elbow; correspondence is exact.
+    """
+    offset = np.asarray(offset, dtype=np.float64)
+    pts = np.stack([np.linspace(0, 80, 9), np.zeros(9)], 1) + offset
+    curves = line_curves(pts)
+    elbow = np.array([40.0, 0.0]) + offset
+    handles = np.stack([IDENTITY, rigid(angle, np.zeros(2), pivot=elbow)])
+    label_of_curve = (np.arange(8) >= 4).astype(np.int64)
+    deformed_curves = np.stack([apply(handles[label_of_curve[c]], curves[c]) for c in range(8)])
+    ref_s = samples_of(curves, k, inset)
+    def_s = samples_of(deformed_curves, k, inset)
+    labels = label_of_curve[ref_s.curve]
+    pivots = np.stack([ref_s.xy[labels == h].mean(0) for h in range(2)])
+    result = SolveResult(ref_s, def_s, handles, pivots, labels, labels.copy(),
+                         np.arange(len(ref_s)), (1.0,), {})
+    return drawing_from_curves(curves), drawing_from_curves(deformed_curves), result

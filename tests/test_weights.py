@@ -1,0 +1,114 @@
+"""Skinning weights (eq. 4.10 + smoothness): constraints, known answers, joints, graph."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from toonrig.core.config import Config
+from toonrig.core.weights import (
+    cap_handles,
+    control_weights,
+    endpoint_groups,
+    neighbor_edges,
+    solve_weights,
+)
+
+sys.path.insert(0, str(Path(__file__).parent))
+import rigkit  # noqa: E402
+
+
+def test_weights_are_a_partition_of_unity_and_follow_the_parts() -> None:
+    ref, _, res = rigkit.arm()
+    w = solve_weights(res, ref.curves, Config())
+    assert w.shape == (40, 2)
+    assert w.min() >= 0.0
+    np.testing.assert_allclose(w.sum(1), 1.0, atol=1e-12)
+    # Far from the elbow each part is fully on its own handle (the data term decides).
+    assert np.all(w[res.ref_samples.curve <= 1, 0] > 0.999)
+    assert np.all(w[res.ref_samples.curve >= 6, 1] > 0.999)
+    # Near the elbow (where the handles agree) the smoothness term blends them.
+    elbow = np.flatnonzero(np.linalg.norm(res.ref_samples.xy - [40, 0], axis=1) < 1e-9)
+    assert np.all((w[elbow, 1] > 0.05) & (w[elbow, 1] < 0.95))
+
+
+def test_zero_smoothness_gives_the_thesis_fit_and_scale_does_not_matter() -> None:
+    ref, _, res = rigkit.arm()
+    w0 = solve_weights(res, ref.curves, Config(weight_smoothness=0.0))
+    far = np.linalg.norm(res.ref_samples.xy - [40, 0], axis=1) > 5
+    np.testing.assert_allclose(w0[far], np.eye(2)[res.ref_labels[far]], atol=1e-6)
+    # The same drawing 10x larger gives the same weights (the data term is normalised).
+    big_ref, _, big = rigkit.arm()
+    scaled = _scaled(big, 10.0)
+    w_small = solve_weights(res, ref.curves, Config())
+    w_big = solve_weights(scaled, big_ref.curves * 10.0, Config())
+    np.testing.assert_allclose(w_big, w_small, atol=1e-4)
+
+
+def _scaled(res, s):
+    from dataclasses import replace
+
+    from toonrig.core.sampling import Samples
+
+    def sc(samples):
+        return Samples(samples.xy * s, samples.tangent, samples.curve, samples.t)
+
+    handles = res.handles.copy()
+    handles[:, :, 2] *= s
+    return replace(res, ref_samples=sc(res.ref_samples), def_samples=sc(res.def_samples),
+                   handles=handles, pivots=res.pivots * s)
+
+
+def test_single_handle_is_all_ones_without_a_solve() -> None:
+    ref, _, res = rigkit.arm()
+    from dataclasses import replace
+
+    one = replace(res, handles=res.handles[:1], pivots=res.pivots[:1],
+                  ref_labels=np.zeros_like(res.ref_labels))
+    assert np.array_equal(solve_weights(one, ref.curves, Config()), np.ones((40, 1)))
+
+
+def test_cap_keeps_top_k_and_renormalises() -> None:
+    w = np.array([[0.5, 0.3, 0.2], [0.1, 0.1, 0.8]])
+    capped = cap_handles(w, 1)
+    assert np.array_equal(capped, [[1, 0, 0], [0, 0, 1]])
+    np.testing.assert_allclose(cap_handles(w, 2), [[0.625, 0.375, 0], [1 / 9, 0, 8 / 9]])
+    assert cap_handles(w, None) is w
+
+
+def test_neighbour_graph_links_curve_chains_and_shared_endpoints() -> None:
+    ref, _, res = rigkit.arm(k=3, inset=True)  # no sample sits on an endpoint
+    edges = {tuple(e) for e in neighbor_edges(res.ref_samples, ref.curves, Config()).tolist()}
+    # consecutive samples of curve 0
+    assert (0, 1) in edges and (1, 2) in edges
+    # last sample of curve 0 (index 2) and first of curve 1 (index 3): shared endpoint
+    assert (2, 3) in edges
+    # nothing links curve 0 to curve 2
+    assert not any(a < 3 and 6 <= b < 9 for a, b in edges)
+    assert len(edges) == 8 * 2 + 7
+
+
+def test_endpoint_groups_respect_tolerance() -> None:
+    curves = rigkit.line_curves(np.array([[0, 0], [10, 0]]))
+    other = rigkit.line_curves(np.array([[10.001, 0], [20, 5]]))
+    far = rigkit.line_curves(np.array([[30, 30], [40, 40]]))
+    g = endpoint_groups(np.concatenate([curves, other, far]), 0.01)
+    assert g[0, 1] == g[1, 0] and len(set(g.ravel().tolist())) == 5
+
+
+def test_control_weights_interpolate_along_t_and_share_joints() -> None:
+    ref, _, res = rigkit.arm(k=3, inset=True)
+    n_samples = len(res.ref_samples)
+    # weight of handle 1 = sample's t on curves 3-4, 0 elsewhere on the left, 1 on the right
+    w1 = np.where(res.ref_samples.curve >= 4, 1.0, 0.0)
+    w1[res.ref_samples.curve == 3] = res.ref_samples.t[res.ref_samples.curve == 3]
+    w = np.stack([1 - w1, w1], 1)
+    cw = control_weights(res.ref_samples, w, ref.curves, Config())
+    assert cw.shape == (8, 4, 2) and n_samples == 24
+    np.testing.assert_allclose(cw.sum(-1), 1.0)
+    # interior control points of curve 3 get the linear interpolation of t (clamped at ends)
+    np.testing.assert_allclose(cw[3, 1:3, 1], [1 / 3, 2 / 3])
+    # the elbow: end of curve 3 and start of curve 4 get identical (averaged) weights
+    assert np.array_equal(cw[3, 3], cw[4, 0])
+    np.testing.assert_allclose(cw[3, 3, 1], (5 / 6 + 1.0) / 2)
