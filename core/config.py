@@ -34,11 +34,24 @@ class Config:
     # --- 4. candidates (thesis 4.4, Algorithms 2-3) -------------------------------------------
     #: Keep at most this many candidate transforms for the first iteration (the best explainers).
     max_candidates: int = 3000
-    #: Candidates whose rotation (rad) and translation (units) both differ less than these are merged.
+    #: Candidates closer than these in rotation (rad) and translation (units) are merged.
     dedup_angle: float = 0.02
     dedup_translation: float = 0.5
     #: Points per reference sample considered as partners, chosen by local shape similarity.
     partners_per_sample: int = 48
+    #: Enumerate all (i, j, flip) pairs while 2·n·m stays under this; beyond it, partners are
+    #: chosen by local shape descriptors.
+    pair_budget: int = 400_000
+    #: Local shape context: radius (units), radial rings and angular sectors.
+    descriptor_radius: float = 12.0
+    descriptor_rings: int = 3
+    descriptor_sectors: int = 8
+    #: Reference samples used to rank candidates before pruning.
+    score_points: int = 64
+    #: Nearest reference samples on which a candidate's local support is measured.
+    local_support: int = 12
+    #: Array elements per vectorised chunk (bounds memory of the candidate stages).
+    chunk_elements: int = 2_000_000
 
     # --- 5. data cost (eq. 4.3) ---------------------------------------------------------------
     #: Distances are truncated at this many units (robust cost; a wrong match costs at most this).
@@ -47,13 +60,15 @@ class Config:
     tangent_weight: float = 2.0
     #: Resolution (cells along the longest side) of the distance field used for nearest points.
     distance_grid: int = 256
+    #: Hard bound on the number of grid cells (memory).
+    max_grid_cells: int = 4_000_000
 
     # --- 6-9. graph cuts (eqs. 4.1-4.9) -------------------------------------------------------
     smooth_weight: float = 10.0  # eq. 4.5, Potts weight between neighbours
     reliable_weight: float = 100.0  # eq. 4.9, within-frame neighbours
     unreliable_weight: float = 10.0  # eq. 4.9, matched pairs across frames
     #: Cost per label in use (Delong et al. 2012); sets how many handles come out.
-    label_cost: float = 400.0
+    label_cost: float = 30.0
     #: Curves whose endpoints lie closer than this (units) are neighbours (and joints).
     endpoint_tolerance: float = 0.5
     #: Cap on alpha-expansion cycles (gco can loop forever on float energies).
@@ -66,6 +81,13 @@ class Config:
     random_labels: int | None = None
     #: Clusters with fewer samples than this are dissolved before re-fitting.
     min_cluster_size: int = 3
+    #: Rounds of match -> Kabsch (ICP) when re-fitting each handle, on pairs from BOTH directions.
+    refit_rounds: int = 3
+    #: Algorithm 4 cross-frame neighbours only for pairs matched in both directions (the
+    #: thesis's chapter 6 suggestion) instead of every one-way match.
+    mutual_pairs_only: bool = False
+    #: Give every curve the majority handle of its samples (handles are clusters of curves).
+    curve_level_clusters: bool = True
     seed: int = 0
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------

@@ -121,3 +121,34 @@ class Drawing:
             document=self.document,
             warnings=self.warnings,
         )
+
+
+def drawing_from_curves(
+    curves: Array, source: Path | None = None, style: Mapping[str, str] | None = None
+) -> Drawing:
+    """A minimal in-memory drawing: every curve its own open subpath of one ``path`` element.
+
+    For tests and generated data; it has no document, so it cannot be written back as SVG.
+
+    Parameters
+    ----------
+    curves : (n, 4, 2) float64
+        Control points.
+    """
+    curves = np.asarray(curves, dtype=np.float64).reshape(-1, 4, 2)
+    n = curves.shape[0]
+    box = bounding_box(curves) if n else np.zeros(4)
+    element = DrawnElement(
+        tag="path", id=None, ctm=np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
+        style=dict(style or {"fill": "none", "stroke": "#000000", "stroke-width": "1"}),
+    )
+    return Drawing(
+        curves=curves,
+        curve_element=np.zeros(n, np.int64),
+        curve_segment=np.arange(n, dtype=np.int64),
+        subpath_start=np.ones(n, bool),
+        subpath_closed=np.zeros(n, bool),
+        elements=(element,),
+        viewbox=np.array([box[0], box[1], box[2] - box[0], box[3] - box[1]]),
+        source=source,
+    )

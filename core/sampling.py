@@ -34,3 +34,118 @@ class Samples:
 
     def __len__(self) -> int:
         return int(self.xy.shape[0])
+
+
+def samples_per_curve(lengths: Array, config: Config) -> NDArray[np.int64]:
+    """Number of samples for each curve.
+
+    With ``config.adaptive_samples`` a curve gets samples in proportion to its length relative
+    to the median curve, between ``min_samples_per_curve`` and ``samples_per_curve``; otherwise
+    every curve gets ``samples_per_curve`` (the thesis's fixed rate).
+
+    Parameters
+    ----------
+    lengths : (n,) float64
+        Arc length of each curve.
+    """
+    k = config.samples_per_curve
+    if not config.adaptive_samples or lengths.size == 0:
+        return np.full(lengths.shape, k, dtype=np.int64)
+    median = float(np.median(lengths))
+    if median <= 0.0:
+        return np.full(lengths.shape, k, dtype=np.int64)
+    lo = min(config.min_samples_per_curve, k)
+    counts = np.rint(k * lengths / median)
+    return np.clip(counts, lo, k).astype(np.int64)
+
+
+def arc_length_tables(curves: Array, resolution: int) -> tuple[Array, Array]:
+    """Cumulative arc length of each curve at ``resolution`` uniform parameter values.
+
+    Returns
+    -------
+    t : (resolution,) float64
+        Parameter values in [0, 1].
+    cumulative : (n, resolution) float64
+        Arc length from the curve's start to each ``t`` (polyline approximation).
+    """
+    t = np.linspace(0.0, 1.0, resolution)
+    pts = bezier_points(curves, np.broadcast_to(t, (curves.shape[0], resolution)))
+    steps = np.linalg.norm(np.diff(pts, axis=1), axis=-1)
+    cumulative = np.concatenate([np.zeros((curves.shape[0], 1)), np.cumsum(steps, axis=1)], 1)
+    return t, cumulative
+
+
+def _unit_tangents(curves: Array, curve: NDArray[np.int64], t: Array, eps: float) -> Array:
+    """Unit tangents, robust at cusps and zero-length control handles.
+
+    Where the derivative vanishes, the direction of the chord ``B(t+h) - B(t-h)`` is used, and
+    for a curve of zero length the chord ``p3 - p0`` or finally the x axis.
+    """
+    c = curves[curve]
+    d = bezier_derivative(c, t[:, None])[:, 0]
+    norm = np.linalg.norm(d, axis=1)
+    scale = np.maximum(np.abs(c).max(axis=(1, 2)), 1.0)
+    bad = norm <= eps * scale
+    if np.any(bad):
+        h = 1e-3
+        lo = np.clip(t[bad] - h, 0.0, 1.0)[:, None]
+        hi = np.clip(t[bad] + h, 0.0, 1.0)[:, None]
+        chord = bezier_points(c[bad], hi)[:, 0] - bezier_points(c[bad], lo)[:, 0]
+        flat = np.linalg.norm(chord, axis=1) <= eps * scale[bad]
+        chord[flat] = c[bad][flat, 3] - c[bad][flat, 0]
+        flat = np.linalg.norm(chord, axis=1) <= eps * scale[bad]
+        chord[flat] = (1.0, 0.0)
+        d[bad] = chord
+        norm = np.linalg.norm(d, axis=1)
+    return d / norm[:, None]
+
+
+def sample_curves(curves: Array, config: Config) -> Samples:
+    """Sample cubic Béziers uniformly in arc length, with unit tangents (thesis 4.2).
+
+    Samples sit at arc-length fractions ``(i + 0.5) / k`` of each curve, so two curves that share
+    an endpoint never produce two coincident samples.
+
+    Parameters
+    ----------
+    curves : (n, 4, 2) float64
+        Control points.
+    config : Config
+        ``samples_per_curve``, ``adaptive_samples``, ``min_samples_per_curve``,
+        ``arclength_resolution``.
+
+    Returns
+    -------
+    Samples
+    """
+    curves = np.asarray(curves, dtype=np.float64)
+    n = curves.shape[0]
+    if n == 0:
+        empty = np.zeros((0, 2))
+        return Samples(empty, empty.copy(), np.zeros(0, np.int64), np.zeros(0))
+    t_table, cumulative = arc_length_tables(curves, config.arclength_resolution)
+    lengths = cumulative[:, -1]
+    counts = samples_per_curve(lengths, config)
+    curve = np.repeat(np.arange(n, dtype=np.int64), counts)
+    starts = np.cumsum(counts) - counts
+    rank = np.arange(curve.size) - starts[curve]
+    fraction = (rank + 0.5) / counts[curve]
+    # Invert arc length per curve: the tables are offset by 2 per curve, so one searchsorted on
+    # the flattened (globally increasing) table serves every curve at once.
+    safe = np.where(lengths > 0.0, lengths, 1.0)
+    norm_table = cumulative / safe[:, None]
+    norm_table[lengths <= 0.0] = t_table
+    flat = (norm_table + 2.0 * np.arange(n)[:, None]).ravel()
+    target = fraction + 2.0 * curve
+    idx = np.clip(np.searchsorted(flat, target, side="right") - 1, 0, flat.size - 2)
+    local = idx - curve * t_table.size
+    local = np.clip(local, 0, t_table.size - 2)
+    lo = norm_table[curve, local]
+    hi = norm_table[curve, local + 1]
+    span = np.where(hi > lo, hi - lo, 1.0)
+    alpha = np.clip((fraction - lo) / span, 0.0, 1.0)
+    t = t_table[local] + alpha * (t_table[local + 1] - t_table[local])
+    xy = bezier_points(curves[curve], t[:, None])[:, 0]
+    tangent = _unit_tangents(curves, curve, t, 1e-12)
+    return Samples(xy=xy, tangent=tangent, curve=curve, t=t)

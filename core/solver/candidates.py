@@ -1,0 +1,274 @@
+"""Stage 4: candidate rigid transforms (labels) from point pairs (thesis 4.4, Algorithms 2-3).
+
+A pair (p_i, q_j) with unit tangents (v_i, u_j) gives the Kabsch fit of {p, p+v} -> {q, q±u}:
+the rotation turning v onto ±u and the translation taking the midpoint p + v/2 to q ± u/2. Both
+tangent signs are used because curve direction is arbitrary between independent drawings.
+
+The thesis enumerates all n^2 pairs and optimises over all of them, which cost it 23.7 min per
+iteration. Here the pool is (a) all pairs when that is small, else pairs whose local shape
+descriptors agree; (b) de-duplicated on a (angle, translation) grid; (c) pruned to the
+candidates that explain the most samples, globally and per reference sample.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from ..config import Config
+from ..geometry import Array
+from .distance import NearestField, point_costs
+
+
+@dataclass(frozen=True, eq=False)
+class Candidates:
+    """A pool of rigid transforms in solver units.
+
+    Attributes
+    ----------
+    angle : (L,) float64
+        Rotation angles (radians).
+    shift : (L, 2) float64
+        Translations (applied after the rotation).
+    source : (L,) int64
+        Reference sample the candidate was made from (``-1`` for re-fitted handles).
+    """
+
+    angle: Array
+    shift: Array
+    source: NDArray[np.int64]
+
+    def __len__(self) -> int:
+        return int(self.angle.shape[0])
+
+    def take(self, index: NDArray[np.int64]) -> Candidates:
+        """The sub-pool at ``index``."""
+        return Candidates(self.angle[index], self.shift[index], self.source[index])
+
+    def matrices(self) -> Array:
+        """The transforms as ``(L, 2, 3)`` matrices."""
+        cos, sin = np.cos(self.angle), np.sin(self.angle)
+        out = np.empty((len(self), 2, 3))
+        out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = cos, -sin, self.shift[:, 0]
+        out[:, 1, 0], out[:, 1, 1], out[:, 1, 2] = sin, cos, self.shift[:, 1]
+        return out
+
+    def inverse(self) -> Candidates:
+        """The inverse transforms (for the reverse direction, same label ids)."""
+        cos, sin = np.cos(-self.angle), np.sin(-self.angle)
+        sx, sy = self.shift[:, 0], self.shift[:, 1]
+        shift = -np.stack([cos * sx - sin * sy, sin * sx + cos * sy], 1)
+        return Candidates(-self.angle, shift, self.source)
+
+
+def concat(pools: list[Candidates]) -> Candidates:
+    """Concatenate pools."""
+    return Candidates(
+        np.concatenate([p.angle for p in pools]),
+        np.concatenate([p.shift for p in pools]),
+        np.concatenate([p.source for p in pools]),
+    )
+
+
+def from_matrices(matrices: Array, source: int = -1) -> Candidates:
+    """Rigid matrices ``(L, 2, 3)`` as a pool."""
+    angle = np.arctan2(matrices[:, 1, 0], matrices[:, 0, 0])
+    return Candidates(angle, matrices[:, :, 2].copy(), np.full(len(angle), source, np.int64))
+
+
+def transform(pool: Candidates, points: Array, tangents: Array) -> tuple[Array, Array]:
+    """Apply every candidate to every point: ``(L, N, 2)`` points and tangents."""
+    cos, sin = np.cos(pool.angle)[:, None], np.sin(pool.angle)[:, None]
+    x, y = points[None, :, 0], points[None, :, 1]
+    px = cos * x - sin * y + pool.shift[:, None, 0]
+    py = sin * x + cos * y + pool.shift[:, None, 1]
+    tx, ty = tangents[None, :, 0], tangents[None, :, 1]
+    return np.stack([px, py], -1), np.stack([cos * tx - sin * ty, sin * tx + cos * ty], -1)
+
+
+def pair_transforms(
+    p: Array, v: Array, q: Array, u: Array, i: NDArray[np.int64], j: NDArray[np.int64],
+    flip: NDArray[np.bool_],
+) -> Candidates:
+    """Closed-form Kabsch of {p_i, p_i + v_i} -> {q_j, q_j + s u_j}, s = -1 where ``flip``."""
+    sign = np.where(flip, -1.0, 1.0)[:, None]
+    uu = u[j] * sign
+    angle = np.arctan2(uu[:, 1], uu[:, 0]) - np.arctan2(v[i, 1], v[i, 0])
+    angle = (angle + np.pi) % (2 * np.pi) - np.pi
+    cos, sin = np.cos(angle), np.sin(angle)
+    mid_p = p[i] + 0.5 * v[i]
+    mid_q = q[j] + 0.5 * uu
+    rot = np.stack(
+        [cos * mid_p[:, 0] - sin * mid_p[:, 1], sin * mid_p[:, 0] + cos * mid_p[:, 1]], 1
+    )
+    return Candidates(angle, mid_q - rot, i.astype(np.int64))
+
+
+def shape_descriptors(xy: Array, tangent: Array, radius: float, config: Config) -> Array:
+    """Rotation-invariant local shape contexts in each sample's tangent frame.
+
+    A histogram of the other samples within ``radius``, over ``descriptor_rings`` radial and
+    ``descriptor_sectors`` angular bins measured from the tangent; normalised to sum 1.
+
+    Returns
+    -------
+    (N, rings * sectors) float64
+    """
+    rings, sectors = config.descriptor_rings, config.descriptor_sectors
+    tree = cKDTree(xy)
+    pairs = tree.query_pairs(radius, output_type="ndarray")
+    both = np.concatenate([pairs, pairs[:, ::-1]]) if pairs.size else np.zeros((0, 2), np.int64)
+    a, b = both[:, 0], both[:, 1]
+    d = xy[b] - xy[a]
+    dist = np.linalg.norm(d, axis=1)
+    ang = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(tangent[a, 1], tangent[a, 0])
+    ring = np.minimum((np.sqrt(dist / radius) * rings).astype(np.int64), rings - 1)
+    sector = ((ang % (2 * np.pi)) / (2 * np.pi) * sectors).astype(np.int64) % sectors
+    hist = np.zeros((xy.shape[0], rings * sectors))
+    np.add.at(hist, (a, ring * sectors + sector), 1.0)
+    total = hist.sum(1, keepdims=True)
+    return hist / np.maximum(total, 1.0)
+
+
+def flipped_descriptors(desc: Array, config: Config) -> Array:
+    """Descriptors seen with the tangent reversed: every sector turns by half a circle."""
+    rings, sectors = config.descriptor_rings, config.descriptor_sectors
+    d = desc.reshape(-1, rings, sectors)
+    return np.roll(d, sectors // 2, axis=2).reshape(desc.shape)
+
+
+def candidate_pairs(
+    p: Array, v: Array, q: Array, u: Array, config: Config
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+    """Which (i, j, flip) pairs make candidates.
+
+    All pairs if ``2 n m <= pair_budget``; otherwise each reference sample keeps the
+    ``partners_per_sample`` (j, flip) whose shape descriptors are closest (L1 distance).
+    """
+    n, m = p.shape[0], q.shape[0]
+    if 2 * n * m <= config.pair_budget:
+        i, j = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
+        i, j = i.ravel(), j.ravel()
+        return np.concatenate([i, i]), np.concatenate([j, j]), np.repeat([False, True], i.size)
+    radius = config.descriptor_radius
+    dp = shape_descriptors(p, v, radius, config)
+    dq = shape_descriptors(q, u, radius, config)
+    dq2 = np.concatenate([dq, flipped_descriptors(dq, config)])  # (2m, D): straight then flipped
+    k = min(config.partners_per_sample, 2 * m)
+    out_i, out_j = [], []
+    chunk = max(1, config.chunk_elements // max(1, dq2.shape[0] * dq2.shape[1]))
+    for start in range(0, n, chunk):
+        block = dp[start : start + chunk]
+        dist = np.abs(block[:, None, :] - dq2[None, :, :]).sum(-1)
+        best = np.argpartition(dist, k - 1, axis=1)[:, :k]
+        out_i.append(np.repeat(np.arange(start, start + block.shape[0]), k))
+        out_j.append(best.ravel())
+    i = np.concatenate(out_i)
+    jj = np.concatenate(out_j)
+    return i, jj % m, jj >= m
+
+
+def deduplicate(pool: Candidates, config: Config) -> Candidates:
+    """Merge candidates closer than the (angle, translation) tolerances (keep the first)."""
+    key = np.stack(
+        [
+            np.rint(pool.angle / config.dedup_angle),
+            np.rint(pool.shift[:, 0] / config.dedup_translation),
+            np.rint(pool.shift[:, 1] / config.dedup_translation),
+        ],
+        1,
+    ).astype(np.int64)
+    _, first = np.unique(key, axis=0, return_index=True)
+    return pool.take(np.sort(first))
+
+
+def cost_matrix(
+    pool: Candidates, points: Array, tangents: Array, field: NearestField, config: Config,
+    cancel=None,
+) -> Array | None:
+    """Data costs ``(N, L)`` of every point under every candidate (eq. 4.3), chunked over labels.
+
+    Returns ``None`` if ``cancel`` was set meanwhile.
+    """
+    n = points.shape[0]
+    out = np.empty((n, len(pool)))
+    step = max(1, config.chunk_elements // max(1, n))
+    for start in range(0, len(pool), step):
+        if cancel is not None and cancel.is_set():
+            return None
+        sub = pool.take(np.arange(start, min(start + step, len(pool))))
+        tp, tt = transform(sub, points, tangents)
+        out[:, start : start + len(sub)] = point_costs(
+            field, tp, tt, config.data_cost_cap, config.tangent_weight
+        ).T
+    return out
+
+
+def local_scores(
+    pool: Candidates, p: Array, v: Array, field: NearestField, config: Config, cancel=None
+) -> Array | None:
+    """How well each candidate explains the neighbourhood of the sample it was made from.
+
+    ``Σ (cap - cost)`` over the ``local_support`` reference samples nearest to the candidate's
+    source sample: a correct candidate for a small part explains its own part well even when it
+    explains little of the whole drawing.
+    """
+    k = min(config.local_support, p.shape[0])
+    _, knn = cKDTree(p).query(p, k=k)
+    knn = np.asarray(knn).reshape(p.shape[0], k)
+    out = np.empty(len(pool))
+    step = max(1, config.chunk_elements // max(1, k))
+    for start in range(0, len(pool), step):
+        if cancel is not None and cancel.is_set():
+            return None
+        sl = slice(start, min(start + step, len(pool)))
+        idx = knn[pool.source[sl]]  # (c, k)
+        cos, sin = np.cos(pool.angle[sl])[:, None], np.sin(pool.angle[sl])[:, None]
+        pts, tan = p[idx], v[idx]
+        moved = np.stack([cos * pts[..., 0] - sin * pts[..., 1] + pool.shift[sl, None, 0],
+                          sin * pts[..., 0] + cos * pts[..., 1] + pool.shift[sl, None, 1]], -1)
+        turned = np.stack([cos * tan[..., 0] - sin * tan[..., 1],
+                           sin * tan[..., 0] + cos * tan[..., 1]], -1)
+        cost = point_costs(field, moved, turned, config.data_cost_cap, config.tangent_weight)
+        out[sl] = (config.data_cost_cap - cost).sum(1)
+    return out
+
+
+def prune(
+    pool: Candidates, p: Array, v: Array, field: NearestField, config: Config,
+    rng: np.random.Generator, cancel=None,
+) -> Candidates | None:
+    """Keep the candidates that explain the most reference samples (at most ``max_candidates``).
+
+    Half the budget goes to the candidates that best explain the neighbourhood of their own
+    source sample (:func:`local_scores`, the best few per sample, so every part keeps its own
+    good motions); the other half to the best overall, scored by ``Σ (cap - cost)`` on a fixed
+    subset of ``score_points`` reference samples.
+    """
+    if len(pool) <= config.max_candidates:
+        return pool
+    n = p.shape[0]
+    local = local_scores(pool, p, v, field, config, cancel)
+    if local is None:
+        return None
+    subset = np.sort(rng.choice(n, size=min(n, config.score_points), replace=False))
+    costs = cost_matrix(pool, p[subset], v[subset], field, config, cancel)
+    if costs is None:
+        return None
+    score = (config.data_cost_cap - costs).sum(0)
+    per_sample = max(1, (config.max_candidates // 2) // max(1, n))
+    order = np.lexsort((-local, pool.source))
+    src = pool.source[order]
+    group_start = np.searchsorted(src, src, side="left")
+    rank = np.arange(order.size) - group_start
+    chosen = np.zeros(len(pool), dtype=bool)
+    chosen[order[rank < per_sample]] = True
+    remaining = config.max_candidates - int(chosen.sum())
+    if remaining > 0:
+        rest = np.flatnonzero(~chosen)
+        best = rest[np.argsort(-score[rest], kind="stable")[:remaining]]
+        chosen[best] = True
+    return pool.take(np.flatnonzero(chosen))

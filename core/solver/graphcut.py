@@ -1,0 +1,100 @@
+"""Stages 8-9: alpha-expansion with Potts neighbour weights and label costs (eqs. 4.1-4.9).
+
+Wraps the ``gco`` package (GCO v3, Veksler & Delong): ``GCOGeneralGraph`` with per-edge Potts
+weights from ``set_neighbors`` and one cost per label in use (Delong et al. 2012). The pitfalls
+measured on this stack (DESIGN): expansion is always run with a finite cycle cap (it can loop on
+real-valued energies), and labels are read with ``get_label``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..geometry import Array
+
+
+@dataclass(frozen=True, eq=False)
+class Labelling:
+    """Result of one optimisation.
+
+    Attributes
+    ----------
+    labels : (S,) int64
+        Label (column of the data-cost matrix) per site.
+    energy : float
+        Total energy (data + smoothness + label cost).
+    cancelled : bool
+        The run stopped early because cancel was set (labels are the best so far).
+    """
+
+    labels: NDArray[np.int64]
+    energy: float
+    cancelled: bool = False
+
+
+def energy(
+    data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
+    labels: NDArray[np.int64],
+) -> float:
+    """Evaluate E = Σ D(s, l_s) + Σ_edges w [l_a ≠ l_b] + label_cost · #labels used."""
+    d = float(data[np.arange(data.shape[0]), labels].sum())
+    s = float(weights[labels[edges[:, 0]] != labels[edges[:, 1]]].sum()) if edges.size else 0.0
+    return d + s + label_cost * np.unique(labels).size
+
+
+def expand(
+    data: Array,
+    edges: NDArray[np.int64],
+    weights: Array,
+    label_cost: float,
+    max_cycles: int,
+    cancel=None,
+) -> Labelling:
+    """Minimise the multi-label energy by alpha-expansion.
+
+    Parameters
+    ----------
+    data : (S, L) float64
+        Data cost of each label at each site.
+    edges : (E, 2) int64
+        Undirected neighbour pairs, each listed once.
+    weights : (E,) float64
+        Potts weight of each edge (paid when its sites take different labels).
+    label_cost : float
+        Cost of each label in use.
+    max_cycles : int
+        Cap on expansion cycles (each cycle tries every label once).
+    cancel : threading.Event, optional
+        Checked between cycles.
+    """
+    import gco  # local: keeps ``import toonrig.core`` light
+
+    sites, n_labels = data.shape
+    if n_labels == 1 or sites == 0:
+        labels = np.zeros(sites, dtype=np.int64)
+        return Labelling(labels, energy(data, edges, weights, label_cost, labels))
+    graph = gco.GCOGeneralGraph(sites, n_labels)
+    graph.set_data_cost(np.ascontiguousarray(data, dtype=np.float64))
+    for (a, b), w in zip(edges.tolist(), weights.tolist(), strict=True):
+        graph.set_neighbors(a, b, w)
+    if label_cost > 0.0:
+        graph.set_label_cost(float(label_cost))
+    # Start from the best label overall so the first expansions have a sensible base.
+    start = int(np.argmin(data.sum(0)))
+    for s in range(sites):
+        graph.set_label(s, start)
+    previous = np.inf
+    cancelled = False
+    for _ in range(max_cycles):
+        if cancel is not None and cancel.is_set():
+            cancelled = True
+            break
+        current = graph.expansion(1)
+        if current >= previous - 1e-9 * max(1.0, abs(previous)):
+            break
+        previous = current
+    labels = np.fromiter((graph.get_label(s) for s in range(sites)), dtype=np.int64, count=sites)
+    return Labelling(labels, energy(data, edges, weights, label_cost, labels), cancelled)

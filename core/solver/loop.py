@@ -1,0 +1,247 @@
+"""The solver: Algorithm 1's main loop as a generator of immutable snapshots.
+
+Per iteration (thesis 4.5-4.8): forward labelling (reference sites), reverse labelling
+(deformed sites, inverse transforms, same label ids), the bidirectional labelling over both
+frames with reliable and unreliable neighbours (Algorithm 4), clusters, re-fit, then the labels
+in use plus random ones from the initial pool go into the next iteration.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Generator
+from time import perf_counter
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..config import DEFAULT_CONFIG, Config
+from ..drawing import Drawing
+from ..errors import LimitError, ToonrigError
+from ..sampling import sample_curves
+from . import candidates as cand
+from .distance import build_field
+from .graphcut import expand
+from .neighbors import neighbor_edges
+from .refit import curve_majority, dissolve_small, refit_handle
+from .result import Snapshot, SolveResult
+from .scale import shared_normalization
+
+
+def cross_pairs(
+    fwd_nearest: NDArray[np.int64], rev_nearest: NDArray[np.int64], mutual: bool
+) -> NDArray[np.int64]:
+    """Algorithm 4: pairs (i, j) matched by the unidirectional labellings.
+
+    Parameters
+    ----------
+    fwd_nearest : (n,) int64
+        Deformed sample nearest to each transformed reference sample.
+    rev_nearest : (m,) int64
+        Reference sample nearest to each inversely transformed deformed sample.
+    mutual : bool
+        Keep only pairs found in both directions.
+    """
+    a = np.stack([np.arange(fwd_nearest.size), fwd_nearest], 1)
+    b = np.stack([rev_nearest, np.arange(rev_nearest.size)], 1)
+    if mutual:
+        b_set = {tuple(x) for x in b.tolist()}
+        rows = [x for x in a.tolist() if tuple(x) in b_set]
+        return np.asarray(rows, dtype=np.int64).reshape(-1, 2)
+    return np.unique(np.concatenate([a, b]), axis=0).astype(np.int64)
+
+
+def iter_solve(
+    reference: Drawing,
+    deformed: Drawing,
+    config: Config = DEFAULT_CONFIG,
+    cancel: threading.Event | None = None,
+) -> Generator[Snapshot, None, SolveResult | None]:
+    """Solve correspondence and handles, yielding a :class:`Snapshot` after every stage.
+
+    Parameters
+    ----------
+    reference, deformed : Drawing
+        The two key frames (any curve counts).
+    config : Config
+        Every parameter.
+    cancel : threading.Event, optional
+        When set, the generator stops at the next check (also inside long stages) and
+        returns ``None``.
+
+    Returns
+    -------
+    SolveResult or None
+        Through ``StopIteration.value``; ``None`` when cancelled.
+    """
+    start = perf_counter()
+    timings: dict[str, float] = {}
+    clock = [perf_counter()]
+
+    def tick(stage: str) -> None:
+        now = perf_counter()
+        timings[stage] = timings.get(stage, 0.0) + now - clock[0]
+        clock[0] = now
+
+    def stopped() -> bool:
+        return cancel is not None and cancel.is_set()
+
+    for drawing in (reference, deformed):
+        if drawing.n_curves == 0:
+            raise ToonrigError(f"{drawing.name}: no curves to solve with")
+    ref_s = sample_curves(reference.curves, config)
+    def_s = sample_curves(deformed.curves, config)
+    for drawing, s in ((reference, ref_s), (deformed, def_s)):
+        if len(s) > config.max_samples:
+            raise LimitError(
+                f"{drawing.name}: {len(s)} samples exceed the limit of {config.max_samples}; "
+                "lower the samples per curve"
+            )
+    norm = shared_normalization(ref_s.xy, config.scale_size)
+    p, v = norm.to_units(ref_s.xy), ref_s.tangent
+    q, u = norm.to_units(def_s.xy), def_s.tangent
+    ref_curves = norm.to_units(reference.curves)
+    def_curves = norm.to_units(deformed.curves)
+    n, m = p.shape[0], q.shape[0]
+    grid = (config.data_cost_cap, config.distance_grid, config.max_grid_cells)
+    def_field = build_field(def_curves, q, *grid)
+    ref_field = build_field(ref_curves, p, *grid)
+    ref_edges = neighbor_edges(ref_s, ref_curves, config.endpoint_tolerance)
+    def_edges = neighbor_edges(def_s, def_curves, config.endpoint_tolerance)
+    rng = np.random.default_rng(config.seed)
+    tick("sampling")
+
+    i, j, flip = cand.candidate_pairs(p, v, q, u, config)
+    pool_all = cand.deduplicate(cand.pair_transforms(p, v, q, u, i, j, flip), config)
+    pool = cand.prune(pool_all, p, v, def_field, config, rng, cancel)
+    tick("candidates")
+    if pool is None:
+        return None
+
+    ref_ids = np.full(n, -1, np.int64)
+    def_ids = np.full(m, -1, np.int64)
+
+    def snapshot(stage: str, it: int, pool: cand.Candidates, energy: float) -> Snapshot:
+        used = np.unique(np.concatenate([ref_ids[ref_ids >= 0], def_ids[def_ids >= 0]]))
+        lookup = np.full(len(pool), -1, np.int64)
+        lookup[used] = np.arange(used.size)
+        handles = norm.transforms_to_root(pool.matrices()[used])
+        return Snapshot(
+            stage=stage, iteration=it, iterations=config.iterations,
+            ref_labels=np.where(ref_ids >= 0, lookup[np.maximum(ref_ids, 0)], -1),
+            def_labels=np.where(def_ids >= 0, lookup[np.maximum(def_ids, 0)], -1),
+            handles=handles, energy=float(energy), n_labels=len(pool),
+            elapsed=perf_counter() - start,
+        )
+
+    energies: list[float] = []
+    handles_units = np.zeros((0, 2, 3))
+    weights = config.smooth_weight
+    for it in range(config.iterations):
+        yield snapshot("candidates", it, pool, float("nan"))
+        # Forward and reverse unidirectional labellings (eqs. 4.1-4.5).
+        d_fwd = cand.cost_matrix(pool, p, v, def_field, config, cancel)
+        if d_fwd is None:
+            return None
+        fwd = expand(d_fwd, ref_edges, np.full(len(ref_edges), weights), config.label_cost,
+                     config.gco_max_cycles, cancel)
+        tick("forward")
+        if fwd.cancelled or stopped():
+            return None
+        ref_ids = fwd.labels
+        yield snapshot("forward", it, pool, fwd.energy)
+        inverse = pool.inverse()
+        d_rev = cand.cost_matrix(inverse, q, u, ref_field, config, cancel)
+        if d_rev is None:
+            return None
+        rev = expand(d_rev, def_edges, np.full(len(def_edges), weights), config.label_cost,
+                     config.gco_max_cycles, cancel)
+        tick("reverse")
+        if rev.cancelled or stopped():
+            return None
+        def_ids = rev.labels
+        yield snapshot("reverse", it, pool, rev.energy)
+
+        # Bidirectional labelling (eqs. 4.6-4.9, Algorithm 4).
+        used = np.unique(np.concatenate([fwd.labels, rev.labels]))
+        mats = pool.matrices()
+        fwd_pts = np.einsum("nij,nj->ni", mats[fwd.labels, :, :2], p) + mats[fwd.labels, :, 2]
+        inv = inverse.matrices()
+        rev_pts = np.einsum("nij,nj->ni", inv[rev.labels, :, :2], q) + inv[rev.labels, :, 2]
+        fwd_near = def_field.sample[def_field.nearest(fwd_pts)[0]]
+        rev_near = ref_field.sample[ref_field.nearest(rev_pts)[0]]
+        cross = cross_pairs(fwd_near, rev_near, config.mutual_pairs_only)
+        data = np.concatenate([d_fwd[:, used], d_rev[:, used]])
+        edges = np.concatenate([ref_edges, def_edges + n, cross + [0, n]])
+        edge_w = np.concatenate([
+            np.full(len(ref_edges) + len(def_edges), config.reliable_weight),
+            np.full(len(cross), config.unreliable_weight),
+        ])
+        bi = expand(data, edges, edge_w, config.label_cost, config.gco_max_cycles, cancel)
+        tick("bidirectional")
+        if bi.cancelled or stopped():
+            return None
+        energies.append(bi.energy)
+        local = bi.labels
+        if config.curve_level_clusters:
+            local = np.concatenate([
+                curve_majority(local[:n], ref_s.curve, reference.n_curves),
+                curve_majority(local[n:], def_s.curve, deformed.n_curves),
+            ])
+        local = dissolve_small(local, data, config.min_cluster_size)
+        ref_ids, def_ids = used[local[:n]], used[local[n:]]
+        yield snapshot("bidirectional", it, pool, bi.energy)
+
+        # Clusters and re-fit (4.7), both directions at once.
+        final = np.unique(np.concatenate([ref_ids, def_ids]))
+        handles_units = np.stack([
+            refit_handle(mats[lab], p[ref_ids == lab], q[def_ids == lab], ref_field, def_field,
+                         config)
+            for lab in final
+        ])
+        remap = np.full(len(pool), -1, np.int64)
+        remap[final] = np.arange(final.size)
+        ref_ids, def_ids = remap[ref_ids], remap[def_ids]
+        refit_pool = cand.from_matrices(handles_units)
+        tick("refit")
+        yield snapshot("refit", it, refit_pool, bi.energy)
+        if stopped():
+            return None
+        # Termination criteria (4.8): labels in use plus random labels from the initial pool.
+        k = config.random_labels if config.random_labels is not None else n
+        extra = pool_all.take(rng.choice(len(pool_all), size=min(k, len(pool_all)), replace=False))
+        pool = cand.concat([refit_pool, extra])
+
+    handles = norm.transforms_to_root(handles_units)
+    mats = handles_units
+    moved = np.einsum("nij,nj->ni", mats[ref_ids, :, :2], p) + mats[ref_ids, :, 2]
+    correspondence = def_field.sample[def_field.nearest(moved)[0]]
+    counts = np.bincount(ref_ids, minlength=len(handles)).astype(np.float64)
+    pivots = np.zeros((len(handles), 2))
+    np.add.at(pivots, ref_ids, ref_s.xy)
+    has_ref = counts > 0
+    pivots[has_ref] /= counts[has_ref, None]
+    if not has_ref.all():  # a handle seen only in the deformed frame: pivot from its preimage
+        for h in np.flatnonzero(~has_ref):
+            from ..geometry import apply, invert
+
+            pivots[h] = apply(invert(handles[h]), def_s.xy[def_ids == h]).mean(0)
+    tick("final")
+    return SolveResult(
+        ref_samples=ref_s, def_samples=def_s, handles=handles, pivots=pivots,
+        ref_labels=ref_ids, def_labels=def_ids, correspondence=correspondence,
+        energies=tuple(energies), timings=timings,
+    )
+
+
+def solve(
+    reference: Drawing, deformed: Drawing, config: Config = DEFAULT_CONFIG,
+    cancel: threading.Event | None = None,
+) -> SolveResult | None:
+    """Run :func:`iter_solve` to the end and return its result (``None`` if cancelled)."""
+    gen = iter_solve(reference, deformed, config, cancel)
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value

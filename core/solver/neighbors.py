@@ -1,0 +1,83 @@
+"""Stage 6: the neighbour graph over samples (thesis 4.5.2).
+
+Samples are neighbours when they are consecutive on the same curve, or are the end samples of
+two curves that share an endpoint (within a tolerance). The graph is symmetric; each undirected
+edge is listed once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from ..geometry import Array
+from ..sampling import Samples
+
+
+def shared_endpoints(curves: Array, tolerance: float) -> NDArray[np.int64]:
+    """Pairs of curve ends that touch.
+
+    Parameters
+    ----------
+    curves : (n, 4, 2) float64
+        Control points, in the units of ``tolerance``.
+    tolerance : float
+        Two ends closer than this touch.
+
+    Returns
+    -------
+    (k, 4) int64
+        Rows ``(curve_a, end_a, curve_b, end_b)`` with ``end`` 0 for the start, 1 for the end,
+        ``curve_a < curve_b`` (a curve touching itself, a closed single-curve loop, is left out).
+    """
+    ends = np.concatenate([curves[:, 0], curves[:, 3]])  # (2n, 2): starts, then ends
+    n = curves.shape[0]
+    if n == 0:
+        return np.zeros((0, 4), np.int64)
+    pairs = cKDTree(ends).query_pairs(tolerance, output_type="ndarray")
+    if pairs.size == 0:
+        return np.zeros((0, 4), np.int64)
+    ca, ea = pairs[:, 0] % n, pairs[:, 0] // n
+    cb, eb = pairs[:, 1] % n, pairs[:, 1] // n
+    keep = ca != cb
+    rows = np.stack([ca, ea, cb, eb], 1)[keep]
+    swap = rows[:, 0] > rows[:, 2]
+    rows[swap] = rows[swap][:, [2, 3, 0, 1]]
+    return np.unique(rows, axis=0).astype(np.int64)
+
+
+def neighbor_edges(samples: Samples, curves: Array, tolerance: float) -> NDArray[np.int64]:
+    """Undirected edges ``(E, 2)`` of the sample neighbour graph.
+
+    Parameters
+    ----------
+    samples : Samples
+        Samples of one frame; a curve's samples are consecutive and in order.
+    curves : (n, 4, 2) float64
+        The frame's curves, in the same units as ``tolerance``.
+    tolerance : float
+        Endpoint tolerance for curves that share an endpoint.
+    """
+    curve = samples.curve
+    same = np.flatnonzero(curve[1:] == curve[:-1])
+    edges = [np.stack([same, same + 1], 1)]
+    if curve.size:
+        n = curves.shape[0]
+        first = np.full(n, -1, np.int64)
+        last = np.full(n, -1, np.int64)
+        order = np.arange(curve.size)
+        first[curve[::-1]] = order[::-1]
+        last[curve] = order
+        touch = shared_endpoints(curves, tolerance)
+        if touch.size:
+            end_sample = np.stack([first, last], 1)
+            a = end_sample[touch[:, 0], touch[:, 1]]
+            b = end_sample[touch[:, 2], touch[:, 3]]
+            ok = (a >= 0) & (b >= 0) & (a != b)
+            edges.append(np.stack([a[ok], b[ok]], 1))
+    all_edges = np.concatenate(edges).astype(np.int64)
+    if all_edges.size == 0:
+        return np.zeros((0, 2), np.int64)
+    all_edges.sort(axis=1)
+    return np.unique(all_edges, axis=0)
