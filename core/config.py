@@ -18,6 +18,17 @@ class Config:
     Attributes are grouped by pipeline stage; see ``docs/parameters.md`` for when to change them.
     """
 
+    # --- 1. SVG import / export (core/svg/) ---------------------------------------------------
+    #: Largest sweep of an elliptical arc covered by one cubic (degrees).
+    svg_arc_max_degrees: float = 90.0
+    #: A drawn element's CTM is refused as singular when |det| <= this * (largest entry)^2.
+    svg_singular_tolerance: float = 1e-12
+    #: Significant digits of coordinates written to SVG path data.
+    svg_write_digits: int = 12
+    #: On writing, a closed subpath whose end lies within this fraction of the drawing's extent
+    #: of its start is closed exactly (so ``Z`` adds no segment when read back).
+    svg_close_snap: float = 1e-9
+
     # --- 2. sampling (thesis 4.2) -------------------------------------------------------------
     samples_per_curve: int = 8
     #: Adapt the sample count to curve length: a curve gets between ``min_samples_per_curve`` and
@@ -103,6 +114,8 @@ class Config:
     max_curves: int = 5000
     max_samples: int = 20000
     max_nesting_depth: int = 200
+    #: Elements an SVG walk may visit, <use> copies included (bounds <use> bombs).
+    svg_max_visits: int = 200_000
 
     def replace(self, **changes: Any) -> Config:
         """Return a copy with some fields changed (validated)."""
