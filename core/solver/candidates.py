@@ -207,14 +207,32 @@ def cost_matrix(
     return out
 
 
+def _support(field: NearestField, angle: Array, shift: Array, x: Array, y: Array, cap: float
+             ) -> Array:
+    """``Σ (cap - quick distance)`` of points moved by candidates; sums over the last axis.
+
+    ``angle`` and ``shift[..., 0|1]`` broadcast against ``x`` and ``y`` (one lookup per point).
+    """
+    cos, sin = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    inv = 1.0 / field.cell
+    col = np.floor(((cos * x - sin * y) + (shift[:, 0:1] - field.origin[0])) * inv)
+    row = np.floor(((sin * x + cos * y) + (shift[:, 1:2] - field.origin[1])) * inv)
+    h, w = field.distance.shape
+    inside = (col >= 0) & (col < w) & (row >= 0) & (row < h)
+    rows = np.clip(row, 0, h - 1).astype(np.intp)
+    d = field.distance[rows, np.clip(col, 0, w - 1).astype(np.intp)]
+    gain = np.where(inside, cap - np.minimum(d, cap), 0.0)
+    return gain.sum(-1)
+
+
 def local_scores(
-    pool: Candidates, p: Array, v: Array, field: NearestField, config: Config, cancel=None
+    pool: Candidates, p: Array, field: NearestField, config: Config, cancel=None
 ) -> Array | None:
     """How well each candidate explains the neighbourhood of the sample it was made from.
 
-    ``Σ (cap - cost)`` over the ``local_support`` reference samples nearest to the candidate's
-    source sample: a correct candidate for a small part explains its own part well even when it
-    explains little of the whole drawing.
+    ``Σ (cap - distance)`` over the ``local_support`` reference samples nearest to the
+    candidate's source sample: a correct candidate for a small part explains its own part well
+    even when it explains little of the whole drawing.
     """
     k = min(config.local_support, p.shape[0])
     _, knn = cKDTree(p).query(p, k=k)
@@ -225,15 +243,9 @@ def local_scores(
         if cancel is not None and cancel.is_set():
             return None
         sl = slice(start, min(start + step, len(pool)))
-        idx = knn[pool.source[sl]]  # (c, k)
-        cos, sin = np.cos(pool.angle[sl])[:, None], np.sin(pool.angle[sl])[:, None]
-        pts, tan = p[idx], v[idx]
-        moved = np.stack([cos * pts[..., 0] - sin * pts[..., 1] + pool.shift[sl, None, 0],
-                          sin * pts[..., 0] + cos * pts[..., 1] + pool.shift[sl, None, 1]], -1)
-        turned = np.stack([cos * tan[..., 0] - sin * tan[..., 1],
-                           sin * tan[..., 0] + cos * tan[..., 1]], -1)
-        cost = point_costs(field, moved, turned, config.data_cost_cap, config.tangent_weight)
-        out[sl] = (config.data_cost_cap - cost).sum(1)
+        pts = p[knn[pool.source[sl]]]  # (c, k, 2)
+        out[sl] = _support(field, pool.angle[sl], pool.shift[sl], pts[..., 0], pts[..., 1],
+                           config.data_cost_cap)
     return out
 
 
@@ -243,7 +255,8 @@ def prune(
 ) -> Candidates | None:
     """Keep the candidates that explain the most reference samples (at most ``max_candidates``).
 
-    Half the budget goes to the candidates that best explain the neighbourhood of their own
+    Scores use the quick (grid-cell) distance. Half the budget goes to the candidates that best
+    explain the neighbourhood of their own
     source sample (:func:`local_scores`, the best few per sample, so every part keeps its own
     good motions); the other half to the best overall, scored by ``Σ (cap - cost)`` on a fixed
     subset of ``score_points`` reference samples.
@@ -251,14 +264,18 @@ def prune(
     if len(pool) <= config.max_candidates:
         return pool
     n = p.shape[0]
-    local = local_scores(pool, p, v, field, config, cancel)
+    local = local_scores(pool, p, field, config, cancel)
     if local is None:
         return None
     subset = np.sort(rng.choice(n, size=min(n, config.score_points), replace=False))
-    costs = cost_matrix(pool, p[subset], v[subset], field, config, cancel)
-    if costs is None:
-        return None
-    score = (config.data_cost_cap - costs).sum(0)
+    score = np.empty(len(pool))
+    step = max(1, config.chunk_elements // subset.size)
+    for start in range(0, len(pool), step):
+        if cancel is not None and cancel.is_set():
+            return None
+        sl = slice(start, min(start + step, len(pool)))
+        score[sl] = _support(field, pool.angle[sl], pool.shift[sl], p[subset, 0][None],
+                             p[subset, 1][None], config.data_cost_cap)
     per_sample = max(1, (config.max_candidates // 2) // max(1, n))
     order = np.lexsort((-local, pool.source))
     src = pool.source[order]

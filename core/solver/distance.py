@@ -35,6 +35,8 @@ class NearestField:
         Unit tangents of the dense points.
     sample : (P,) int64
         Nearest *sample* of the frame to each dense point (for correspondences).
+    distance : (h, w) float32
+        Distance from each cell to the nearest occupied cell (units), for quick scoring.
     """
 
     origin: Array
@@ -43,15 +45,24 @@ class NearestField:
     points: Array
     tangents: Array
     sample: NDArray[np.int64]
+    distance: NDArray[np.float32]
 
-    def nearest(self, query: Array) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
-        """Dense-point index nearest to each query point ``(..., 2)``, and an inside-grid mask."""
+    def cells(self, query: Array) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+        """Grid row, column and inside-grid mask of query points ``(..., 2)``."""
         h, w = self.index.shape
         cij = np.floor((query - self.origin) / self.cell).astype(np.int64)
         inside = (cij[..., 0] >= 0) & (cij[..., 0] < w) & (cij[..., 1] >= 0) & (cij[..., 1] < h)
-        cx = np.clip(cij[..., 0], 0, w - 1)
-        cy = np.clip(cij[..., 1], 0, h - 1)
-        return self.index[cy, cx].astype(np.int64), inside
+        return np.clip(cij[..., 1], 0, h - 1), np.clip(cij[..., 0], 0, w - 1), inside
+
+    def quick_distance(self, query: Array, cap: float) -> Array:
+        """Approximate distance (within a cell) to the curves, capped: one lookup per point."""
+        row, col, inside = self.cells(query)
+        return np.where(inside, np.minimum(self.distance[row, col], cap), cap)
+
+    def nearest(self, query: Array) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+        """Dense-point index nearest to each query point ``(..., 2)``, and an inside-grid mask."""
+        row, col, inside = self.cells(query)
+        return self.index[row, col].astype(np.int64), inside
 
 
 def build_field(
@@ -102,7 +113,7 @@ def build_field(
     owner = np.full((shape[1], shape[0]), -1, dtype=np.int64)
     occupied[cij[:, 1], cij[:, 0]] = True
     owner[cij[:, 1], cij[:, 0]] = np.arange(pts.shape[0])
-    _, (iy, ix) = ndimage.distance_transform_edt(~occupied, return_indices=True)
+    dist, (iy, ix) = ndimage.distance_transform_edt(~occupied, return_indices=True)
     index = owner[iy, ix].astype(np.int32)
     # Each dense point's nearest sample.
     from scipy.spatial import cKDTree
@@ -111,6 +122,7 @@ def build_field(
     return NearestField(
         origin=lo, cell=cell, index=index, points=pts, tangents=der,
         sample=np.asarray(sample, dtype=np.int64),
+        distance=(dist * cell).astype(np.float32),
     )
 
 
