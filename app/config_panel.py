@@ -1,0 +1,192 @@
+"""The solver settings panel: one editor per :class:`~toonrig.core.config.Config` field."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+from typing import Any
+
+from PySide6.QtWidgets import (
+    QAbstractSpinBox,
+    QCheckBox,
+    QDoubleSpinBox,
+    QFormLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QLabel,
+    QProgressBar,
+    QPushButton,
+    QSpinBox,
+    QVBoxLayout,
+    QWidget,
+)
+from toonrig.core.config import DEFAULT_CONFIG, Config
+
+#: The settings an animator changes, in order: (field, label, minimum, maximum, step, tooltip).
+MAIN_FIELDS: tuple[tuple[str, str, float, float, float, str], ...] = (
+    ("samples_per_curve", "Samples per curve", 1, 64, 1,
+     "Points sampled on each curve (more: finer handles, slower)."),
+    ("iterations", "Iterations", 1, 50, 1, "Rounds of labelling and re-fitting (thesis 4.8)."),
+    ("smooth_weight", "Smoothness weight", 0, 10000, 1,
+     "Potts weight between neighbouring samples (eq. 4.5): higher gives bigger clusters."),
+    ("reliable_weight", "Reliable weight", 0, 10000, 10,
+     "Weight of neighbours within one frame (eq. 4.9)."),
+    ("unreliable_weight", "Unreliable weight", 0, 10000, 1,
+     "Weight of matched pairs across the frames (eq. 4.9)."),
+    ("label_cost", "Label cost", 0, 100000, 50,
+     "Cost per handle in use: higher gives fewer handles."),
+    ("seed", "Seed", 0, 2**31 - 1, 1, "Random seed (same seed, same result)."),
+)
+
+#: Fields never shown (limits on input size are not solver settings).
+HIDDEN_FIELDS = frozenset({"max_file_bytes", "max_curves", "max_samples", "max_nesting_depth"})
+
+#: Generic ranges for the advanced editors.
+INT_RANGE = (0, 1_000_000)
+FLOAT_RANGE = (0.0, 1e9)
+
+#: Default pause after each snapshot so the animator can watch the clusters form (ms).
+DEFAULT_STEP_DELAY_MS = 60
+
+
+class ConfigPanel(QWidget):
+    """Solver settings, Run / Cancel buttons and the progress bar.
+
+    ``config()`` builds a validated :class:`Config` from the editors (``ValueError`` if the
+    combination is invalid); ``values()`` / ``set_values()`` save and restore them.
+    """
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.editors: dict[str, QAbstractSpinBox | QCheckBox] = {}
+        layout = QVBoxLayout(self)
+
+        main = QGroupBox("Solver")
+        form = QFormLayout(main)
+        for name, label, lo, hi, step, tip in MAIN_FIELDS:
+            default = getattr(DEFAULT_CONFIG, name)
+            editor = self._editor(default, lo, hi, step)
+            editor.setToolTip(tip)
+            editor.setObjectName(name)
+            self.editors[name] = editor
+            form.addRow(label, editor)
+        self.step_delay = QSpinBox()
+        self.step_delay.setRange(0, 2000)
+        self.step_delay.setSingleStep(20)
+        self.step_delay.setSuffix(" ms")
+        self.step_delay.setValue(DEFAULT_STEP_DELAY_MS)
+        self.step_delay.setToolTip("Pause after each solver step so you can watch clusters form.")
+        form.addRow("Show each step", self.step_delay)
+        layout.addWidget(main)
+
+        advanced = QGroupBox("Advanced")
+        advanced.setCheckable(True)
+        advanced.setChecked(False)
+        inner = QWidget()
+        adv_form = QFormLayout(inner)
+        shown = {f[0] for f in MAIN_FIELDS}
+        for f in fields(Config):
+            if f.name in shown or f.name in HIDDEN_FIELDS:
+                continue
+            default = getattr(DEFAULT_CONFIG, f.name)
+            editor = self._editor(default, None, None, None)
+            editor.setObjectName(f.name)
+            self.editors[f.name] = editor
+            adv_form.addRow(f.name.replace("_", " ").capitalize(), editor)
+        box = QVBoxLayout(advanced)
+        box.addWidget(inner)
+        inner.setVisible(False)
+        advanced.toggled.connect(inner.setVisible)
+        layout.addWidget(advanced)
+
+        buttons = QHBoxLayout()
+        self.run_button = QPushButton("Run")
+        self.run_button.setToolTip("Solve for handles (Ctrl+R)")
+        self.cancel_button = QPushButton("Cancel")
+        self.cancel_button.setToolTip("Stop the solve (Esc)")
+        self.cancel_button.setEnabled(False)
+        self.defaults_button = QPushButton("Defaults")
+        self.defaults_button.clicked.connect(self.reset)
+        buttons.addWidget(self.run_button)
+        buttons.addWidget(self.cancel_button)
+        buttons.addWidget(self.defaults_button)
+        layout.addLayout(buttons)
+
+        self.progress = QProgressBar()
+        self.progress.setRange(0, 1000)
+        self.progress.setValue(0)
+        self.progress.setTextVisible(True)
+        self.progress.setFormat("Idle")
+        layout.addWidget(self.progress)
+        self.summary = QLabel("")
+        self.summary.setWordWrap(True)
+        layout.addWidget(self.summary)
+        layout.addStretch(1)
+
+    @staticmethod
+    def _editor(default: Any, lo: float | None, hi: float | None,
+                step: float | None) -> QAbstractSpinBox | QCheckBox:
+        if isinstance(default, bool):
+            box = QCheckBox()
+            box.setChecked(default)
+            return box
+        if isinstance(default, float):
+            spin = QDoubleSpinBox()
+            spin.setDecimals(3)
+            spin.setRange(*(FLOAT_RANGE if lo is None else (lo, hi)))
+            spin.setSingleStep(step or 0.1)
+            spin.setValue(default)
+            return spin
+        spin_i = QSpinBox()
+        if default is None:
+            # Optional int: the minimum (0) stands for "None" and reads "auto".
+            spin_i.setRange(0, INT_RANGE[1])
+            spin_i.setSpecialValueText("auto")
+            spin_i.setValue(0)
+            spin_i.setProperty("optional", True)
+            return spin_i
+        spin_i.setRange(*(INT_RANGE if lo is None else (int(lo), int(hi or 0))))
+        spin_i.setSingleStep(int(step or 1))
+        spin_i.setValue(int(default))
+        return spin_i
+
+    def values(self) -> dict[str, Any]:
+        """The edited fields as a dict (``None`` for an optional field set to "auto")."""
+        out: dict[str, Any] = {}
+        for name, editor in self.editors.items():
+            if isinstance(editor, QCheckBox):
+                out[name] = editor.isChecked()
+            elif isinstance(editor, QSpinBox) and editor.property("optional"):
+                out[name] = None if editor.value() == editor.minimum() else editor.value()
+            else:
+                out[name] = editor.value()  # type: ignore[union-attr]
+        return out
+
+    def set_values(self, values: dict[str, Any]) -> None:
+        """Load editor values (unknown keys and unusable values are ignored)."""
+        for name, value in values.items():
+            editor = self.editors.get(name)
+            if editor is None:
+                continue
+            try:
+                if isinstance(editor, QCheckBox):
+                    editor.setChecked(value in (True, "true", "1", 1))
+                elif isinstance(editor, QSpinBox):
+                    none = value is None or value in ("", "None")
+                    editor.setValue(editor.minimum() if none else int(value))
+                elif isinstance(editor, QDoubleSpinBox):
+                    editor.setValue(float(value))
+            except (TypeError, ValueError):
+                continue
+
+    def reset(self) -> None:
+        """Back to the defaults of :class:`Config`."""
+        self.set_values(DEFAULT_CONFIG.to_dict())
+        self.step_delay.setValue(DEFAULT_STEP_DELAY_MS)
+
+    def config(self, base: Config = DEFAULT_CONFIG) -> Config:
+        """A validated config from the editors (``ValueError`` with the problems if invalid)."""
+        return base.replace(**self.values())
+
+    def set_running(self, running: bool) -> None:
+        """Enable Cancel while a solve runs."""
+        self.cancel_button.setEnabled(running)

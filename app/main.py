@@ -1,0 +1,98 @@
+"""Application entry point: ``run(ref_path, def_path)`` starts the GUI (called by the CLI)."""
+
+from __future__ import annotations
+
+import sys
+import traceback
+from collections.abc import Callable
+from types import TracebackType
+
+from PySide6.QtCore import QTimer
+from PySide6.QtGui import QIcon
+from PySide6.QtWidgets import QApplication
+
+from .window import MainWindow
+
+ExceptHook = Callable[[type[BaseException], BaseException, TracebackType | None], None]
+
+
+def make_excepthook(window: MainWindow, previous: ExceptHook | None = None) -> ExceptHook:
+    """A ``sys.excepthook`` that prints the traceback and shows it in a dialog, not a crash."""
+    busy = False
+
+    def hook(kind: type[BaseException], error: BaseException,
+             tb: TracebackType | None) -> None:
+        nonlocal busy
+        details = "".join(traceback.format_exception(kind, error, tb))
+        sys.stderr.write(details)
+        if issubclass(kind, KeyboardInterrupt):
+            QApplication.quit()
+            return
+        if busy:  # an error while showing the dialog: the console has it already
+            return
+        busy = True
+        try:
+            message = f"{kind.__name__}: {error}".splitlines()[0]
+            window.show_error("Unexpected error",
+                              f"{message}\n\ntoonrig keeps running; the details say where.",
+                              details)
+        except Exception:  # noqa: BLE001 (never let the hook itself raise)
+            if previous is not None:
+                previous(kind, error, tb)
+        finally:
+            busy = False
+
+    return hook
+
+
+def _icon() -> QIcon | None:
+    try:
+        from toonrig.resources import icons_dir
+
+        for name in ("toonrig.svg", "toonrig.png"):
+            path = icons_dir() / name
+            if path.exists():
+                return QIcon(str(path))
+    except Exception:  # noqa: BLE001 (an icon is never worth failing over)
+        return None
+    return None
+
+
+def run(ref_path: str | None = None, def_path: str | None = None) -> int:
+    """Start the app; open the given key frames, or the first bundled example if none.
+
+    Returns
+    -------
+    int
+        The Qt event loop's exit code.
+    """
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    app.setApplicationName("toonrig")
+    app.setOrganizationName("toonrig")
+    icon = _icon()
+    if icon is not None:
+        app.setWindowIcon(icon)
+    window = MainWindow()
+    previous = sys.excepthook
+    sys.excepthook = make_excepthook(window, previous)
+
+    def open_start() -> None:
+        if ref_path or def_path:
+            window.open_pair(ref_path, def_path)
+            return
+        from toonrig.resources import example_pairs
+
+        pairs = example_pairs()
+        if pairs:
+            window.open_pair(*next(iter(pairs.values())))
+
+    window.show()
+    QTimer.singleShot(0, open_start)
+    try:
+        return int(app.exec())
+    finally:
+        sys.excepthook = previous
+
+
+if __name__ == "__main__":  # python -m toonrig.app.main [REF DEF]
+    sys.exit(run(*(sys.argv[1:3] + [None, None])[:2]))

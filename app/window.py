@@ -1,0 +1,468 @@
+"""The main window: reference | deformed panes, the solver panel and the live solve."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from PySide6.QtCore import QSettings, Qt, QTimer, Signal
+from PySide6.QtGui import QCloseEvent
+from PySide6.QtWidgets import (
+    QDockWidget,
+    QFileDialog,
+    QLabel,
+    QMainWindow,
+    QMessageBox,
+    QSplitter,
+    QVBoxLayout,
+    QWidget,
+)
+from toonrig.core.config import Config
+from toonrig.core.drawing import Drawing
+from toonrig.core.errors import ToonrigError
+
+from .config_panel import ConfigPanel
+from .latency import LatencyProbe
+from .menus import build_menus, refresh_recent_menu
+from .palette import PALETTE, assign_colours, curve_majority, sample_colours
+from .pane import DrawingPane
+from .worker import SamplerFn, SolverFn, SolveThread, default_sampler, default_solver
+
+LoaderFn = Callable[[Path, Config], Drawing]
+#: Entries kept in File > Recent Files.
+MAX_RECENT = 10
+SVG_FILTER = "SVG drawings (*.svg *.svgz);;All files (*)"
+
+
+def default_loader() -> LoaderFn:
+    """The real SVG reader, imported on first use."""
+    from toonrig.core.svg import read_svg
+
+    return read_svg  # type: ignore[no-any-return]
+
+
+def order_pair(paths: list[str]) -> tuple[str, str]:
+    """Which of two files is the reference: a name with "ref" (not "def") first, else sorted."""
+    a, b = sorted(paths[:2])
+    def_like = ("def", "deformed", "target", "pose")
+    if "ref" in Path(b).stem.lower() and "ref" not in Path(a).stem.lower():
+        return b, a
+    if any(k in Path(a).stem.lower() for k in def_like) and "ref" not in Path(a).stem.lower():
+        return b, a
+    return a, b
+
+
+class MainWindow(QMainWindow):
+    """toonrig's main window.
+
+    Signals
+    -------
+    snapshot_received(object)
+        Each accepted solver ``Snapshot`` of the current run, in order.
+    solve_finished(object)
+        The ``SolveResult`` of a run that completed (also kept as :attr:`result`).
+    solve_cancelled()
+        The current run was cancelled.
+    solve_failed(str)
+        The current run raised; the one-line message.
+    """
+
+    snapshot_received = Signal(object)
+    solve_finished = Signal(object)
+    solve_cancelled = Signal()
+    solve_failed = Signal(str)
+
+    def __init__(self, settings: QSettings | None = None, loader: LoaderFn | None = None,
+                 solver: SolverFn | None = None, sampler: SamplerFn | None = None,
+                 parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.settings = settings if settings is not None else QSettings("toonrig", "toonrig")
+        self._loader, self._solver, self._sampler = loader, solver, sampler
+        self.reference: Drawing | None = None
+        self.deformed: Drawing | None = None
+        self.result: Any = None  # the last SolveResult
+        self.config = Config()
+        self._run_id = 0
+        self._active: SolveThread | None = None
+        self._threads: list[SolveThread] = []
+        self._samples: tuple[Any, Any] | None = None
+        self._prev_colours: np.ndarray | None = None
+        self._pending: Any = None
+        self.latency = LatencyProbe(self)
+
+        self.ref_pane = DrawingPane("Reference key frame\n\nDrop an SVG here or use File ▸ Open")
+        self.def_pane = DrawingPane("Deformed key frame\n\nDrop an SVG here or use File ▸ Open")
+        self.ref_title, self.def_title = QLabel("Reference"), QLabel("Deformed")
+        splitter = QSplitter(Qt.Orientation.Horizontal)
+        for title, pane in ((self.ref_title, self.ref_pane), (self.def_title, self.def_pane)):
+            box = QWidget()
+            lay = QVBoxLayout(box)
+            lay.setContentsMargins(2, 2, 2, 2)
+            title.setStyleSheet("font-weight: bold; padding: 2px;")
+            lay.addWidget(title)
+            lay.addWidget(pane, 1)
+            splitter.addWidget(box)
+        self.setCentralWidget(splitter)
+        self.ref_pane.files_dropped.connect(lambda p: self._dropped(p, "reference"))
+        self.def_pane.files_dropped.connect(lambda p: self._dropped(p, "deformed"))
+
+        self.panel = ConfigPanel()
+        dock = QDockWidget("Solve", self)
+        dock.setObjectName("solve_dock")
+        dock.setWidget(self.panel)
+        dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
+                         | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
+        self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, dock)
+        self.panel.run_button.clicked.connect(self.run_solve)
+        self.panel.cancel_button.clicked.connect(self.cancel_solve)
+
+        self.solve_label = QLabel("")
+        self.statusBar().addPermanentWidget(self.solve_label)
+        build_menus(self)
+        self._restore_settings()
+        self._update_title()
+        self.resize(1280, 720)
+
+    # --- dialogs (one place, so tests can replace it) ------------------------------------------
+
+    def show_error(self, title: str, message: str, details: str = "") -> None:
+        """Tell the user something went wrong (a modal message box)."""
+        box = QMessageBox(QMessageBox.Icon.Critical, title, message,
+                          QMessageBox.StandardButton.Ok, self)
+        if details:
+            box.setDetailedText(details)
+        box.exec()
+
+    # --- opening files -------------------------------------------------------------------------
+
+    def load_drawing(self, path: str | Path) -> Drawing | None:
+        """Read one SVG; a bad file becomes an error dialog and ``None``."""
+        loader = self._loader or default_loader()
+        try:
+            return loader(Path(path), self.panel_config_or_default())
+        except ToonrigError as error:
+            self.show_error("Cannot open file", str(error))
+        except OSError as error:  # a reader that let one through: still the user's file
+            self.show_error("Cannot open file", f"{path}: {error.strerror or error}")
+        return None
+
+    def open_reference(self, path: str | Path) -> bool:
+        """Open the reference key frame; returns whether it loaded."""
+        return self.open_pair(path, None)
+
+    def open_deformed(self, path: str | Path) -> bool:
+        """Open the deformed key frame; returns whether it loaded."""
+        return self.open_pair(None, path)
+
+    def open_pair(self, ref_path: str | Path | None, def_path: str | Path | None) -> bool:
+        """Open either or both key frames (``None`` keeps that pane); ``True`` if all loaded."""
+        ok = True
+        loaded: dict[str, Drawing] = {}
+        for key, path in (("reference", ref_path), ("deformed", def_path)):
+            if path is None:
+                continue
+            drawing = self.load_drawing(path)
+            if drawing is None:
+                ok = False
+            else:
+                loaded[key] = drawing
+        if not loaded:
+            return False
+        self.cancel_solve(quiet=True)
+        self.result = None
+        self._samples = None
+        self._prev_colours = None
+        if "reference" in loaded:
+            self.reference = loaded["reference"]
+            self.ref_pane.set_drawing(self.reference)
+        if "deformed" in loaded:
+            self.deformed = loaded["deformed"]
+            self.def_pane.set_drawing(self.deformed)
+        self.ref_pane.clear_clusters()
+        self.def_pane.clear_clusters()
+        self.panel.progress.setValue(0)
+        self.panel.progress.setFormat("Ready" if self._both_open() else "Idle")
+        self.panel.summary.setText("")
+        self.solve_label.setText("")
+        self._add_recent()
+        self._update_title()
+        for drawing in loaded.values():
+            if drawing.warnings:
+                self.statusBar().showMessage(f"{drawing.name}: {drawing.warnings[0]}", 8000)
+        return ok
+
+    def _dropped(self, paths: list[str], pane: str) -> None:
+        if len(paths) >= 2:
+            self.open_pair(*order_pair(paths))
+        elif pane == "reference":
+            self.open_reference(paths[0])
+        else:
+            self.open_deformed(paths[0])
+
+    def open_dialog(self, which: str) -> None:
+        """File dialogs behind File > Open Reference / Open Deformed / Open Pair."""
+        start = str(self.settings.value("last_dir", str(Path.home())))
+        if which == "pair":
+            paths, _ = QFileDialog.getOpenFileNames(self, "Open reference and deformed SVGs",
+                                                    start, SVG_FILTER)
+            if len(paths) == 1:
+                self.open_reference(paths[0])
+            elif len(paths) >= 2:
+                self.open_pair(*order_pair(paths))
+            chosen = paths[0] if paths else ""
+        else:
+            title = "Open reference SVG" if which == "reference" else "Open deformed SVG"
+            chosen, _ = QFileDialog.getOpenFileName(self, title, start, SVG_FILTER)
+            if chosen:
+                self.open_pair(chosen, None) if which == "reference" else self.open_pair(None,
+                                                                                       chosen)
+        if chosen:
+            self.settings.setValue("last_dir", str(Path(chosen).parent))
+
+    def _both_open(self) -> bool:
+        return self.reference is not None and self.deformed is not None
+
+    def _update_title(self) -> None:
+        ref = self.reference.name if self.reference else "no reference"
+        dfm = self.deformed.name if self.deformed else "no deformed frame"
+        self.setWindowTitle(f"{ref} ↔ {dfm} — toonrig")
+        self.ref_title.setText(f"Reference — {self._describe(self.reference)}")
+        self.def_title.setText(f"Deformed — {self._describe(self.deformed)}")
+        if self._both_open():
+            self.statusBar().showMessage(
+                f"Opened {ref} ({self.reference.n_curves} curves) and {dfm} "  # type: ignore
+                f"({self.deformed.n_curves} curves). Press Ctrl+R to solve.")  # type: ignore
+        else:
+            self.statusBar().showMessage("Open a reference and a deformed key frame.")
+
+    @staticmethod
+    def _describe(drawing: Drawing | None) -> str:
+        if drawing is None:
+            return "(none)"
+        return f"{drawing.name}, {drawing.n_curves} curves"
+
+    # --- recent files ----------------------------------------------------------------------------
+
+    def recent(self) -> list[tuple[str, str]]:
+        """Recent (reference, deformed) pairs, newest first (``""`` for a missing side)."""
+        raw = self.settings.value("recent", "[]")
+        try:
+            items = json.loads(raw if isinstance(raw, str) else "[]")
+            return [(str(a), str(b)) for a, b in items][:MAX_RECENT]
+        except (ValueError, TypeError):
+            return []
+
+    def _add_recent(self) -> None:
+        ref = str(self.reference.source) if self.reference and self.reference.source else ""
+        dfm = str(self.deformed.source) if self.deformed and self.deformed.source else ""
+        if not (ref or dfm):
+            return
+        entries = [e for e in self.recent() if e != (ref, dfm)
+                   and not (not e[1] and e[0] == ref) and not (not e[0] and e[1] == dfm)]
+        entries.insert(0, (ref, dfm))
+        self.settings.setValue("recent", json.dumps(entries[:MAX_RECENT]))
+        refresh_recent_menu(self)
+
+    # --- solving ---------------------------------------------------------------------------------
+
+    def panel_config_or_default(self) -> Config:
+        """The panel's config if valid, else the last good one."""
+        try:
+            return self.panel.config()
+        except ValueError:
+            return self.config
+
+    @property
+    def running(self) -> bool:
+        """Whether a solve is in progress."""
+        return self._active is not None
+
+    def run_solve(self) -> bool:
+        """Start solving the open pair (superseding any run in progress)."""
+        if not self._both_open():
+            self.show_error("Nothing to solve", "Open a reference and a deformed key frame first.")
+            return False
+        try:
+            self.config = self.panel.config()
+        except ValueError as error:
+            self.show_error("Invalid settings", str(error))
+            return False
+        self.cancel_solve(quiet=True)
+        self._run_id += 1
+        self.result = None
+        self._samples = None
+        self._prev_colours = None
+        thread = SolveThread(self._run_id, self.reference, self.deformed,  # type: ignore[arg-type]
+                             self.config, self._solver or default_solver(),
+                             self._sampler or default_sampler(),
+                             self.panel.step_delay.value() / 1000.0, parent=self)
+        thread.samples_ready.connect(self._on_samples)
+        thread.snapshot.connect(self._on_snapshot)
+        thread.solved.connect(self._on_solved)
+        thread.failed.connect(self._on_failed)
+        thread.finished.connect(lambda t=thread: self._thread_done(t))
+        self._active = thread
+        self._threads.append(thread)
+        self.panel.set_running(True)
+        self.panel.progress.setValue(0)
+        self.panel.progress.setFormat("Starting…")
+        self.panel.summary.setText("")
+        self.solve_label.setText("")
+        self.latency.start()
+        thread.start()
+        return True
+
+    def cancel_solve(self, quiet: bool = False) -> None:
+        """Stop the run in progress; whatever it still sends is ignored."""
+        thread = self._active
+        if thread is None:
+            return
+        thread.cancel()
+        self._active = None
+        self._run_id += 1  # stale from now on
+        self._pending = None
+        self.latency.stop()
+        self.panel.set_running(False)
+        if not quiet:
+            self.panel.progress.setFormat("Cancelled")
+            self.statusBar().showMessage("Solve cancelled.", 5000)
+            self.solve_cancelled.emit()
+
+    def _thread_done(self, thread: SolveThread) -> None:
+        if thread in self._threads:
+            self._threads.remove(thread)
+        thread.deleteLater()
+
+    def wait_for_threads(self, ms: int = 5000) -> bool:
+        """Block until every worker thread has ended (for shutdown and tests)."""
+        return all(t.wait(ms) for t in list(self._threads))
+
+    def _on_samples(self, run_id: int, ref_samples: Any, def_samples: Any) -> None:
+        if run_id == self._run_id:
+            self._samples = (ref_samples, def_samples)
+
+    def _on_snapshot(self, run_id: int, snap: Any) -> None:
+        if run_id != self._run_id or self._active is None:
+            return  # a superseded or cancelled run
+        self.snapshot_received.emit(snap)
+        self.panel.progress.setValue(int(round(1000 * snap.progress)))
+        self.panel.progress.setFormat(
+            f"{snap.stage} — iteration {snap.iteration + 1}/{snap.iterations}  (%p%)")
+        n_handles = _handles_in_use(snap.ref_labels, snap.def_labels)
+        energy = "—" if not np.isfinite(snap.energy) else f"{snap.energy:,.1f}"
+        self.solve_label.setText(f"energy {energy} · {n_handles} handles · "
+                                 f"{snap.elapsed:.2f} s")
+        # Paint at most once per event-loop pass: if snapshots queue up, show the newest.
+        if self._pending is None:
+            QTimer.singleShot(0, self._paint_pending)
+        self._pending = snap
+
+    def _paint_pending(self) -> None:
+        snap, self._pending = self._pending, None
+        if snap is not None and self._samples is not None:
+            self._paint_labels(self._samples[0], self._samples[1], snap.ref_labels,
+                               snap.def_labels)
+
+    def _paint_labels(self, ref_samples: Any, def_samples: Any, ref_labels: np.ndarray,
+                      def_labels: np.ndarray) -> None:
+        """Recolour both panes: one palette colour per handle, shared by the two frames."""
+        if self.reference is None or self.deformed is None:
+            return
+        if len(ref_labels) != len(ref_samples) or len(def_labels) != len(def_samples):
+            return  # labels for other samples than ours: nothing sensible to paint
+        labels = np.concatenate([ref_labels, def_labels]).astype(np.int64)
+        colour_of = assign_colours(labels, self._prev_colours, len(PALETTE))
+        per_sample = sample_colours(labels, colour_of)
+        self._prev_colours = per_sample
+        n = len(ref_labels)
+        for pane, drawing, samples, colours in (
+                (self.ref_pane, self.reference, ref_samples, per_sample[:n]),
+                (self.def_pane, self.deformed, def_samples, per_sample[n:])):
+            curves = curve_majority(samples.curve, colours, drawing.n_curves)
+            pane.set_clusters(curves, samples.xy, colours)
+
+    def _on_solved(self, run_id: int, result: Any) -> None:
+        if run_id != self._run_id or self._active is None:
+            return
+        self._active = None
+        self.latency.stop()
+        self.panel.set_running(False)
+        if result is None:
+            self.panel.progress.setFormat("Cancelled")
+            self.solve_cancelled.emit()
+            return
+        self.result = result
+        self._pending = None
+        self._paint_labels(result.ref_samples, result.def_samples, result.ref_labels,
+                           result.def_labels)
+        self.panel.progress.setValue(1000)
+        total = sum(getattr(result, "timings", {}).values())
+        self.panel.progress.setFormat(f"Done — {result.n_handles} handles")
+        self.panel.summary.setText(f"{result.n_handles} handles from {len(result.ref_samples)} + "
+                                   f"{len(result.def_samples)} samples in {total:.2f} s.")
+        energy = result.energies[-1] if result.energies else float("nan")
+        self.solve_label.setText(f"energy {energy:,.1f} · {result.n_handles} handles")
+        self.statusBar().showMessage(
+            f"Solved: {result.n_handles} handles (max UI delay "
+            f"{self.latency.max_delay_ms:.0f} ms).", 10000)
+        self.solve_finished.emit(result)
+
+    def _on_failed(self, run_id: int, message: str, details: str) -> None:
+        if run_id != self._run_id or self._active is None:
+            return
+        self._active = None
+        self.latency.stop()
+        self.panel.set_running(False)
+        self.panel.progress.setFormat("Failed")
+        self.solve_failed.emit(message)
+        self.show_error("Solve failed", message, details)
+
+    # --- view ------------------------------------------------------------------------------------
+
+    def fit_all(self) -> None:
+        """Fit both drawings to their panes."""
+        self.ref_pane.fit()
+        self.def_pane.fit()
+
+    def set_show_samples(self, show: bool) -> None:
+        """Show or hide sample dots in both panes."""
+        self.ref_pane.set_show_samples(show)
+        self.def_pane.set_show_samples(show)
+        self.settings.setValue("show_samples", show)
+
+    # --- settings --------------------------------------------------------------------------------
+
+    def _restore_settings(self) -> None:
+        raw = self.settings.value("config", "")
+        if isinstance(raw, str) and raw:
+            with contextlib.suppress(ValueError):
+                self.panel.set_values(json.loads(raw))
+        delay = self.settings.value("step_delay_ms")
+        if delay is not None:
+            self.panel.step_delay.setValue(int(delay))
+        geometry = self.settings.value("geometry")
+        if geometry is not None:
+            self.restoreGeometry(geometry)
+
+    def save_settings(self) -> None:
+        """Remember the solver settings and window geometry."""
+        self.settings.setValue("config", json.dumps(self.panel.values()))
+        self.settings.setValue("step_delay_ms", self.panel.step_delay.value())
+        self.settings.setValue("geometry", self.saveGeometry())
+        self.settings.sync()
+
+    def closeEvent(self, event: QCloseEvent) -> None:  # noqa: N802 (Qt API)
+        self.cancel_solve(quiet=True)
+        self.save_settings()
+        self.wait_for_threads(3000)
+        super().closeEvent(event)
+
+
+def _handles_in_use(ref_labels: np.ndarray, def_labels: np.ndarray) -> int:
+    labels = np.concatenate([np.asarray(ref_labels), np.asarray(def_labels)])
+    return int(np.unique(labels[labels >= 0]).size)
+
