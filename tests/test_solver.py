@@ -1,0 +1,185 @@
+"""The rig solver on synthetic drawings with known answers."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+from toonrig.core import geometry as geo
+from toonrig.core.config import Config
+from toonrig.core.drawing import drawing_from_curves
+from toonrig.core.sampling import sample_curves
+from toonrig.core.solver import STAGES, iter_solve, solve
+from toonrig.core.solver.neighbors import neighbor_edges
+
+FAST = Config(samples_per_curve=6, iterations=3)
+
+
+def chain(start, steps, wobble, rng):
+    """Connected cubic curves starting at ``start`` following ``steps`` (k, 2)."""
+    curves, pt = [], np.asarray(start, float)
+    for step in steps:
+        nxt = pt + step
+        c1 = pt + step / 3 + rng.normal(0, wobble, 2)
+        c2 = pt + 2 * step / 3 + rng.normal(0, wobble, 2)
+        curves.append([pt, c1, c2, nxt])
+        pt = nxt
+    return np.array(curves)
+
+
+def figure(seed=0, parts=3, curves_per_part=5):
+    """A drawing of separate wiggly shapes; returns curves (n, 4, 2) and part per curve."""
+    rng = np.random.default_rng(seed)
+    out, part = [], []
+    for k in range(parts):
+        start = np.array([120.0 * k, 40.0 * (k % 2)])
+        steps = rng.normal(0, 25, (curves_per_part, 2)) + [12, 18]
+        c = chain(start, steps, 9.0, rng)
+        out.append(c)
+        part += [k] * len(c)
+    return np.concatenate(out), np.array(part)
+
+
+def deform(curves, part, transforms, seed=0, split=0):
+    """Apply one transform per part, shuffle curve order, reverse some, split some."""
+    rng = np.random.default_rng(seed)
+    moved = np.stack([geo.apply(transforms[part[i]], c) for i, c in enumerate(curves)])
+    moved = moved[rng.permutation(len(moved))]
+    flip = rng.random(len(moved)) < 0.4
+    moved[flip] = moved[flip][:, ::-1]
+    pieces = []
+    for k, c in enumerate(moved):
+        if k < split:  # de Casteljau at t = 0.5
+            a = (c[:-1] + c[1:]) / 2
+            b = (a[:-1] + a[1:]) / 2
+            mid = (b[0] + b[1]) / 2
+            pieces += [np.array([c[0], a[0], b[0], mid]), np.array([mid, b[1], a[2], c[3]])]
+        else:
+            pieces.append(c)
+    return np.array(pieces)
+
+
+def predicted(result):
+    h = result.handles[result.ref_labels]
+    return np.einsum("nij,nj->ni", h[:, :, :2], result.ref_samples.xy) + h[:, :, 2]
+
+
+def truth(result, part, transforms):
+    s = result.ref_samples
+    return np.stack([geo.apply(transforms[part[c]], x) for c, x in zip(s.curve, s.xy, strict=True)])
+
+
+def within(result, part, transforms, curves, tol=0.02):
+    err = np.linalg.norm(predicted(result) - truth(result, part, transforms), axis=1)
+    return float(np.mean(err < tol * geo.diagonal(curves)))
+
+
+def rand_index_agreement(a, b):
+    """Share of sample pairs on which two labellings agree (same / different)."""
+    same_a = a[:, None] == a[None, :]
+    same_b = b[:, None] == b[None, :]
+    return float(np.mean(same_a == same_b))
+
+
+def test_drawing_against_itself_gives_identity():
+    curves, _ = figure(1)
+    d = drawing_from_curves(curves)
+    result = solve(d, d, FAST)
+    assert result.n_handles == 1
+    np.testing.assert_allclose(result.handles[0], geo.IDENTITY, atol=1e-6)
+    np.testing.assert_array_equal(result.correspondence, np.arange(len(result.ref_samples)))
+
+
+def test_pure_rigid_motion_gives_one_handle_equal_to_it():
+    curves, part = figure(2)
+    motion = geo.rigid(0.6, [40.0, -25.0], pivot=[150.0, 50.0])
+    deformed = deform(curves, np.zeros_like(part), [motion], seed=3)
+    result = solve(drawing_from_curves(curves), drawing_from_curves(deformed), FAST)
+    assert result.n_handles == 1
+    np.testing.assert_allclose(result.handles[0], motion, atol=1e-3 * geo.diagonal(curves))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_three_part_motion_is_recovered(seed):
+    curves, part = figure(10 + seed)
+    rng = np.random.default_rng(seed)
+    transforms = [
+        geo.rigid(rng.uniform(-0.8, 0.8), rng.normal(0, 20, 2),
+                  pivot=curves[part == k].reshape(-1, 2).mean(0))
+        for k in range(3)
+    ]
+    deformed = deform(curves, part, transforms, seed=seed, split=3)
+    result = solve(drawing_from_curves(curves), drawing_from_curves(deformed), FAST)
+    assert within(result, part, transforms, curves) > 0.95
+    true_part = part[result.ref_samples.curve]
+    assert rand_index_agreement(result.ref_labels, true_part) > 0.95
+
+
+def test_same_seed_same_result_and_different_curve_counts():
+    curves, part = figure(5)
+    transforms = [geo.rigid(0.3 * k, [10.0 * k, 0.0]) for k in range(3)]
+    deformed = deform(curves, part, transforms, split=4)
+    ref, dfm = drawing_from_curves(curves), drawing_from_curves(deformed)
+    assert ref.n_curves != dfm.n_curves
+    a = solve(ref, dfm, FAST)
+    b = solve(ref, dfm, FAST)
+    np.testing.assert_array_equal(a.ref_labels, b.ref_labels)
+    np.testing.assert_array_equal(a.handles, b.handles)
+    assert len(a.def_samples) != len(a.ref_samples) or ref.n_curves != dfm.n_curves
+
+
+def test_snapshots_arrive_in_stage_order_and_are_immutable_copies():
+    curves, part = figure(6)
+    transforms = [geo.rigid(0.2 * k, [0.0, 5.0 * k]) for k in range(3)]
+    ref = drawing_from_curves(curves)
+    dfm = drawing_from_curves(deform(curves, part, transforms))
+    gen = iter_solve(ref, dfm, FAST)
+    seen = []
+    while True:
+        try:
+            snap = next(gen)
+        except StopIteration as stop:
+            result = stop.value
+            break
+        seen.append((snap.iteration, snap.stage))
+        assert snap.ref_labels.shape == (len(sample_curves(curves, FAST)),)
+        assert snap.ref_labels.max() < max(1, len(snap.handles))
+        assert 0.0 < snap.progress <= 1.0
+    assert seen == [(it, st) for it in range(FAST.iterations) for st in STAGES]
+    assert result is not None and result.n_handles >= 1
+
+
+def test_cancel_returns_none_promptly():
+    curves, part = figure(7)
+    ref = drawing_from_curves(curves)
+    cancel = threading.Event()
+    gen = iter_solve(ref, ref, FAST, cancel)
+    next(gen)
+    cancel.set()
+    with pytest.raises(StopIteration) as stop:
+        for _ in range(100):
+            next(gen)
+    assert stop.value.value is None
+
+
+def test_neighbour_graph_links_consecutive_samples_and_shared_endpoints():
+    curves = np.array([
+        [[0, 0], [1, 0], [2, 0], [3, 0]],
+        [[3, 0], [4, 0], [5, 0], [6, 0]],  # shares an endpoint with curve 0
+        [[10, 10], [11, 10], [12, 10], [13, 10]],
+    ], float)
+    s = sample_curves(curves, Config(samples_per_curve=3, adaptive_samples=False))
+    edges = {tuple(e) for e in neighbor_edges(s, curves, 0.01).tolist()}
+    assert {(0, 1), (1, 2), (3, 4), (4, 5), (6, 7), (7, 8)} <= edges
+    assert (2, 3) in edges  # end sample of curve 0 to start sample of curve 1
+    assert not any(a < 6 <= b for a, b in edges)  # curve 2 is alone
+
+
+def test_sampling_is_uniform_in_arc_length():
+    curves = np.array([[[0, 0], [0, 0], [0, 0], [90, 0]]], float)  # speed varies wildly along t
+    s = sample_curves(curves, Config(samples_per_curve=9, adaptive_samples=False))
+    gaps = np.diff(s.xy[:, 0])
+    np.testing.assert_allclose(gaps, 10.0, rtol=0.02)
+    np.testing.assert_allclose(s.tangent, [[1.0, 0.0]] * 9, atol=1e-9)
