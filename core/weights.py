@@ -21,25 +21,29 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .config import Config
-from .geometry import Array, apply, diagonal
+from .geometry import Array, apply
 from .sampling import Samples
+from .solver.neighbors import neighbor_edges as solver_neighbor_edges
 from .solver.result import SolveResult
+from .solver.scale import shared_normalization
 
 #: Bézier parameters of the four control points, for interpolating weights along a curve.
 _CONTROL_T = np.array([0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0])
 
 
-def user_tolerance(curves: Array, config: Config) -> float:
-    """``config.endpoint_tolerance`` (normalised units) converted to root user space.
+def user_tolerance(reference_points: Array, config: Config) -> float:
+    """``config.endpoint_tolerance`` (solver units) converted to root user space.
 
     Parameters
     ----------
-    curves : (n, 4, 2) float64
-        The reference drawing's curves (its diagonal defines the normalisation).
+    reference_points : (N, 2) float64
+        The reference samples; the solver's shared normalisation gives them the diagonal
+        ``config.scale_size`` (:func:`toonrig.core.solver.scale.shared_normalization`).
     """
-    diag = diagonal(curves) if np.asarray(curves).size else 0.0
-    scale = diag / config.scale_size if diag > 0 else 1.0
-    return float(config.endpoint_tolerance * scale)
+    if np.asarray(reference_points).size == 0:
+        return float(config.endpoint_tolerance)
+    norm = shared_normalization(reference_points, config.scale_size)
+    return float(config.endpoint_tolerance / norm.scale)
 
 
 def endpoint_groups(curves: Array, tolerance: float) -> NDArray[np.int64]:
@@ -75,58 +79,25 @@ def endpoint_groups(curves: Array, tolerance: float) -> NDArray[np.int64]:
     return ids.astype(np.int64).reshape(n, 2)
 
 
-def _curve_end_samples(samples: Samples, n_curves: int) -> tuple[NDArray[np.int64], ...]:
-    """Index of the lowest-``t`` and highest-``t`` sample of every curve (-1 if none)."""
-    first = np.full(n_curves, -1, dtype=np.int64)
-    last = np.full(n_curves, -1, dtype=np.int64)
-    order = np.lexsort((samples.t, samples.curve))
-    curve_sorted = samples.curve[order]
-    if order.size:
-        starts = np.flatnonzero(np.r_[True, curve_sorted[1:] != curve_sorted[:-1]])
-        ends = np.r_[starts[1:], order.size] - 1
-        first[curve_sorted[starts]] = order[starts]
-        last[curve_sorted[starts]] = order[ends]
-    return first, last
-
-
 def neighbor_edges(samples: Samples, curves: Array, config: Config) -> NDArray[np.int64]:
-    """The weights' neighbour graph over samples (the same graph as the solver's eq. 4.5).
+    """The weights' neighbour graph: the solver's graph of eq. 4.5 (``solver/neighbors.py``).
 
     Consecutive samples of a curve are neighbours, and so are the end samples of two curves whose
-    endpoints coincide within ``config.endpoint_tolerance`` (normalised units).
+    endpoints coincide within ``config.endpoint_tolerance`` (solver units).
 
     Parameters
     ----------
     samples : Samples
-        ``N`` samples of the drawing.
+        ``N`` samples of the reference drawing (a curve's samples consecutive, in order).
     curves : (n, 4, 2) float64
-        The drawing's curves.
+        The reference drawing's curves, root user space.
 
     Returns
     -------
     (E, 2) int64
-        Undirected edges ``i < k``, each listed once.
+        Undirected edges, each listed once.
     """
-    curves = np.asarray(curves, dtype=np.float64)
-    order = np.lexsort((samples.t, samples.curve))
-    same = samples.curve[order][1:] == samples.curve[order][:-1]
-    edges = [np.stack([order[:-1][same], order[1:][same]], 1)]
-    first, last = _curve_end_samples(samples, curves.shape[0])
-    groups = endpoint_groups(curves, user_tolerance(curves, config)).ravel()
-    end_sample = np.stack([first, last], 1).ravel()
-    keep = end_sample >= 0
-    groups, end_sample = groups[keep], end_sample[keep]
-    by_group = np.argsort(groups, kind="stable")
-    g_sorted = groups[by_group]
-    # Connect every endpoint sample of a joint to the first endpoint sample of that joint.
-    heads = np.flatnonzero(np.r_[True, g_sorted[1:] != g_sorted[:-1]])
-    head_of = np.repeat(heads, np.diff(np.r_[heads, g_sorted.size]))
-    joint = np.stack([end_sample[by_group[head_of]], end_sample[by_group]], 1)
-    edges.append(joint)
-    all_edges = np.concatenate(edges).astype(np.int64)
-    all_edges = np.sort(all_edges, axis=1)
-    all_edges = all_edges[all_edges[:, 0] != all_edges[:, 1]]
-    return np.unique(all_edges, axis=0) if all_edges.size else all_edges.reshape(0, 2)
+    return solver_neighbor_edges(samples, curves, user_tolerance(samples.xy, config))
 
 
 def _one_hot(labels: NDArray[np.int64], n_handles: int) -> Array:
@@ -190,8 +161,7 @@ def solve_weights(result: SolveResult, reference_curves: Array, config: Config) 
         return np.zeros((n, 0))
     if n == 0 or n_handles == 1:
         return np.ones((n, n_handles))
-    diag = diagonal(reference_curves)
-    scale = config.scale_size / diag if diag > 0 else 1.0
+    scale = shared_normalization(samples.xy, config.scale_size).scale
     p = samples.xy
     q = result.def_samples.xy[result.correspondence] * scale
     # (H, N, 2) -> (N, H, 2): where each handle sends each sample, in normalised units.
@@ -283,10 +253,10 @@ def control_weights(samples: Samples, sample_weights: Array, curves: Array,
         missing = np.flatnonzero(~has)
         _, nearest = cKDTree(samples.xy).query(curves[missing].reshape(-1, 2))
         out[missing] = sample_weights[nearest].reshape(len(missing), 4, n_handles)
-    return share_joint_weights(out, curves, config)
+    return share_joint_weights(out, curves, user_tolerance(samples.xy, config))
 
 
-def share_joint_weights(weights: Array, curves: Array, config: Config) -> Array:
+def share_joint_weights(weights: Array, curves: Array, tolerance: float) -> Array:
     """Give coinciding curve endpoints the average of their weights (joints stay closed).
 
     Parameters
@@ -294,6 +264,8 @@ def share_joint_weights(weights: Array, curves: Array, config: Config) -> Array:
     weights : (n, 4, H) float64
         Control-point weights.
     curves : (n, 4, 2) float64
+    tolerance : float
+        Endpoints closer than this (root user space) are one joint.
 
     Returns
     -------
@@ -303,7 +275,7 @@ def share_joint_weights(weights: Array, curves: Array, config: Config) -> Array:
     n = curves.shape[0]
     if n == 0:
         return weights
-    groups = endpoint_groups(curves, user_tolerance(curves, config)).ravel()
+    groups = endpoint_groups(curves, tolerance).ravel()
     ends = weights[:, [0, 3]].reshape(2 * n, -1)
     sums = np.zeros((int(groups.max()) + 1, ends.shape[1]))
     np.add.at(sums, groups, ends)

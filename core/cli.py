@@ -1,0 +1,275 @@
+"""The ``toonrig`` command line (DESIGN "Command line"); see ``docs/cli.md``.
+
+* ``toonrig`` / ``toonrig REF.svg DEF.svg`` — the app (imported lazily).
+* ``toonrig rig REF.svg DEF.svg -o out.rig.json [solver options]``
+* ``toonrig export RIG -o DIR --inbetweens K [--easing E] [--clusters] [--format svg|png|gif]``
+* ``toonrig pose RIG --t T -o out.svg``
+
+Nothing heavy (numpy, scipy, cvxpy, Qt) is imported at module level, so ``--help`` is fast.
+Errors print one line, ``toonrig: error: <message>``, and exit non-zero; outputs are atomic.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+from .errors import ToonrigError
+
+PROG = "toonrig"
+COMMANDS = ("rig", "export", "pose")
+EASING_NAMES = ("linear", "ease-in", "ease-out", "ease-in-out")  # = interpolate.EASINGS
+
+
+class UsageError(Exception):
+    """A bad command-line argument (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line: ``toonrig: error: <message>``."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(message)
+
+
+def _say(message: str) -> None:
+    print(f"{PROG}: {message}", file=sys.stderr, flush=True)
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return value
+
+
+def _build_parsers() -> tuple[_Parser, _Parser]:
+    main = _Parser(
+        prog=PROG,
+        description="Rig two independently drawn SVG key frames and in-between them.",
+        epilog="With no command, or with REF.svg DEF.svg, toonrig opens the app. "
+               "Run 'toonrig COMMAND --help' for a command's options.",
+    )
+    sub = main.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    rig = sub.add_parser("rig", help="solve correspondence, handles and weights; write a rig",
+                         description="Solve a rig from two key frames and write *.rig.json.")
+    rig.add_argument("reference", metavar="REF.svg", help="reference key frame")
+    rig.add_argument("deformed", metavar="DEF.svg", help="deformed key frame")
+    rig.add_argument("-o", "--output", required=True, metavar="OUT.rig.json",
+                     help="rig file to write")
+    rig.add_argument("--samples-per-curve", type=int, metavar="K",
+                     help="samples per curve (default 8)")
+    rig.add_argument("--iterations", type=int, metavar="N", help="solver iterations (default 5)")
+    rig.add_argument("--seed", type=int, metavar="S", help="random seed (default 0)")
+    rig.add_argument("--label-cost", type=float, metavar="X",
+                     help="cost per handle; higher gives fewer handles (default 400)")
+    rig.add_argument("--smooth-weight", type=float, metavar="X",
+                     help="Potts smoothness between neighbouring samples (default 10)")
+    rig.add_argument("--weight-smoothness", type=float, metavar="X",
+                     help="smoothness of the skinning weights; 0 = thesis (default 1)")
+    rig.add_argument("--max-handles", type=int, metavar="K", dest="max_handles_per_point",
+                     help="at most K handles influence a point (default: no cap)")
+    rig.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+
+    export = sub.add_parser("export", help="write in-between frames (SVG, PNG or GIF)",
+                            description="Write frames t = i/(K+1), i = 0..K+1, keys included.")
+    export.add_argument("rig", metavar="RIG", help="a *.rig.json file")
+    export.add_argument("-o", "--output", required=True, metavar="DIR",
+                        help="output folder (created if missing)")
+    export.add_argument("--inbetweens", type=_positive_int, required=True, metavar="K",
+                        help="frames between the two keys")
+    export.add_argument("--easing", choices=EASING_NAMES, default="linear")
+    export.add_argument("--clusters", action="store_true",
+                        help="also write clusters.svg (each handle's curves in its colour)")
+    export.add_argument("--format", choices=("svg", "png", "gif"), default="svg",
+                        help="frame_NNNN.svg, frame_NNNN.png or one animation.gif")
+    export.add_argument("--size", type=int, metavar="PX", default=None,
+                        help="longer side in pixels for png/gif (default: the SVG's size)")
+    export.add_argument("--fps", type=float, default=12.0, help="GIF frame rate (default 12)")
+    export.add_argument("--posed", action="store_true",
+                        help="animate to the pose saved in the rig instead of the solved pose")
+    export.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+
+    pose = sub.add_parser("pose", help="write one frame at time t",
+                          description="Write the frame at time T (0 = reference) as SVG.")
+    pose.add_argument("rig", metavar="RIG", help="a *.rig.json file")
+    pose.add_argument("--t", type=float, required=True, metavar="T", help="time in [0, 1]")
+    pose.add_argument("-o", "--output", required=True, metavar="OUT.svg", help="SVG to write")
+    pose.add_argument("--easing", choices=EASING_NAMES, default="linear")
+    pose.add_argument("--posed", action="store_true",
+                      help="interpolate to the pose saved in the rig instead of the solved pose")
+
+    app = _Parser(prog=PROG, description="Open the toonrig app (with the bundled example if no "
+                  "files are given).", add_help=False)
+    app.add_argument("reference", nargs="?", metavar="REF.svg")
+    app.add_argument("deformed", nargs="?", metavar="DEF.svg")
+    return main, app
+
+
+def _config(args: argparse.Namespace) -> Any:
+    from .config import Config
+
+    names = ("samples_per_curve", "iterations", "seed", "label_cost", "smooth_weight",
+             "weight_smoothness", "max_handles_per_point")
+    changes = {n: getattr(args, n) for n in names if getattr(args, n) is not None}
+    try:
+        return Config(**changes)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _cmd_rig(args: argparse.Namespace) -> int:
+    config = _config(args)
+    from .rig import build_rig
+    from .rigfile import save_rig
+    from .solver import iter_solve
+    from .svg import read_svg
+
+    reference = read_svg(args.reference, config)
+    deformed = read_svg(args.deformed, config)
+    if not args.quiet:
+        for drawing in (reference, deformed):
+            for warning in drawing.warnings:
+                _say(f"warning: {drawing.name}: {warning}")
+        _say(f"solving {reference.name} ({reference.n_curves} curves) -> "
+             f"{deformed.name} ({deformed.n_curves} curves)")
+    generator = iter_solve(reference, deformed, config)
+    while True:
+        try:
+            snap = next(generator)
+        except StopIteration as stop:
+            result = stop.value
+            break
+        if not args.quiet:
+            _say(f"[{snap.progress:4.0%}] iteration {snap.iteration + 1}/{snap.iterations} "
+                 f"{snap.stage}: {len(snap.handles)} handles, energy {snap.energy:.6g} "
+                 f"({snap.elapsed:.2f} s)")
+    if result is None:  # pragma: no cover - no cancel here
+        raise ToonrigError("the solve was cancelled")
+    if not args.quiet:
+        _say(f"computing skinning weights for {result.n_handles} handles")
+    rig = build_rig(reference, deformed, result, config)
+    path = save_rig(rig, args.output)
+    if not args.quiet:
+        _say(f"wrote {path}")
+    return 0
+
+
+def _progress(quiet: bool, what: str):  # -> Progress | None
+    if quiet:
+        return None
+
+    def report(done: int, total: int) -> None:
+        _say(f"{what} {done}/{total}")
+
+    return report
+
+
+def _target(rig: Any, posed: bool) -> Any:
+    if posed and rig.pose is None:
+        raise ToonrigError(f"{Path(str(rig.reference.source)).name}: the rig holds no pose "
+                           "(make one in the app), drop --posed")
+    return rig.target(posed)
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    if args.size is not None and args.size < 1:
+        raise UsageError("--size must be at least 1 pixel")
+    if args.fps <= 0:
+        raise UsageError("--fps must be positive")
+    from . import export
+    from .rigfile import load_rig
+
+    rig = load_rig(args.rig)
+    target = _target(rig, args.posed)
+    folder = export.prepare_folder(args.output)
+    if args.clusters:
+        path = export.write_clusters_svg(rig, folder / "clusters.svg")
+        if not args.quiet:
+            _say(f"wrote {path}")
+    progress = _progress(args.quiet, "frame")
+    if args.format == "svg":
+        written = export.export_svg_frames(rig, folder, args.inbetweens, args.easing, target,
+                                           progress)
+        summary = f"{len(written)} SVG frames"
+    else:
+        try:
+            from toonrig.app import render
+        except ImportError as exc:
+            raise ToonrigError(f"PNG/GIF export needs Qt ({exc})") from None
+        if args.format == "png":
+            written = render.export_png_frames(rig, folder, args.inbetweens, args.easing,
+                                               target, args.size, progress)
+            summary = f"{len(written)} PNG frames"
+        else:
+            gif = render.export_gif(rig, folder / "animation.gif", args.inbetweens,
+                                    args.easing, target, args.size, args.fps, progress)
+            summary = f"{gif}"
+    if not args.quiet:
+        _say(f"wrote {summary} in {folder}")
+    return 0
+
+
+def _cmd_pose(args: argparse.Namespace) -> int:
+    if not 0.0 <= args.t <= 1.0:
+        raise UsageError(f"--t must be in [0, 1], got {args.t}")
+    from .rigfile import load_rig
+    from .svg import write_svg
+
+    rig = load_rig(args.rig)
+    curves = rig.frame(args.t, args.easing, _target(rig, args.posed))
+    write_svg(rig.reference, curves, args.output)
+    return 0
+
+
+def _run_app(argv: Sequence[str], app_parser: _Parser) -> int:
+    args = app_parser.parse_args(list(argv))
+    for name in (args.reference, args.deformed):
+        if name is not None and not Path(name).is_file():
+            raise ToonrigError(f"{name}: no such file")
+    try:
+        from toonrig.app.main import run
+    except ImportError as exc:
+        raise ToonrigError(f"the app is not available ({exc})") from None
+    return int(run(args.reference, args.deformed) or 0)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``toonrig`` console script; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    main_parser, app_parser = _build_parsers()
+    try:
+        if argv and (argv[0] in COMMANDS or argv[0] in ("-h", "--help")):
+            args = main_parser.parse_args(argv)
+            handler = {"rig": _cmd_rig, "export": _cmd_export, "pose": _cmd_pose}
+            return handler[args.command](args)
+        if argv and argv[0].startswith("-"):
+            raise UsageError(f"unknown option {argv[0]} (see 'toonrig --help')")
+        return _run_app(argv, app_parser)
+    except UsageError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except (ToonrigError, OSError) as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"{PROG}: error: interrupted", file=sys.stderr)
+        return 130
+    except SystemExit as exc:  # --help
+        return exc.code if isinstance(exc.code, int) else 0
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.filename is not None:
+        text = f"{exc.filename}: {exc.strerror or exc}"
+    else:
+        text = str(exc)
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,224 @@
+"""Stage 14: outputs — in-between SVG frames and the clusters SVG (thesis chapter 5 outputs).
+
+In-between frames are the *reference document itself* with only geometry changed (written by
+:func:`toonrig.core.svg.svg_bytes`), so they open in Inkscape as the original does. The clusters
+SVG shows each handle's curves in its own colour, reference and deformed frames side by side,
+samples as dots. PNG and GIF output is rendered by Qt in :mod:`toonrig.app.render`.
+
+Every export function takes ``progress(done, total)`` and ``cancel() -> bool`` callbacks (both
+optional) so the app's export dialog can drive them; each file is written atomically, and a
+cancelled export stops before the next frame.
+"""
+
+from __future__ import annotations
+
+import colorsys
+import os
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from xml.sax.saxutils import escape
+
+import numpy as np
+
+from .atomic import atomic_write_bytes
+from .drawing import Drawing
+from .errors import OutputError
+from .geometry import Array, apply, bounding_box
+from .interpolate import frame_times
+from .pose import Pose
+from .rig import Rig
+
+Progress = Callable[[int, int], None]
+Cancel = Callable[[], bool]
+
+#: Relative sizes in the clusters SVG, as fractions of the drawing's diagonal.
+_STROKE, _DOT, _MARGIN = 0.004, 0.006, 0.05
+
+
+def frame_name(index: int, ext: str) -> str:
+    """``frame_0000.svg`` style names."""
+    return f"frame_{index:04d}.{ext}"
+
+
+def prepare_folder(folder: str | os.PathLike[str]) -> Path:
+    """Create the output folder (and parents) if needed.
+
+    Raises
+    ------
+    OutputError
+        If it cannot be created or is a file.
+    """
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputError(f"{folder}: is a file, not a folder") from None
+    except OSError as exc:
+        raise OutputError(f"{folder}: cannot create the folder ({exc.strerror or exc})") from None
+    return folder
+
+
+def iter_frames(rig: Rig, inbetweens: int, easing: str = "linear",
+                target: Pose | None = None) -> Iterator[tuple[int, float, Array]]:
+    """``(index, t, curves (n, 4, 2))`` for ``t = i / (K + 1)``, ``i = 0 … K + 1``."""
+    for index, t in enumerate(frame_times(inbetweens)):
+        yield index, float(t), rig.frame(float(t), easing, target)
+
+
+def frame_svg(rig: Rig, t: float, easing: str = "linear", target: Pose | None = None) -> bytes:
+    """The reference document with the geometry of the frame at time ``t``."""
+    from .svg import svg_bytes
+
+    return svg_bytes(rig.reference, rig.frame(t, easing, target))
+
+
+def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
+                      easing: str = "linear", target: Pose | None = None,
+                      progress: Progress | None = None,
+                      cancel: Cancel | None = None) -> list[Path]:
+    """Write ``frame_0000.svg`` … ``frame_{K+1:04d}.svg`` into ``folder``.
+
+    Parameters
+    ----------
+    rig : Rig
+    folder : path-like
+        Created if missing.
+    inbetweens : int
+        ``K``: frames between the two keys (which are included).
+    easing : str
+        See :data:`toonrig.core.interpolate.EASINGS`.
+    target : Pose, optional
+        The pose at ``t = 1`` (default: the solved deformed pose).
+    progress, cancel : callables, optional
+
+    Returns
+    -------
+    list of Path
+        The frames written (fewer if cancelled).
+    """
+    from .svg import svg_bytes
+
+    folder = prepare_folder(folder)
+    total = inbetweens + 2
+    written: list[Path] = []
+    for index, _t, curves in iter_frames(rig, inbetweens, easing, target):
+        if cancel is not None and cancel():
+            break
+        written.append(atomic_write_bytes(folder / frame_name(index, "svg"),
+                                          svg_bytes(rig.reference, curves)))
+        if progress is not None:
+            progress(index + 1, total)
+    return written
+
+
+def handle_colours(n_handles: int) -> list[str]:
+    """Distinct ``#rrggbb`` colours, one per handle (golden-ratio hues)."""
+    colours = []
+    for h in range(n_handles):
+        r, g, b = colorsys.hls_to_rgb((h * 0.618033988749895) % 1.0, 0.45, 0.75)
+        colours.append(f"#{int(r * 255):02x}{int(g * 255):02x}{int(b * 255):02x}")
+    return colours
+
+
+def majority_labels(curve_of_sample: Array, labels: Array, n_curves: int) -> np.ndarray:
+    """Most frequent label among each curve's samples ``(n,)``; ``-1`` for a curve with none."""
+    out = np.full(n_curves, -1, dtype=np.int64)
+    ok = labels >= 0
+    if not ok.any():
+        return out
+    n_labels = int(labels[ok].max()) + 1
+    counts = np.zeros((n_curves, n_labels), dtype=np.int64)
+    np.add.at(counts, (curve_of_sample[ok], labels[ok]), 1)
+    has = counts.sum(1) > 0
+    out[has] = counts[has].argmax(1)
+    return out
+
+
+def _num(v: float) -> str:
+    return f"{v:.6g}"
+
+
+def _paths(curves: Array, curve_labels: np.ndarray, colours: list[str], width: float) -> list[str]:
+    out = []
+    for c, label in zip(curves, curve_labels, strict=True):
+        colour = colours[label] if label >= 0 else "#999999"
+        d = "M{} {} C{} {} {} {} {} {}".format(*(_num(v) for v in c.ravel()))
+        out.append(f'<path d="{d}" fill="none" stroke="{colour}" stroke-width="{_num(width)}" '
+                   'stroke-linecap="round"/>')
+    return out
+
+
+def _dots(xy: Array, labels: np.ndarray, colours: list[str], radius: float) -> list[str]:
+    return [f'<circle cx="{_num(x)}" cy="{_num(y)}" r="{_num(radius)}" '
+            f'fill="{colours[lab] if lab >= 0 else "#999999"}"/>'
+            for (x, y), lab in zip(xy, labels, strict=True)]
+
+
+def _pivots(points: Array, colours: list[str], size: float) -> list[str]:
+    out = []
+    for h, (x, y) in enumerate(points):
+        out.append(f'<path d="M{_num(x - size)} {_num(y)}H{_num(x + size)}M{_num(x)} '
+                   f'{_num(y - size)}V{_num(y + size)}" stroke="{colours[h]}" '
+                   f'stroke-width="{_num(size / 3)}" fill="none"/>')
+    return out
+
+
+def _frame_box(drawing: Drawing, xy: Array) -> Array:
+    pts = np.concatenate([drawing.curves.reshape(-1, 2), xy.reshape(-1, 2)])
+    box = bounding_box(pts) if pts.size else np.zeros(4)
+    pad = _MARGIN * max(float(np.hypot(box[2] - box[0], box[3] - box[1])), 1.0)
+    return box + np.array([-pad, -pad, pad, pad])
+
+
+def clusters_svg(rig: Rig) -> bytes:
+    """The clusters picture: each handle's curves and samples in its colour, both frames.
+
+    The reference frame is on the left, the deformed frame to its right; pivots are crosses
+    (on the right, where the handles put them).
+
+    Returns
+    -------
+    bytes
+        A standalone SVG document.
+    """
+    res = rig.result
+    colours = handle_colours(res.n_handles)
+    ref_box = _frame_box(rig.reference, res.ref_samples.xy)
+    def_box = _frame_box(rig.deformed, res.def_samples.xy)
+    diag = max(float(np.hypot(*(ref_box[2:] - ref_box[:2]))), 1e-9)
+    width, dot = _STROKE * diag, _DOT * diag
+    shift_x = ref_box[2] - def_box[0]
+    shift_y = ref_box[1] - def_box[1]
+    total_w = (ref_box[2] - ref_box[0]) + (def_box[2] - def_box[0])
+    total_h = max(ref_box[3] - ref_box[1], def_box[3] - def_box[1])
+    ref_labels = majority_labels(res.ref_samples.curve, res.ref_labels, rig.reference.n_curves)
+    def_labels = majority_labels(res.def_samples.curve, res.def_labels, rig.deformed.n_curves)
+    parts = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{_num(ref_box[0])} {_num(ref_box[1])} '
+        f'{_num(total_w)} {_num(total_h)}" width="{_num(total_w)}" height="{_num(total_h)}">',
+        f"<title>{escape(rig.reference.name)} / {escape(rig.deformed.name)}: "
+        f"{res.n_handles} handles</title>",
+        f'<rect x="{_num(ref_box[0])}" y="{_num(ref_box[1])}" width="{_num(total_w)}" '
+        f'height="{_num(total_h)}" fill="#ffffff"/>',
+        f'<line x1="{_num(ref_box[2])}" y1="{_num(ref_box[1])}" x2="{_num(ref_box[2])}" '
+        f'y2="{_num(ref_box[1] + total_h)}" stroke="#cccccc" stroke-width="{_num(width / 2)}"/>',
+        '<g id="reference">',
+        *_paths(rig.reference.curves, ref_labels, colours, width),
+        *_dots(res.ref_samples.xy, res.ref_labels, colours, dot),
+        *_pivots(res.pivots, colours, 2.5 * dot),
+        "</g>",
+        f'<g id="deformed" transform="translate({_num(shift_x)} {_num(shift_y)})">',
+        *_paths(rig.deformed.curves, def_labels, colours, width),
+        *_dots(res.def_samples.xy, res.def_labels, colours, dot),
+        *_pivots(apply(res.handles, res.pivots) if res.n_handles else res.pivots, colours,
+                 2.5 * dot),
+        "</g>",
+        "</svg>",
+    ]
+    return ("\n".join(parts) + "\n").encode("utf-8")
+
+
+def write_clusters_svg(rig: Rig, path: str | os.PathLike[str]) -> Path:
+    """Write :func:`clusters_svg` atomically to ``path``."""
+    return atomic_write_bytes(path, clusters_svg(rig))
