@@ -5,5 +5,6 @@
 """
 
 from .reader import parse_svg, read_svg
+from .writer import svg_bytes, write_svg
 
-__all__ = ["parse_svg", "read_svg"]
+__all__ = ["parse_svg", "read_svg", "svg_bytes", "write_svg"]

@@ -333,6 +333,8 @@ class Walker:
         size = float(np.max(np.abs(lin))) if np.all(np.isfinite(ctm)) else math.inf
         if not math.isfinite(size) or abs(det) <= self.config.svg_singular_tolerance * size**2:
             raise self.fail(f"singular or non-finite transform on {self.describe(node, tag)}")
+        if not np.all(np.isfinite(sub.curves)):
+            raise self.fail(f"non-finite coordinates in {self.describe(node, tag)}")
         curves = apply(ctm, sub.curves)
         if not np.all(np.isfinite(curves)):
             raise self.fail(f"non-finite coordinates in {self.describe(node, tag)}")

@@ -1,0 +1,126 @@
+"""Writing new geometry into a copy of the source document (pipeline step 14).
+
+Only geometry changes: every drawn element keeps its id, attributes, ``transform``, order and
+group, and gets new path data in its *own* coordinates (the inverse of its CTM applied to the
+root-space curves). Basic shapes become ``<path>`` elements with the same attributes minus
+their geometry attributes. Content drawn through ``<use>`` cannot be rewritten in place (one
+symbol path drawn by several instances), so each drawn ``<use>`` is replaced by a ``<g>`` with
+the use's attributes and transform and a copy of the referenced content (ids suffixed to stay
+unique). Everything else (text, images, gradients, comments, foreign namespaces) is kept.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import atomic_write_bytes
+from ..config import DEFAULT_CONFIG, Config
+from ..drawing import Drawing
+from ..geometry import Array, apply, invert
+from .paths import path_data
+from .reader import parse_xml, root_viewport
+from .shapes import GEOMETRY_ATTRIBUTES
+from .style import root_style
+from .walk import SVG_NS, Walker
+
+_AUTO_PREFIX = re.compile(r"ns\d+$")
+
+
+def _serialize(root: ET.Element, namespaces: dict[str, str]) -> bytes:
+    """UTF-8 bytes with the document's own namespace prefixes where ElementTree allows.
+
+    SVG elements are written unprefixed under a default ``xmlns`` (ElementTree's own
+    ``default_namespace`` option refuses un-namespaced attributes).
+    """
+    for prefix, uri in namespaces.items():
+        if prefix and not _AUTO_PREFIX.match(prefix) and uri != SVG_NS:
+            with contextlib.suppress(ValueError):  # reserved prefixes (ns0...) are refused
+                ET.register_namespace(prefix, uri)
+    svg = "{" + SVG_NS + "}"
+    if root.tag.startswith(svg):
+        for el in root.iter():
+            if isinstance(el.tag, str) and el.tag.startswith(svg):
+                el.tag = el.tag[len(svg):]
+        root.set("xmlns", SVG_NS)
+    body = ET.tostring(root, encoding="unicode")
+    return ('<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n").encode("utf-8")
+
+
+def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG) -> bytes:
+    """The drawing's source document with its geometry replaced by ``curves``.
+
+    Parameters
+    ----------
+    drawing : Drawing
+        As read by :func:`~toonrig.core.svg.read_svg` (its ``document`` is re-parsed).
+    curves : (n, 4, 2) float64
+        New control points in root user space, same structure as ``drawing.curves``.
+    config : Config
+        ``svg_write_digits`` and ``svg_close_snap``.
+
+    Returns
+    -------
+    bytes
+        A UTF-8 SVG document.
+
+    Raises
+    ------
+    ValueError
+        ``curves`` has the wrong shape or non-finite values, or the document does not match
+        the drawing.
+    """
+    curves = np.asarray(curves, dtype=np.float64)
+    if curves.shape != drawing.curves.shape:
+        raise ValueError(f"expected curves of shape {drawing.curves.shape}, got {curves.shape}")
+    if not np.all(np.isfinite(curves)):
+        raise ValueError("curves contain NaN or infinite coordinates")
+    name = str(drawing.source) if drawing.source is not None else "<memory>"
+    root, namespaces = parse_xml(drawing.document, name)
+    _, viewport = root_viewport(root, name)
+    limits = config.replace(max_curves=max(config.max_curves, drawing.n_curves),
+                            max_file_bytes=max(config.max_file_bytes, len(drawing.document)))
+    walker = Walker(root, name, limits, viewport, expand=True)
+    records = walker.run(root_style())
+    counts = np.bincount(drawing.curve_element, minlength=len(drawing.elements))
+    if len(records) != len(drawing.elements) or any(
+        r.tag != e.tag or r.curves.shape[0] != c
+        for r, e, c in zip(records, drawing.elements, counts, strict=False)
+    ):
+        raise ValueError(f"{name}: the document does not match the drawing's structure")
+    extent = float(np.ptp(curves.reshape(-1, 2), axis=0).max()) if curves.size else 0.0
+    extent = max(extent, float(np.abs(curves).max(initial=0.0)) * 1e-3, 1e-300)
+    for index, record in enumerate(records):
+        sel = drawing.element_curves(index)
+        local = apply(invert(record.ctm), curves[sel])
+        lin = np.abs(invert(record.ctm)[:, :2]).max()
+        d = path_data(local, drawing.subpath_start[sel], drawing.subpath_closed[sel],
+                      config.svg_write_digits, config.svg_close_snap * extent * max(lin, 1e-300))
+        node = record.node
+        if record.tag != "path":
+            ns = node.tag[: node.tag.index("}") + 1] if node.tag.startswith("{") else ""
+            for attr in GEOMETRY_ATTRIBUTES[record.tag]:
+                node.attrib.pop(attr, None)
+            node.tag = ns + "path"
+        node.set("d", d)
+    return _serialize(root, namespaces)
+
+
+def write_svg(drawing: Drawing, curves: Array, path: str | os.PathLike[str],
+              config: Config = DEFAULT_CONFIG) -> Path:
+    """Write :func:`svg_bytes` atomically to ``path``; returns the path.
+
+    Raises
+    ------
+    OutputError
+        The folder does not exist or cannot be written.
+    """
+    return atomic_write_bytes(path, svg_bytes(drawing, curves, config))
+
+
+__all__ = ["svg_bytes", "write_svg"]
