@@ -117,6 +117,7 @@ def iter_solve(
     tick("candidates")
     if pool is None:
         return None
+    initial = pool  # the pool that random labels are drawn from in later iterations (4.8)
 
     ref_ids = np.full(n, -1, np.int64)
     def_ids = np.full(m, -1, np.int64)
@@ -207,9 +208,10 @@ def iter_solve(
         yield snapshot("refit", it, refit_pool, bi.energy)
         if stopped():
             return None
-        # Termination criteria (4.8): labels in use plus random labels from the initial pool.
+        # Termination criteria (4.8): labels in use plus random labels from the initial pool
+        # (the pruned pool: the unpruned one is mostly transforms that explain nothing).
         k = config.random_labels if config.random_labels is not None else n
-        extra = pool_all.take(rng.choice(len(pool_all), size=min(k, len(pool_all)), replace=False))
+        extra = initial.take(rng.choice(len(initial), size=min(k, len(initial)), replace=False))
         pool = cand.concat([refit_pool, extra])
 
     handles = norm.transforms_to_root(handles_units)
