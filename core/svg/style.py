@@ -73,11 +73,11 @@ def cascade(parent: Mapping[str, str], node_attrib: Mapping[str, str]) -> dict[s
             out[name] = out["color"]
     opacity = own.get("opacity", "1")
     try:
-        value = float(opacity.rstrip("%")) / (100.0 if opacity.endswith("%") else 1.0)
+        alpha = float(opacity.rstrip("%")) / (100.0 if opacity.endswith("%") else 1.0)
     except ValueError:
-        value = 1.0
-    parent_opacity = float(parent.get("opacity", "1"))
-    out["opacity"] = repr(parent_opacity * min(max(value, 0.0), 1.0))
+        alpha = 1.0
+    alpha = min(max(alpha, 0.0), 1.0) if alpha == alpha else 1.0
+    out["opacity"] = repr(float(parent.get("opacity", "1")) * alpha)
     out["display"] = "none" if own.get("display", "inline") == "none" else "inline"
     return out
 

@@ -1,0 +1,159 @@
+"""SVG writing: geometry-only rewrites that read back to the same (or moved) curves."""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+from toonrig.core.config import Config
+from toonrig.core.errors import OutputError
+from toonrig.core.svg import parse_svg, read_svg, svg_bytes, write_svg
+
+FIX = Path(__file__).parent / "fixtures"
+DATA = Path("/work/shared/data")
+FIXTURES = ["svg_commands.svg", "svg_shapes.svg", "svg_transforms.svg", "svg_use.svg",
+            "svg_style.svg", "svg_inkscape.svg"]
+REAL = ["kenney_platformer_characters/player_r0c0.svg",
+        "kenney_platformer_characters/player_vector.svg", "pose_animator/boy.svg",
+        "live_sketch/horse_svg.svg"]
+BIG = Config(max_curves=20000)
+
+
+def diagonal(d):
+    return float(np.linalg.norm(np.ptp(d.curves.reshape(-1, 2), axis=0)))
+
+
+def ids_of(data: bytes) -> list[str]:
+    return [el.get("id") for el in ET.fromstring(data).iter() if el.get("id")]
+
+
+def source(name):
+    path = FIX / name if not name.startswith(("kenney", "pose", "live")) else DATA / name
+    if not path.exists():
+        pytest.skip(f"{path} not available")
+    return read_svg(path, BIG)
+
+
+def assert_same_structure(a, b):
+    assert a.n_curves == b.n_curves
+    np.testing.assert_array_equal(a.curve_element, b.curve_element)
+    np.testing.assert_array_equal(a.subpath_start, b.subpath_start)
+    np.testing.assert_array_equal(a.subpath_closed, b.subpath_closed)
+
+
+@pytest.mark.parametrize("name", FIXTURES + REAL)
+def test_round_trip_unchanged(name):
+    d = source(name)
+    out = svg_bytes(d, d.curves)
+    back = parse_svg(out, None, BIG)
+    assert_same_structure(d, back)
+    assert np.abs(back.curves - d.curves).max() <= 1e-6 * diagonal(d)
+    written = ids_of(out)
+    assert set(ids_of(d.document)) <= set(written)  # every id kept ...
+    assert len(written) == len(set(written))  # ... and ids stay unique
+    assert [e.style for e in back.elements] == [e.style for e in d.elements]
+
+
+@pytest.mark.parametrize("name", FIXTURES + REAL)
+def test_translation_moves_drawing_exactly(name):
+    d = source(name)
+    shift = np.array([3.25, -7.5])
+    back = parse_svg(svg_bytes(d, d.curves + shift), None, BIG)
+    assert_same_structure(d, back)
+    assert np.abs(back.curves - d.curves - shift).max() <= 1e-6 * diagonal(d)
+
+
+def test_rotation_and_noise_under_skewed_reflected_groups():
+    d = source("svg_transforms.svg")
+    rng = np.random.default_rng(0)
+    curves = d.curves @ np.array([[0.6, -0.8], [0.8, 0.6]]) + rng.normal(0, 1e-3, d.curves.shape)
+    back = parse_svg(svg_bytes(d, curves))
+    assert np.abs(back.curves - curves).max() < 1e-9
+
+
+def test_element_keeps_id_transform_and_style_and_is_local():
+    d = source("svg_transforms.svg")
+    out = svg_bytes(d, d.curves + [1.0, 0.0])
+    root = ET.fromstring(out)
+    rot = next(el for el in root.iter() if el.get("id") == "rotate")
+    assert rot.get("transform") == "rotate(90 50 50)"
+    # rotate(90) maps local +x to root +y, so root +x is local -y:
+    # the local start (60, 50) becomes (60, 49)
+    first = re.match(r"M([-\d.e]+),([-\d.e]+)", rot.get("d"))
+    assert (float(first.group(1)), float(first.group(2))) == pytest.approx((60, 49))
+
+
+def test_shapes_become_paths_with_same_attributes():
+    d = source("svg_shapes.svg")
+    root = ET.fromstring(svg_bytes(d, d.curves))
+    ns = "{http://www.w3.org/2000/svg}"
+    rect = next(el for el in root.iter() if el.get("id") == "rect")
+    assert rect.tag == ns + "path" and rect.get("fill") == "red"
+    assert not {"x", "y", "width", "height"} & set(rect.attrib)
+    line = next(el for el in root.iter() if el.get("id") == "line")
+    assert line.get("stroke") == "black" and "x1" not in line.attrib
+    empty = next(el for el in root.iter() if el.get("id") == "empty")  # not drawn: untouched
+    assert empty.tag == ns + "rect" and empty.get("width") == "0"
+    order = [el.get("id") for el in root if el.get("id")]
+    assert order == ["rect", "rrect", "rrect_clamped", "empty", "circle", "ellipse", "line",
+                     "polyline", "polygon"]
+
+
+def test_use_instances_are_expanded_independently():
+    d = source("svg_use.svg")
+    curves = d.curves.copy()
+    curves[0] += 100.0  # move only the first instance of the shared symbol path
+    out = svg_bytes(d, curves)
+    back = parse_svg(out)
+    np.testing.assert_allclose(back.curves, curves, atol=1e-9)
+    root = ET.fromstring(out)
+    ns = "{http://www.w3.org/2000/svg}"
+    assert not [u for u in root.iter(ns + "use")
+                if u.get("id") in ("u1", "u2", "u3", "u4")]
+    u2 = next(el for el in root.iter() if el.get("id") == "u2")
+    assert u2.tag == ns + "g" and u2.get("transform") == "rotate(90) translate(5.0 0.0)"
+    u3 = next(el for el in root.iter() if el.get("id") == "u3")
+    assert u3.get("fill") == "blue"
+    # the definitions are kept as they were
+    original = next(el for el in root.iter() if el.get("id") == "stroke")
+    assert original.get("d") == "M0 0 L10 0"
+
+
+def test_unsupported_content_and_namespaces_kept():
+    d = source("svg_style.svg")
+    out = svg_bytes(d, d.curves).decode()
+    assert "<text" in out and "hello" in out and "<image" in out and ".a { fill: red; }" in out
+    assert 'id="cliprect"' in out and 'width="5"' in out
+    d = source("svg_inkscape.svg")
+    out = svg_bytes(d, d.curves).decode()
+    assert "<sodipodi:namedview" in out and 'inkscape:label="Layer 1"' in out
+    assert "<!-- the body -->" in out and out.count('xmlns="http://www.w3.org/2000/svg"') == 1
+    assert "<svg " in out and "svg:" not in out.replace("xmlns:svg", "")
+
+
+def test_closed_subpath_noise_does_not_add_segments():
+    d = source("svg_commands.svg")
+    curves = d.curves.copy()
+    last = np.flatnonzero(d.subpath_closed)
+    curves[last, 3] += 1e-13  # float noise from skinning at the closing joint
+    back = parse_svg(svg_bytes(d, curves))
+    assert_same_structure(d, back)
+
+
+def test_write_svg_atomic_and_errors(tmp_path):
+    d = source("svg_shapes.svg")
+    target = write_svg(d, d.curves, tmp_path / "out.svg")
+    assert target == tmp_path / "out.svg"
+    assert read_svg(target).n_curves == d.n_curves
+    assert [p.name for p in tmp_path.iterdir()] == ["out.svg"]
+    with pytest.raises(OutputError):
+        write_svg(d, d.curves, tmp_path / "missing" / "out.svg")
+    with pytest.raises(ValueError, match="shape"):
+        svg_bytes(d, d.curves[:-1])
+    bad = d.curves.copy()
+    bad[0, 0, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        svg_bytes(d, bad)
