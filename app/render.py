@@ -117,7 +117,8 @@ def export_png_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
     for index, _t, curves in iter_frames(rig, inbetweens, easing, target):
         if cancel is not None and cancel():
             break
-        image = render_svg(svg_bytes(rig.reference, curves), size, rig.reference.name)
+        data = svg_bytes(rig.reference, curves, rig.config)
+        image = render_svg(data, size, rig.reference.name)
         written.append(atomic_write_bytes(folder / frame_name(index, "png"), png_bytes(image)))
         if progress is not None:
             progress(index + 1, total)
@@ -139,7 +140,8 @@ def export_gif(rig: Rig, path: str | os.PathLike[str], inbetweens: int,
     for index, _t, curves in iter_frames(rig, inbetweens, easing, target):
         if cancel is not None and cancel():
             return None
-        image = render_svg(svg_bytes(rig.reference, curves), size, rig.reference.name)
+        data = svg_bytes(rig.reference, curves, rig.config)
+        image = render_svg(data, size, rig.reference.name)
         frames.append(to_pil(image))
         if progress is not None:
             progress(index + 1, total)

@@ -222,7 +222,7 @@ def _cmd_pose(args: argparse.Namespace) -> int:
 
     rig = load_rig(args.rig)
     curves = rig.frame(args.t, args.easing, _target(rig, args.posed))
-    write_svg(rig.reference, curves, args.output)
+    write_svg(rig.reference, curves, args.output, rig.config)
     return 0
 
 

@@ -69,7 +69,7 @@ def frame_svg(rig: Rig, t: float, easing: str = "linear", target: Pose | None = 
     """The reference document with the geometry of the frame at time ``t``."""
     from .svg import svg_bytes
 
-    return svg_bytes(rig.reference, rig.frame(t, easing, target))
+    return svg_bytes(rig.reference, rig.frame(t, easing, target), rig.config)
 
 
 def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
@@ -104,8 +104,8 @@ def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
     for index, _t, curves in iter_frames(rig, inbetweens, easing, target):
         if cancel is not None and cancel():
             break
-        written.append(atomic_write_bytes(folder / frame_name(index, "svg"),
-                                          svg_bytes(rig.reference, curves)))
+        data = svg_bytes(rig.reference, curves, rig.config)
+        written.append(atomic_write_bytes(folder / frame_name(index, "svg"), data))
         if progress is not None:
             progress(index + 1, total)
     return written

@@ -73,3 +73,36 @@ def arm(angle: float = np.pi / 3, offset=(0.0, 0.0), k: int = 5, inset: bool = F
     result = SolveResult(ref_s, def_s, handles, pivots, labels, labels.copy(),
                          np.arange(len(ref_s)), (1.0,), {})
     return drawing_from_curves(curves), drawing_from_curves(deformed_curves), result
+
+
+def svg_text(curves: np.ndarray, fill: str = "none", stroke: str = "#000000") -> str:
+    """A one-path SVG document drawing ``curves`` ``(n, 4, 2)`` as one chain of ``C`` commands."""
+    c = np.asarray(curves, dtype=np.float64)
+    parts = [f"M{float(c[0, 0, 0])!r} {float(c[0, 0, 1])!r}"]
+    for i, cur in enumerate(c):
+        if i and not np.array_equal(cur[0], c[i - 1, 3]):
+            parts.append(f"M{float(cur[0, 0])!r} {float(cur[0, 1])!r}")
+        parts.append("C" + " ".join(repr(float(v)) for v in cur[1:].ravel()))
+    return ('<svg xmlns="http://www.w3.org/2000/svg" viewBox="-10 -50 100 100">'
+            f'<path id="arm" d="{" ".join(parts)}" fill="{fill}" stroke="{stroke}" '
+            'stroke-width="2"/></svg>\n')
+
+
+def write_arm(folder, angle: float = np.pi / 3, k: int = 5):
+    """Write the :func:`arm` key frames as ``ref.svg`` / ``def.svg`` in ``folder``.
+
+    Returns ``(ref_path, def_path, reference Drawing, deformed Drawing, SolveResult)`` with the
+    drawings read back by :func:`toonrig.core.svg.read_svg`.
+    """
+    from pathlib import Path
+
+    from toonrig.core.svg import read_svg
+
+    ref, de, res = arm(angle, k=k)
+    folder = Path(folder)
+    ref_path, def_path = folder / "ref.svg", folder / "def.svg"
+    ref_path.write_text(svg_text(ref.curves))
+    def_path.write_text(svg_text(de.curves))
+    ref_read, def_read = read_svg(ref_path), read_svg(def_path)
+    assert np.allclose(ref_read.curves, ref.curves) and np.allclose(def_read.curves, de.curves)
+    return ref_path, def_path, ref_read, def_read, res
