@@ -214,6 +214,11 @@ def parse_path(d: str, max_angle: float = math.pi / 2, budget: int | None = None
         if limit >= 0 and len(segs) > limit:
             raise OverflowError
 
+    # a bound before tokenizing: every curve takes at most 7 numbers (movetos aside), so far
+    # more numbers than the budget allows means the budget will be exceeded (hostile input)
+    if (budget is not None and len(d) > 64 * (budget + 16)
+            and len(_NUMBER_RE.findall(d)) > 8 * (budget + 16)):
+        raise OverflowError
     for letter, nums in _tokenize(d):
         cmd = letter.lower()
         rel = letter != letter.upper()
