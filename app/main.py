@@ -11,6 +11,7 @@ from PySide6.QtCore import QTimer
 from PySide6.QtGui import QIcon
 from PySide6.QtWidgets import QApplication
 
+from . import solve_process
 from .window import MainWindow
 
 ExceptHook = Callable[[type[BaseException], BaseException, TracebackType | None], None]
@@ -88,6 +89,8 @@ def run(ref_path: str | None = None, def_path: str | None = None) -> int:
 
     window.show()
     QTimer.singleShot(0, open_start)
+    # Start the solver's fork server while the animator looks at the drawing.
+    QTimer.singleShot(200, solve_process.warm_up)
     try:
         return int(app.exec())
     finally:

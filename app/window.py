@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -26,34 +25,13 @@ from toonrig.core.drawing import Drawing
 from toonrig.core.errors import ToonrigError
 
 from .config_panel import ConfigPanel
+from .controller import SolveController
+from .files import SVG_FILTER, LoaderFn, add_recent, default_loader, order_pair, recent_entries
 from .latency import LatencyProbe
 from .menus import build_menus, refresh_recent_menu
 from .palette import PALETTE, assign_colours, curve_majority, sample_colours
 from .pane import DrawingPane
-from .worker import SamplerFn, SolverFn, SolveThread, default_sampler, default_solver
-
-LoaderFn = Callable[[Path, Config], Drawing]
-#: Entries kept in File > Recent Files.
-MAX_RECENT = 10
-SVG_FILTER = "SVG drawings (*.svg *.svgz);;All files (*)"
-
-
-def default_loader() -> LoaderFn:
-    """The real SVG reader, imported on first use."""
-    from toonrig.core.svg import read_svg
-
-    return read_svg  # type: ignore[no-any-return]
-
-
-def order_pair(paths: list[str]) -> tuple[str, str]:
-    """Which of two files is the reference: a name with "ref" (not "def") first, else sorted."""
-    a, b = sorted(paths[:2])
-    def_like = ("def", "deformed", "target", "pose")
-    if "ref" in Path(b).stem.lower() and "ref" not in Path(a).stem.lower():
-        return b, a
-    if any(k in Path(a).stem.lower() for k in def_like) and "ref" not in Path(a).stem.lower():
-        return b, a
-    return a, b
+from .worker import SamplerFn, SolverFn
 
 
 class MainWindow(QMainWindow):
@@ -81,14 +59,17 @@ class MainWindow(QMainWindow):
                  parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.settings = settings if settings is not None else QSettings("toonrig", "toonrig")
-        self._loader, self._solver, self._sampler = loader, solver, sampler
+        self._loader = loader
         self.reference: Drawing | None = None
         self.deformed: Drawing | None = None
         self.result: Any = None  # the last SolveResult
         self.config = Config()
-        self._run_id = 0
-        self._active: SolveThread | None = None
-        self._threads: list[SolveThread] = []
+        self.solver = SolveController(solver, sampler, self)
+        self.solver.samples.connect(self._on_samples)
+        self.solver.snapshot.connect(self._on_snapshot)
+        self.solver.finished.connect(self._on_solved)
+        self.solver.cancelled.connect(self._on_cancelled)
+        self.solver.failed.connect(self._on_failed)
         self._samples: tuple[Any, Any] | None = None
         self._prev_colours: np.ndarray | None = None
         self._pending: Any = None
@@ -173,9 +154,7 @@ class MainWindow(QMainWindow):
         if not loaded:
             return False
         self.cancel_solve(quiet=True)
-        self.result = None
-        self._samples = None
-        self._prev_colours = None
+        self._reset_solve_state()
         if "reference" in loaded:
             self.reference = loaded["reference"]
             self.ref_pane.set_drawing(self.reference)
@@ -184,10 +163,7 @@ class MainWindow(QMainWindow):
             self.def_pane.set_drawing(self.deformed)
         self.ref_pane.clear_clusters()
         self.def_pane.clear_clusters()
-        self.panel.progress.setValue(0)
         self.panel.progress.setFormat("Ready" if self._both_open() else "Idle")
-        self.panel.summary.setText("")
-        self.solve_label.setText("")
         self._add_recent()
         self._update_title()
         for drawing in loaded.values():
@@ -249,22 +225,12 @@ class MainWindow(QMainWindow):
 
     def recent(self) -> list[tuple[str, str]]:
         """Recent (reference, deformed) pairs, newest first (``""`` for a missing side)."""
-        raw = self.settings.value("recent", "[]")
-        try:
-            items = json.loads(raw if isinstance(raw, str) else "[]")
-            return [(str(a), str(b)) for a, b in items][:MAX_RECENT]
-        except (ValueError, TypeError):
-            return []
+        return recent_entries(self.settings)
 
     def _add_recent(self) -> None:
         ref = str(self.reference.source) if self.reference and self.reference.source else ""
         dfm = str(self.deformed.source) if self.deformed and self.deformed.source else ""
-        if not (ref or dfm):
-            return
-        entries = [e for e in self.recent() if e != (ref, dfm)
-                   and not (not e[1] and e[0] == ref) and not (not e[0] and e[1] == dfm)]
-        entries.insert(0, (ref, dfm))
-        self.settings.setValue("recent", json.dumps(entries[:MAX_RECENT]))
+        add_recent(self.settings, ref, dfm)
         refresh_recent_menu(self)
 
     # --- solving ---------------------------------------------------------------------------------
@@ -279,7 +245,7 @@ class MainWindow(QMainWindow):
     @property
     def running(self) -> bool:
         """Whether a solve is in progress."""
-        return self._active is not None
+        return self.solver.running
 
     def run_solve(self) -> bool:
         """Start solving the open pair (superseding any run in progress)."""
@@ -291,63 +257,45 @@ class MainWindow(QMainWindow):
         except ValueError as error:
             self.show_error("Invalid settings", str(error))
             return False
-        self.cancel_solve(quiet=True)
-        self._run_id += 1
-        self.result = None
-        self._samples = None
-        self._prev_colours = None
-        thread = SolveThread(self._run_id, self.reference, self.deformed,  # type: ignore[arg-type]
-                             self.config, self._solver or default_solver(),
-                             self._sampler or default_sampler(),
-                             self.panel.step_delay.value() / 1000.0, parent=self)
-        thread.samples_ready.connect(self._on_samples)
-        thread.snapshot.connect(self._on_snapshot)
-        thread.solved.connect(self._on_solved)
-        thread.failed.connect(self._on_failed)
-        thread.finished.connect(lambda t=thread: self._thread_done(t))
-        self._active = thread
-        self._threads.append(thread)
+        self.solver.cancel(emit=False)
+        self._reset_solve_state()
         self.panel.set_running(True)
-        self.panel.progress.setValue(0)
         self.panel.progress.setFormat("Starting…")
-        self.panel.summary.setText("")
-        self.solve_label.setText("")
         self.latency.start()
-        thread.start()
+        self.solver.start(self.reference, self.deformed, self.config,  # type: ignore[arg-type]
+                          self.panel.step_delay.value() / 1000.0)
         return True
 
     def cancel_solve(self, quiet: bool = False) -> None:
         """Stop the run in progress; whatever it still sends is ignored."""
-        thread = self._active
-        if thread is None:
-            return
-        thread.cancel()
-        self._active = None
-        self._run_id += 1  # stale from now on
+        if self.solver.cancel(emit=not quiet):
+            self._pending = None
+            self._run_ended("Cancelled")
+            if not quiet:
+                self.statusBar().showMessage("Solve cancelled.", 5000)
+
+    def _reset_solve_state(self) -> None:
+        self.result = None
+        self._samples = None
+        self._prev_colours = None
         self._pending = None
+        self.panel.progress.setValue(0)
+        self.panel.summary.setText("")
+        self.solve_label.setText("")
+
+    def _run_ended(self, state: str) -> None:
         self.latency.stop()
         self.panel.set_running(False)
-        if not quiet:
-            self.panel.progress.setFormat("Cancelled")
-            self.statusBar().showMessage("Solve cancelled.", 5000)
-            self.solve_cancelled.emit()
-
-    def _thread_done(self, thread: SolveThread) -> None:
-        if thread in self._threads:
-            self._threads.remove(thread)
-        thread.deleteLater()
+        self.panel.progress.setFormat(state)
 
     def wait_for_threads(self, ms: int = 5000) -> bool:
         """Block until every worker thread has ended (for shutdown and tests)."""
-        return all(t.wait(ms) for t in list(self._threads))
+        return self.solver.wait(ms)
 
-    def _on_samples(self, run_id: int, ref_samples: Any, def_samples: Any) -> None:
-        if run_id == self._run_id:
-            self._samples = (ref_samples, def_samples)
+    def _on_samples(self, ref_samples: Any, def_samples: Any) -> None:
+        self._samples = (ref_samples, def_samples)
 
-    def _on_snapshot(self, run_id: int, snap: Any) -> None:
-        if run_id != self._run_id or self._active is None:
-            return  # a superseded or cancelled run
+    def _on_snapshot(self, snap: Any) -> None:
         self.snapshot_received.emit(snap)
         self.panel.progress.setValue(int(round(1000 * snap.progress)))
         self.panel.progress.setFormat(
@@ -385,39 +333,30 @@ class MainWindow(QMainWindow):
             curves = curve_majority(samples.curve, colours, drawing.n_curves)
             pane.set_clusters(curves, samples.xy, colours)
 
-    def _on_solved(self, run_id: int, result: Any) -> None:
-        if run_id != self._run_id or self._active is None:
-            return
-        self._active = None
-        self.latency.stop()
-        self.panel.set_running(False)
-        if result is None:
-            self.panel.progress.setFormat("Cancelled")
-            self.solve_cancelled.emit()
-            return
+    def _on_solved(self, result: Any) -> None:
         self.result = result
         self._pending = None
+        self._run_ended(f"Done — {result.n_handles} handles")
+        self.panel.progress.setValue(1000)
         self._paint_labels(result.ref_samples, result.def_samples, result.ref_labels,
                            result.def_labels)
-        self.panel.progress.setValue(1000)
         total = sum(getattr(result, "timings", {}).values())
-        self.panel.progress.setFormat(f"Done — {result.n_handles} handles")
         self.panel.summary.setText(f"{result.n_handles} handles from {len(result.ref_samples)} + "
                                    f"{len(result.def_samples)} samples in {total:.2f} s.")
         energy = result.energies[-1] if result.energies else float("nan")
         self.solve_label.setText(f"energy {energy:,.1f} · {result.n_handles} handles")
         self.statusBar().showMessage(
-            f"Solved: {result.n_handles} handles (max UI delay "
+            f"Solved: {result.n_handles} handles (slowest UI response during the solve "
             f"{self.latency.max_delay_ms:.0f} ms).", 10000)
         self.solve_finished.emit(result)
 
-    def _on_failed(self, run_id: int, message: str, details: str) -> None:
-        if run_id != self._run_id or self._active is None:
-            return
-        self._active = None
-        self.latency.stop()
-        self.panel.set_running(False)
-        self.panel.progress.setFormat("Failed")
+    def _on_cancelled(self) -> None:
+        self._pending = None
+        self._run_ended("Cancelled")
+        self.solve_cancelled.emit()
+
+    def _on_failed(self, message: str, details: str) -> None:
+        self._run_ended("Failed")
         self.solve_failed.emit(message)
         self.show_error("Solve failed", message, details)
 

@@ -16,15 +16,15 @@ from toonrig.core.config import Config
 from toonrig.core.drawing import Drawing
 from toonrig.core.errors import ToonrigError
 
+from . import solve_process
+
+#: How often the worker checks for cancel while waiting on the solver process (s).
+POLL_SECONDS = 0.02
+#: How long a finished or cancelled solver process gets to exit before it is terminated (s).
+CHILD_GRACE_SECONDS = 2.0
+
 SolverFn = Callable[[Drawing, Drawing, Config, threading.Event], Generator[Any, None, Any]]
 SamplerFn = Callable[[Drawing, Config], Any]
-
-
-def default_solver() -> SolverFn:
-    """The real solver generator, imported on first use (keeps app start fast)."""
-    from toonrig.core.solver import iter_solve
-
-    return iter_solve  # type: ignore[no-any-return]
 
 
 def default_sampler() -> SamplerFn:
@@ -37,7 +37,11 @@ def default_sampler() -> SamplerFn:
 
 
 class SolveThread(QThread):
-    """One solve, iterating ``solver(reference, deformed, config, cancel)`` off the main thread.
+    """One solve, off the main thread.
+
+    With ``solver=None`` the real solver runs in a child process (see :mod:`.solve_process`)
+    and this thread relays its messages; with a solver function (tests, benchmarks) the
+    generator ``solver(reference, deformed, config, cancel)`` is iterated in this thread.
 
     Signals
     -------
@@ -57,7 +61,7 @@ class SolveThread(QThread):
     failed = Signal(int, str, str)
 
     def __init__(self, run_id: int, reference: Drawing, deformed: Drawing, config: Config,
-                 solver: SolverFn, sampler: SamplerFn | None = None, step_delay: float = 0.0,
+                 solver: SolverFn | None, sampler: SamplerFn | None = None, step_delay: float = 0.0,
                  parent: QObject | None = None) -> None:
         super().__init__(parent)
         self.run_id = run_id
@@ -71,32 +75,80 @@ class SolveThread(QThread):
         self.cancel_event.set()
 
     def run(self) -> None:  # the thread's body
-        rid = self.run_id
         try:
             if self.sampler is not None:
-                self.samples_ready.emit(rid, self.sampler(self.reference, self.config),
+                self.samples_ready.emit(self.run_id, self.sampler(self.reference, self.config),
                                         self.sampler(self.deformed, self.config))
-            gen = self.solver(self.reference, self.deformed, self.config, self.cancel_event)
-            result = None
-            while True:
-                if self.cancel_event.is_set():
-                    gen.close()
-                    result = None
-                    break
-                try:
-                    snap = next(gen)
-                except StopIteration as stop:
-                    result = stop.value
-                    break
-                self.snapshot.emit(rid, snap)
-                if self.step_delay > 0.0:
-                    # Pause so the animator can watch each step; a cancel ends the pause at once.
-                    self.cancel_event.wait(self.step_delay)
-            if self.cancel_event.is_set():
-                result = None
-            self.solved.emit(rid, result)
+            if self.solver is None:
+                self._run_in_process()
+            else:
+                self._run_in_thread(self.solver)
         except ToonrigError as error:
-            self.failed.emit(rid, str(error), "")
+            self.failed.emit(self.run_id, str(error), "")
         except Exception as error:  # a solver bug must not kill the app
             message = f"{type(error).__name__}: {error}".splitlines()[0]
-            self.failed.emit(rid, message, traceback.format_exc())
+            self.failed.emit(self.run_id, message, traceback.format_exc())
+
+    def _pause(self) -> None:
+        if self.step_delay > 0.0:
+            # Pause so the animator can watch each step; a cancel ends the pause at once.
+            self.cancel_event.wait(self.step_delay)
+
+    def _run_in_thread(self, solver: SolverFn) -> None:
+        gen = solver(self.reference, self.deformed, self.config, self.cancel_event)
+        result = None
+        while not self.cancel_event.is_set():
+            try:
+                snap = next(gen)
+            except StopIteration as stop:
+                result = stop.value
+                break
+            self.snapshot.emit(self.run_id, snap)
+            self._pause()
+        else:
+            gen.close()
+        self.solved.emit(self.run_id, None if self.cancel_event.is_set() else result)
+
+    def _run_in_process(self) -> None:
+        ctx = solve_process.context()
+        receiver, sender = ctx.Pipe(duplex=False)
+        child_cancel = ctx.Event()
+        proc = ctx.Process(target=solve_process.child_main, daemon=True, name="toonrig-solve",
+                           args=(sender, child_cancel, solve_process.portable(self.reference),
+                                 solve_process.portable(self.deformed), self.config))
+        proc.start()
+        sender.close()
+        try:
+            while True:
+                if self.cancel_event.is_set():
+                    child_cancel.set()
+                    self.solved.emit(self.run_id, None)
+                    return
+                if not receiver.poll(POLL_SECONDS):
+                    if not proc.is_alive() and not receiver.poll(0):
+                        self.failed.emit(self.run_id, "The solver stopped unexpectedly "
+                                         f"(exit code {proc.exitcode}).", "")
+                        return
+                    continue
+                try:
+                    message = receiver.recv()
+                except EOFError:
+                    continue  # the child is gone; the liveness check above reports it
+                kind = message[0]
+                if kind == "snapshot":
+                    self.snapshot.emit(self.run_id, message[1])
+                    self._pause()
+                elif kind == "result":
+                    self.solved.emit(self.run_id, None if self.cancel_event.is_set()
+                                     else message[1])
+                    return
+                else:
+                    _, user_error, text, details = message
+                    self.failed.emit(self.run_id, text, "" if user_error else details)
+                    return
+        finally:
+            receiver.close()
+            proc.join(CHILD_GRACE_SECONDS)
+            if proc.is_alive():  # a cancel the solver did not notice in time
+                proc.terminate()
+                proc.join(CHILD_GRACE_SECONDS)

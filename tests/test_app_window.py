@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PySide6.QtCore import QSettings
-from toonrig.app.window import MainWindow, order_pair
+from toonrig.app.files import order_pair
+from toonrig.app.window import MainWindow
 from toonrig.core.drawing import Drawing, DrawnElement
 from toonrig.core.errors import SvgError
 from toonrig.core.geometry import IDENTITY
@@ -258,7 +259,7 @@ def test_solver_exception_becomes_a_dialog(qtbot, settings, errors) -> None:
     assert errors == [("Solve failed", "RuntimeError: boom in the solver")]
     assert not window.running and window.panel.progress.format() == "Failed"
     # Still usable: a second solve with a good solver works.
-    window._solver = make_fake_solver()
+    window.solver.solver = make_fake_solver()
     with qtbot.waitSignal(window.solve_finished, timeout=5000):
         window.run_solve()
     close(window)

@@ -1,0 +1,124 @@
+"""Solve control without widgets: one run at a time, cancel, and stale-run filtering.
+
+Each run gets an id; the worker tags every signal with it, and the controller forwards only
+those of the current run, so a cancelled or superseded run can never repaint the panes.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from PySide6.QtCore import QObject, Signal
+from toonrig.core.config import Config
+from toonrig.core.drawing import Drawing
+
+from .worker import SamplerFn, SolverFn, SolveThread, default_sampler
+
+
+class SolveController(QObject):
+    """Starts, cancels and supersedes solves; re-emits the current run's signals.
+
+    Parameters
+    ----------
+    solver : callable or None
+        ``None`` runs the real solver in a child process; a generator function
+        ``solver(reference, deformed, config, cancel)`` is iterated in the worker thread.
+    sampler : callable or None
+        ``sampler(drawing, config) -> Samples``, the points snapshot labels refer to.
+
+    Signals
+    -------
+    samples(object, object)
+        Reference and deformed ``Samples`` of the current run.
+    snapshot(object)
+        Each ``Snapshot`` of the current run, in order.
+    finished(object)
+        The ``SolveResult`` of a completed run.
+    cancelled()
+        The current run ended by a cancel (emitted once, at the moment of cancelling).
+    failed(str, str)
+        One-line message and details (traceback, empty for a user error).
+    """
+
+    samples = Signal(object, object)
+    snapshot = Signal(object)
+    finished = Signal(object)
+    cancelled = Signal()
+    failed = Signal(str, str)
+
+    def __init__(self, solver: SolverFn | None = None, sampler: SamplerFn | None = None,
+                 parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self.solver = solver
+        self.sampler = sampler
+        self.run_id = 0
+        self._active: SolveThread | None = None
+        self._threads: list[SolveThread] = []
+
+    @property
+    def running(self) -> bool:
+        """Whether a run is in progress."""
+        return self._active is not None
+
+    def start(self, reference: Drawing, deformed: Drawing, config: Config,
+              step_delay: float = 0.0) -> int:
+        """Start a run (cancelling the current one); returns its id."""
+        self.cancel(emit=False)
+        self.run_id += 1
+        thread = SolveThread(self.run_id, reference, deformed, config, self.solver,
+                             self.sampler or default_sampler(), step_delay, parent=self)
+        thread.samples_ready.connect(self._on_samples)
+        thread.snapshot.connect(self._on_snapshot)
+        thread.solved.connect(self._on_solved)
+        thread.failed.connect(self._on_failed)
+        thread.finished.connect(lambda t=thread: self._thread_done(t))
+        self._active = thread
+        self._threads.append(thread)
+        thread.start()
+        return self.run_id
+
+    def cancel(self, emit: bool = True) -> bool:
+        """Stop the current run at once (what it still sends is dropped); ``True`` if one ran."""
+        thread = self._active
+        if thread is None:
+            return False
+        thread.cancel()
+        self._active = None
+        self.run_id += 1  # everything the old run still sends is stale from now on
+        if emit:
+            self.cancelled.emit()
+        return True
+
+    def wait(self, ms: int = 5000) -> bool:
+        """Block until every worker thread has ended (shutdown, tests)."""
+        return all(t.wait(ms) for t in list(self._threads))
+
+    def _current(self, run_id: int) -> bool:
+        return run_id == self.run_id and self._active is not None
+
+    def _thread_done(self, thread: SolveThread) -> None:
+        if thread in self._threads:
+            self._threads.remove(thread)
+        thread.deleteLater()
+
+    def _on_samples(self, run_id: int, ref_samples: Any, def_samples: Any) -> None:
+        if self._current(run_id):
+            self.samples.emit(ref_samples, def_samples)
+
+    def _on_snapshot(self, run_id: int, snap: Any) -> None:
+        if self._current(run_id):
+            self.snapshot.emit(snap)
+
+    def _on_solved(self, run_id: int, result: Any) -> None:
+        if not self._current(run_id):
+            return
+        self._active = None
+        if result is None:
+            self.cancelled.emit()
+        else:
+            self.finished.emit(result)
+
+    def _on_failed(self, run_id: int, message: str, details: str) -> None:
+        if self._current(run_id):
+            self._active = None
+            self.failed.emit(message, details)

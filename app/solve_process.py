@@ -1,0 +1,82 @@
+"""The solver in a child process, so the GUI's event loop never waits on the solver's GIL.
+
+Threads alone are not enough: the solver's C extensions (gco, parts of numpy) hold Python's
+GIL for tens of milliseconds at a time, which a thread-based solve shows as a stuttering window
+(see ``benchmarks/app_latency.py``). The child runs :func:`child_main`, which iterates the
+generator and sends every message down a pipe; nothing here imports Qt.
+
+Messages (tuples) from the child: ``("snapshot", Snapshot)``, ``("result", SolveResult|None)``,
+``("error", is_user_error, one_line_message, traceback)``.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import traceback
+from dataclasses import replace
+from multiprocessing.connection import Connection
+from typing import Any
+
+from toonrig.core.config import Config
+from toonrig.core.drawing import Drawing, DrawnElement
+from toonrig.core.errors import ToonrigError
+
+#: Start method: a fork server forks clean children from a process that has already imported
+#: the solver (fast starts, and no fork of the multi-threaded GUI process).
+START_METHOD = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+PRELOAD = ["toonrig.app.solve_process", "toonrig.core.solver"]
+
+_context: Any = None
+
+
+def context() -> Any:
+    """The multiprocessing context used for solves (created once, with the solver preloaded)."""
+    global _context
+    if _context is None:
+        _context = mp.get_context(START_METHOD)
+        if START_METHOD == "forkserver":
+            _context.set_forkserver_preload(PRELOAD)
+    return _context
+
+
+def warm_up() -> None:
+    """Start the fork server now, so the first solve does not pay for importing the solver."""
+    if START_METHOD == "forkserver":
+        context()
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
+
+
+def portable(drawing: Drawing) -> Drawing:
+    """A picklable copy of a drawing with what the solver reads (no document, no locators)."""
+    elements = tuple(DrawnElement(e.tag, e.id, e.ctm, dict(e.style), None)
+                     for e in drawing.elements)
+    return replace(drawing, elements=elements, document=b"", warnings=())
+
+
+def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Drawing,
+               config: Config) -> None:
+    """Body of the child process: iterate the solver and report through ``conn``."""
+    try:
+        from toonrig.core.solver import iter_solve
+
+        gen = iter_solve(reference, deformed, config, cancel)
+        while True:
+            try:
+                snap = next(gen)
+            except StopIteration as stop:
+                conn.send(("result", stop.value))
+                break
+            conn.send(("snapshot", snap))
+            if cancel.is_set():
+                gen.close()
+                conn.send(("result", None))
+                break
+    except ToonrigError as error:
+        conn.send(("error", True, str(error), ""))
+    except BaseException as error:  # noqa: BLE001 (report everything, the parent decides)
+        message = f"{type(error).__name__}: {error}".splitlines()[0]
+        conn.send(("error", False, message, traceback.format_exc()))
+    finally:
+        conn.close()

@@ -1,0 +1,144 @@
+"""The app with the real SVG reader and the real solver (in its child process)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import toonrig.app.main as app_main
+from PySide6.QtCore import QMimeData, QPoint, QPointF, QSettings, Qt, QTimer, QUrl
+from PySide6.QtGui import QDropEvent
+from toonrig.app.palette import PALETTE
+from toonrig.app.window import MainWindow
+from toonrig.core.solver.result import STAGES
+from toonrig.resources import example_pairs
+
+
+@pytest.fixture
+def settings(tmp_path: Path) -> QSettings:
+    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+
+
+@pytest.fixture
+def errors(monkeypatch) -> list:
+    seen: list = []
+    monkeypatch.setattr(MainWindow, "show_error",
+                        lambda self, title, message, details="": seen.append((title, message)))
+    return seen
+
+
+def small_window(qtbot, settings) -> MainWindow:
+    window = MainWindow(settings=settings)
+    qtbot.addWidget(window)
+    window.panel.step_delay.setValue(0)
+    window.panel.editors["samples_per_curve"].setValue(4)
+    window.panel.editors["iterations"].setValue(2)
+    window.show()
+    return window
+
+
+def test_real_solve_on_a_bundled_example(qtbot, settings, errors) -> None:
+    window = small_window(qtbot, settings)
+    assert window.open_pair(*example_pairs()["simple"])
+    before = window.ref_pane.grab().toImage()
+    got: list = []
+    window.snapshot_received.connect(got.append)
+    with qtbot.waitSignal(window.solve_finished, timeout=60000) as blocker:
+        assert window.run_solve()
+    result = blocker.args[0]
+    assert errors == []
+    # Snapshots arrive in the solver's order: stages in order within each iteration.
+    keys = [(s.iteration, STAGES.index(s.stage)) for s in got]
+    assert keys == sorted(keys) and keys[-1] == (1, len(STAGES) - 1)
+    assert len(got) == 2 * len(STAGES)
+    # Both panes are coloured by handle; each handle keeps one colour across the two frames.
+    assert result.n_handles >= 1
+    ref_c = window.ref_pane.curve_colours
+    assert ref_c is not None and ref_c.shape == (window.reference.n_curves,)
+    assert np.all(ref_c >= 0)
+    names = window.ref_pane.cluster_colour_names() | window.def_pane.cluster_colour_names()
+    assert names <= {c.lower() for c in PALETTE}
+    after = window.ref_pane.grab().toImage()
+    assert after != before
+    assert f"{result.n_handles} handles" in window.solve_label.text()
+    window.wait_for_threads()
+
+
+def test_cancel_a_real_solve_mid_run(qtbot, settings, errors) -> None:
+    window = small_window(qtbot, settings)
+    window.panel.editors["samples_per_curve"].setValue(8)
+    window.panel.editors["iterations"].setValue(50)
+    window.open_pair(*example_pairs()["person"])
+    got: list = []
+    window.snapshot_received.connect(got.append)
+    window.run_solve()
+    qtbot.waitUntil(lambda: len(got) >= 2, timeout=60000)
+    start = time.perf_counter()
+    with qtbot.waitSignal(window.solve_cancelled, timeout=1000):
+        qtbot.keyClick(window, Qt.Key.Key_Escape)
+    assert window.wait_for_threads(5000)
+    assert time.perf_counter() - start < 3.0
+    seen = len(got)
+    qtbot.wait(200)
+    assert len(got) == seen and window.result is None and not window.running
+    assert errors == []
+
+
+def test_unreadable_svg_gives_one_line_dialog(qtbot, settings, errors, tmp_path) -> None:
+    window = small_window(qtbot, settings)
+    bad = tmp_path / "broken.svg"
+    bad.write_text("<svg><path d='M 0 0 L")
+    assert not window.open_reference(bad)
+    assert len(errors) == 1 and errors[0][0] == "Cannot open file"
+    assert "broken.svg" in errors[0][1] and "\n" not in errors[0][1]
+    assert not window.open_deformed(tmp_path / "missing.svg")
+    assert "missing.svg" in errors[1][1]
+    assert window.reference is None and window.deformed is None
+
+
+def test_dropping_two_files_opens_the_pair_in_order(qtbot, settings, errors) -> None:
+    window = small_window(qtbot, settings)
+    ref, dfm = example_pairs()["simple"]
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(str(dfm)), QUrl.fromLocalFile(str(ref))])
+    event = QDropEvent(QPointF(QPoint(10, 10)), Qt.DropAction.CopyAction, mime,
+                       Qt.MouseButton.NoButton, Qt.KeyboardModifier.NoModifier)
+    window.def_pane.dropEvent(event)
+    assert window.reference.source == ref and window.deformed.source == dfm
+    assert errors == []
+
+
+def test_run_opens_the_first_example_and_hooks_exceptions(qtbot, monkeypatch, tmp_path) -> None:
+    windows: list = []
+    shown: list = []
+
+    class Recording(MainWindow):
+        def __init__(self) -> None:
+            super().__init__(settings=QSettings(str(tmp_path / "s.ini"),
+                                                QSettings.Format.IniFormat))
+            windows.append(self)
+
+        def show_error(self, title, message, details="") -> None:
+            shown.append((title, message))
+
+    monkeypatch.setattr(app_main, "MainWindow", Recording)
+    monkeypatch.setattr(app_main.solve_process, "warm_up", lambda: None)
+    import sys
+
+    hooks: list = []
+
+    def later() -> None:
+        hooks.append(sys.excepthook)
+        sys.excepthook(ValueError, ValueError("oops"), None)
+        windows[0].close()
+        app_main.QApplication.quit()
+
+    QTimer.singleShot(300, later)
+    assert app_main.run() == 0
+    first = next(iter(example_pairs().values()))
+    assert windows[0].reference.source == first[0] and windows[0].deformed.source == first[1]
+    assert hooks and hooks[0] is not sys.__excepthook__
+    assert shown and shown[0][0] == "Unexpected error" and "ValueError: oops" in shown[0][1]
+    assert sys.excepthook is not hooks[0]  # restored after run()
