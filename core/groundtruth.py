@@ -150,7 +150,8 @@ class GroundTruthCase:
 
         Linear blend skinning of :meth:`weights` with :meth:`transforms_at` ``(s)``. Exact away
         from contacts; within ``skin_radius`` of one the drawn curve (whose *control points*
-        were skinned) differs slightly — use :meth:`true_points_at` for points on it.
+        were skinned) differs by up to ~0.4 % of the diagonal — use :meth:`true_points_at`
+        for points on it.
         """
         points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         w = self.weights(points, curve_index)
