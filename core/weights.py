@@ -176,28 +176,40 @@ def solve_weights(result: SolveResult, reference_curves: Array, config: Config) 
 
 def _solve_qp(predicted: Array, target: Array, edges: NDArray[np.int64],
               smoothness: float) -> Array | None:
-    """The QP of :func:`solve_weights` via cvxpy + Clarabel; ``None`` if it does not solve."""
+    """The QP of :func:`solve_weights` via cvxpy + Clarabel; ``None`` if it does not solve.
+
+    The unknowns are ``w`` flattened row-major ``(N·H,)``; the data term is the sparse
+    ``||A w - q||²`` with ``A`` of shape ``(2N, N·H)`` and the smoothness term
+    ``||(D ⊗ I_H) w||²`` with ``D`` the edge incidence matrix (stated in matrix form so cvxpy
+    compiles it quickly).
+    """
     import cvxpy as cp
     import scipy.sparse as sp
 
     n, n_handles = predicted.shape[:2]
-    w = cp.Variable((n, n_handles), nonneg=True)
-    fit_x = cp.sum(cp.multiply(w, predicted[:, :, 0]), axis=1) - target[:, 0]
-    fit_y = cp.sum(cp.multiply(w, predicted[:, :, 1]), axis=1) - target[:, 1]
-    objective = cp.sum_squares(fit_x) + cp.sum_squares(fit_y)
+    cols = np.arange(n * n_handles).reshape(n, n_handles)
+    rows = np.concatenate([np.repeat(np.arange(n), n_handles),
+                           np.repeat(np.arange(n, 2 * n), n_handles)])
+    data_matrix = sp.csr_matrix(
+        (np.concatenate([predicted[:, :, 0].ravel(), predicted[:, :, 1].ravel()]),
+         (rows, np.concatenate([cols.ravel(), cols.ravel()]))), shape=(2 * n, n * n_handles))
+    w = cp.Variable(n * n_handles, nonneg=True)
+    objective = cp.sum_squares(data_matrix @ w - np.concatenate([target[:, 0], target[:, 1]]))
     if smoothness > 0 and len(edges):
-        rows = np.repeat(np.arange(len(edges)), 2)
-        diff = sp.csr_matrix((np.tile([1.0, -1.0], len(edges)), (rows, edges.ravel())),
-                             shape=(len(edges), n))
+        e_rows = np.repeat(np.arange(len(edges)), 2)
+        incidence = sp.csr_matrix((np.tile([1.0, -1.0], len(edges)), (e_rows, edges.ravel())),
+                                  shape=(len(edges), n))
+        diff = sp.kron(incidence, sp.identity(n_handles), format="csr")
         objective = objective + smoothness * cp.sum_squares(diff @ w)
-    problem = cp.Problem(cp.Minimize(objective), [cp.sum(w, axis=1) == 1])
+    sums = sp.kron(sp.identity(n), np.ones((1, n_handles)), format="csr")
+    problem = cp.Problem(cp.Minimize(objective), [sums @ w == 1])
     try:
         problem.solve(solver=cp.CLARABEL)
     except cp.error.SolverError:
         return None
     if problem.status not in ("optimal", "optimal_inaccurate") or w.value is None:
         return None
-    return np.asarray(w.value, dtype=np.float64)
+    return np.asarray(w.value, dtype=np.float64).reshape(n, n_handles)
 
 
 def control_weights(samples: Samples, sample_weights: Array, curves: Array,
