@@ -108,6 +108,9 @@ class Config:
     max_handles_per_point: int | None = None
     #: Weights below this are set to 0 and the rest renormalised (the QP solver leaves ~1e-8 dust).
     weight_floor: float = 1e-6
+    #: A handle can weigh on a sample only if it maps the sample within this many units of its
+    #: match (or is the sample's own label); keeps the QP small. ``None``: every handle.
+    weight_support: float | None = 10.0
 
     # --- limits (refused with a clear message before memory runs out) -------------------------
     max_file_bytes: int = 50_000_000

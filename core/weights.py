@@ -147,8 +147,9 @@ def solve_weights(result: SolveResult, reference_curves: Array, config: Config) 
     reference_curves : (n, 4, 2) float64
         The reference drawing's curves (for the neighbour graph and the normalisation).
     config : Config
-        Uses ``weight_smoothness``, ``max_handles_per_point``, ``endpoint_tolerance``,
-        ``scale_size``, ``weight_floor``.
+        Uses ``weight_smoothness``, ``weight_support`` (a handle that maps a sample farther
+        than this from its match gets weight 0 there), ``max_handles_per_point``,
+        ``endpoint_tolerance``, ``scale_size``, ``weight_floor``.
 
     Returns
     -------
@@ -167,41 +168,54 @@ def solve_weights(result: SolveResult, reference_curves: Array, config: Config) 
     # (H, N, 2) -> (N, H, 2): where each handle sends each sample, in normalised units.
     predicted = np.stack([apply(h, p) for h in result.handles], 1) * scale
     edges = neighbor_edges(samples, reference_curves, config)
-    weights = _solve_qp(predicted, q, edges, config.weight_smoothness)
+    allowed = np.zeros((n, n_handles), dtype=bool)
+    allowed[np.arange(n), np.clip(result.ref_labels, 0, n_handles - 1)] = True
+    if config.weight_support is None:
+        allowed[:] = True
+    else:
+        allowed |= np.linalg.norm(predicted - q[:, None, :], axis=2) <= config.weight_support
+    weights = _solve_qp(predicted, q, edges, config.weight_smoothness, allowed)
     if weights is None:
         weights = _one_hot(result.ref_labels, n_handles)
     weights = _normalise_rows(weights, config.weight_floor)
     return cap_handles(weights, config.max_handles_per_point)
 
 
-def _solve_qp(predicted: Array, target: Array, edges: NDArray[np.int64],
-              smoothness: float) -> Array | None:
+def _solve_qp(predicted: Array, target: Array, edges: NDArray[np.int64], smoothness: float,
+              allowed: NDArray[np.bool_]) -> Array | None:
     """The QP of :func:`solve_weights` via cvxpy + Clarabel; ``None`` if it does not solve.
 
-    The unknowns are ``w`` flattened row-major ``(N·H,)``; the data term is the sparse
-    ``||A w - q||²`` with ``A`` of shape ``(2N, N·H)`` and the smoothness term
-    ``||(D ⊗ I_H) w||²`` with ``D`` the edge incidence matrix (stated in matrix form so cvxpy
-    compiles it quickly).
+    Only the ``K`` allowed (sample, handle) pairs are unknowns (the others are 0). The data term
+    is the sparse ``||A w - q||²``, ``A`` of shape ``(2N, K)``; the smoothness term is
+    ``||S w||²`` with one row of ``S`` per (edge, handle) where either end may use the handle
+    (stated in matrix form so cvxpy compiles it quickly).
     """
     import cvxpy as cp
     import scipy.sparse as sp
 
     n, n_handles = predicted.shape[:2]
-    cols = np.arange(n * n_handles).reshape(n, n_handles)
-    rows = np.concatenate([np.repeat(np.arange(n), n_handles),
-                           np.repeat(np.arange(n, 2 * n), n_handles)])
+    sample, handle = np.nonzero(allowed)
+    k = sample.size
+    index = np.full((n, n_handles), -1, dtype=np.int64)
+    index[sample, handle] = np.arange(k)
     data_matrix = sp.csr_matrix(
-        (np.concatenate([predicted[:, :, 0].ravel(), predicted[:, :, 1].ravel()]),
-         (rows, np.concatenate([cols.ravel(), cols.ravel()]))), shape=(2 * n, n * n_handles))
-    w = cp.Variable(n * n_handles, nonneg=True)
+        (np.concatenate([predicted[sample, handle, 0], predicted[sample, handle, 1]]),
+         (np.concatenate([sample, sample + n]), np.concatenate([np.arange(k)] * 2))),
+        shape=(2 * n, k))
+    w = cp.Variable(k, nonneg=True)
     objective = cp.sum_squares(data_matrix @ w - np.concatenate([target[:, 0], target[:, 1]]))
     if smoothness > 0 and len(edges):
-        e_rows = np.repeat(np.arange(len(edges)), 2)
-        incidence = sp.csr_matrix((np.tile([1.0, -1.0], len(edges)), (e_rows, edges.ravel())),
-                                  shape=(len(edges), n))
-        diff = sp.kron(incidence, sp.identity(n_handles), format="csr")
+        a_idx, b_idx = index[edges[:, 0]], index[edges[:, 1]]  # (E, H)
+        rows_used = (a_idx >= 0) | (b_idx >= 0)
+        row_of = np.cumsum(rows_used.ravel()).reshape(rows_used.shape) - 1
+        pa, pb = a_idx >= 0, b_idx >= 0
+        diff = sp.csr_matrix(
+            (np.concatenate([np.ones(pa.sum()), -np.ones(pb.sum())]),
+             (np.concatenate([row_of[pa], row_of[pb]]),
+              np.concatenate([a_idx[pa], b_idx[pb]]))),
+            shape=(int(rows_used.sum()), k))
         objective = objective + smoothness * cp.sum_squares(diff @ w)
-    sums = sp.kron(sp.identity(n), np.ones((1, n_handles)), format="csr")
+    sums = sp.csr_matrix((np.ones(k), (sample, np.arange(k))), shape=(n, k))
     problem = cp.Problem(cp.Minimize(objective), [sums @ w == 1])
     try:
         problem.solve(solver=cp.CLARABEL)
@@ -209,7 +223,9 @@ def _solve_qp(predicted: Array, target: Array, edges: NDArray[np.int64],
         return None
     if problem.status not in ("optimal", "optimal_inaccurate") or w.value is None:
         return None
-    return np.asarray(w.value, dtype=np.float64).reshape(n, n_handles)
+    out = np.zeros((n, n_handles))
+    out[sample, handle] = np.asarray(w.value, dtype=np.float64)
+    return out
 
 
 def control_weights(samples: Samples, sample_weights: Array, curves: Array,

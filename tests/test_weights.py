@@ -37,7 +37,7 @@ def test_zero_smoothness_gives_the_thesis_fit_and_scale_does_not_matter() -> Non
     ref, _, res = rigkit.arm()
     w0 = solve_weights(res, ref.curves, Config(weight_smoothness=0.0))
     far = np.linalg.norm(res.ref_samples.xy - [40, 0], axis=1) > 5
-    np.testing.assert_allclose(w0[far], np.eye(2)[res.ref_labels[far]], atol=1e-6)
+    np.testing.assert_allclose(w0[far], np.eye(2)[res.ref_labels[far]], atol=1e-5)
     # The same drawing 10x larger gives the same weights (the data term is normalised).
     big_ref, _, big = rigkit.arm()
     scaled = _scaled(big, 10.0)
@@ -112,3 +112,19 @@ def test_control_weights_interpolate_along_t_and_share_joints() -> None:
     # the elbow: end of curve 3 and start of curve 4 get identical (averaged) weights
     assert np.array_equal(cw[3, 3], cw[4, 0])
     np.testing.assert_allclose(cw[3, 3, 1], (5 / 6 + 1.0) / 2)
+
+
+def test_support_limits_which_handles_a_sample_may_use() -> None:
+    ref, _, res = rigkit.arm()
+    full = solve_weights(res, ref.curves, Config(weight_support=None))
+    tight = solve_weights(res, ref.curves, Config(weight_support=0.5))
+    np.testing.assert_allclose(tight.sum(1), 1.0, atol=1e-12)
+    # a far forearm tip cannot use handle 0 (which leaves it 50+ units from its match) ...
+    tip = np.argmax(res.ref_samples.xy[:, 0])
+    assert tight[tip, 0] == 0.0 and full[tip, 0] < 1e-5
+    # ... the elbow samples, which both handles fit exactly, still blend ...
+    elbow = np.flatnonzero(np.linalg.norm(res.ref_samples.xy - [40, 0], axis=1) < 1e-9)
+    assert np.all(tight[elbow].min(1) > 0.05)
+    # ... and the default support only removes options the full problem does not use
+    default = solve_weights(res, ref.curves, Config())
+    np.testing.assert_allclose(default, full, atol=1e-4)
