@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import Any
 
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (
     QAbstractSpinBox,
     QCheckBox,
@@ -16,6 +17,7 @@ from PySide6.QtWidgets import (
     QProgressBar,
     QPushButton,
     QSpinBox,
+    QToolButton,
     QVBoxLayout,
     QWidget,
 )
@@ -78,10 +80,13 @@ class ConfigPanel(QWidget):
         form.addRow("Show each step", self.step_delay)
         layout.addWidget(main)
 
-        advanced = QGroupBox("Advanced")
-        advanced.setCheckable(True)
-        advanced.setChecked(False)
-        inner = QWidget()
+        self.advanced_button = QToolButton()
+        self.advanced_button.setText("Advanced settings")
+        self.advanced_button.setCheckable(True)
+        self.advanced_button.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextBesideIcon)
+        self.advanced_button.setArrowType(Qt.ArrowType.RightArrow)
+        self.advanced_button.setAutoRaise(True)
+        inner = QGroupBox()
         adv_form = QFormLayout(inner)
         shown = {f[0] for f in MAIN_FIELDS}
         for f in fields(Config):
@@ -92,11 +97,16 @@ class ConfigPanel(QWidget):
             editor.setObjectName(f.name)
             self.editors[f.name] = editor
             adv_form.addRow(f.name.replace("_", " ").capitalize(), editor)
-        box = QVBoxLayout(advanced)
-        box.addWidget(inner)
         inner.setVisible(False)
-        advanced.toggled.connect(inner.setVisible)
-        layout.addWidget(advanced)
+
+        def toggle(shown: bool) -> None:
+            inner.setVisible(shown)
+            self.advanced_button.setArrowType(Qt.ArrowType.DownArrow if shown
+                                              else Qt.ArrowType.RightArrow)
+
+        self.advanced_button.toggled.connect(toggle)
+        layout.addWidget(self.advanced_button)
+        layout.addWidget(inner)
 
         buttons = QHBoxLayout()
         self.run_button = QPushButton("Run")
@@ -132,7 +142,8 @@ class ConfigPanel(QWidget):
         if isinstance(default, float):
             spin = QDoubleSpinBox()
             spin.setDecimals(3)
-            spin.setRange(*(FLOAT_RANGE if lo is None else (lo, hi)))
+            low, high = FLOAT_RANGE if lo is None or hi is None else (lo, hi)
+            spin.setRange(low, high)
             spin.setSingleStep(step or 0.1)
             spin.setValue(default)
             return spin
@@ -158,7 +169,7 @@ class ConfigPanel(QWidget):
             elif isinstance(editor, QSpinBox) and editor.property("optional"):
                 out[name] = None if editor.value() == editor.minimum() else editor.value()
             else:
-                out[name] = editor.value()  # type: ignore[union-attr]
+                out[name] = editor.value()  # type: ignore[attr-defined]
         return out
 
     def set_values(self, values: dict[str, Any]) -> None:

@@ -29,7 +29,6 @@ def _action(window: MainWindow, menu: QMenu, text: str, slot, shortcuts=(),
 
 def build_menus(window: MainWindow) -> None:
     """Create the menu bar; actions are kept in ``window.actions_by_name``."""
-    window.actions_by_name = {}
     bar = window.menuBar()
 
     file_menu = bar.addMenu("&File")
@@ -99,5 +98,9 @@ def refresh_recent_menu(window: MainWindow) -> None:
                                                                                d or None))
     menu.addSeparator()
     clear = menu.addAction("Clear Menu")
-    clear.triggered.connect(lambda: (window.settings.setValue("recent", "[]"),
-                                     refresh_recent_menu(window)))
+
+    def clear_recent() -> None:
+        window.settings.setValue("recent", "[]")
+        refresh_recent_menu(window)
+
+    clear.triggered.connect(clear_recent)

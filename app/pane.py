@@ -248,7 +248,7 @@ class DrawingPane(QGraphicsView):
         if abs(keep - 1.0) < 1e-6:
             self.fit()
 
-    def drawForeground(self, painter: QPainter, rect: QRectF) -> None:  # noqa: N802 (Qt API)
+    def drawForeground(self, painter: QPainter, rect) -> None:  # noqa: N802 (Qt API)
         if self.drawing is not None:
             return
         painter.save()

@@ -11,7 +11,9 @@ Messages (tuples) from the child: ``("snapshot", Snapshot)``, ``("result", Solve
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
+import os
 import traceback
 from dataclasses import replace
 from multiprocessing.connection import Connection
@@ -25,6 +27,9 @@ from toonrig.core.errors import ToonrigError
 #: the solver (fast starts, and no fork of the multi-threaded GUI process).
 START_METHOD = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
 PRELOAD = ["toonrig.app.solve_process", "toonrig.core.solver"]
+#: The solver runs at a lower scheduling priority, so the window (and the X server) get the CPU
+#: first on a busy machine.
+CHILD_NICENESS = 10
 
 _context: Any = None
 
@@ -59,6 +64,8 @@ def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Draw
                config: Config) -> None:
     """Body of the child process: iterate the solver and report through ``conn``."""
     try:
+        with contextlib.suppress(OSError, AttributeError):
+            os.nice(CHILD_NICENESS)
         from toonrig.core.solver import iter_solve
 
         gen = iter_solve(reference, deformed, config, cancel)

@@ -114,7 +114,19 @@ def element_pen(style: Mapping[str, str], scale: float = 1.0) -> QPen:
     pen.setJoinStyle(_JOINS.get(style.get("stroke-linejoin", "miter"),
                                 Qt.PenJoinStyle.SvgMiterJoin))
     pen.setMiterLimit(_length(style.get("stroke-miterlimit"), 4.0))
+    dashes = [float(x) * scale for x in _NUMBER.findall(style.get("stroke-dasharray", "none"))]
+    if len(dashes) % 2:
+        dashes *= 2  # SVG repeats an odd list
+    if dashes and sum(dashes) > 0.0 and all(d >= 0.0 for d in dashes):
+        pen.setDashPattern([max(d / width, 1e-3) for d in dashes])  # Qt: in pen widths
+        pen.setDashOffset(_length(style.get("stroke-dashoffset"), 0.0) * scale / width)
     return pen
+
+
+def is_hidden(style: Mapping[str, str]) -> bool:
+    """``display: none`` or ``visibility: hidden | collapse``: the element is not painted."""
+    return (style.get("display", "inline").strip() == "none"
+            or style.get("visibility", "visible").strip() in ("hidden", "collapse"))
 
 
 def curves_path(curves: np.ndarray, starts: np.ndarray | None = None,
@@ -171,8 +183,11 @@ def element_paths(drawing: Drawing) -> list[tuple[QPainterPath, QPen, QBrush]]:
             path.setFillRule(Qt.FillRule.WindingFill)
         ctm = np.asarray(element.ctm, dtype=np.float64)
         scale = float(np.sqrt(abs(np.linalg.det(ctm[:, :2])))) if ctm.shape == (2, 3) else 1.0
+        if is_hidden(element.style):
+            out.append((path, QPen(Qt.PenStyle.NoPen), QBrush(Qt.BrushStyle.NoBrush)))
+            continue
         brush = element_brush(element.style)
-        if element.tag in ("line", "polyline"):
-            brush = QBrush(Qt.BrushStyle.NoBrush) if element.tag == "line" else brush
+        if element.tag == "line":  # a line has no inside
+            brush = QBrush(Qt.BrushStyle.NoBrush)
         out.append((path, element_pen(element.style, scale), brush))
     return out

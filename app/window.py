@@ -9,12 +9,13 @@ from typing import Any
 
 import numpy as np
 from PySide6.QtCore import QSettings, Qt, QTimer, Signal
-from PySide6.QtGui import QCloseEvent
+from PySide6.QtGui import QAction, QCloseEvent
 from PySide6.QtWidgets import (
     QDockWidget,
     QFileDialog,
     QLabel,
     QMainWindow,
+    QMenu,
     QMessageBox,
     QSplitter,
     QVBoxLayout,
@@ -103,6 +104,9 @@ class MainWindow(QMainWindow):
 
         self.solve_label = QLabel("")
         self.statusBar().addPermanentWidget(self.solve_label)
+        self.actions_by_name: dict[str, QAction] = {}
+        self.recent_menu: QMenu
+        self.examples_menu: QMenu
         build_menus(self)
         self._restore_settings()
         self._update_title()
@@ -260,7 +264,8 @@ class MainWindow(QMainWindow):
         self.solver.cancel(emit=False)
         self._reset_solve_state()
         self.panel.set_running(True)
-        self.panel.progress.setFormat("Starting…")
+        self.panel.progress.setFormat("Sampling and finding candidate transforms…")
+        self.statusBar().showMessage("Solving… (Esc cancels)")
         self.latency.start()
         self.solver.start(self.reference, self.deformed, self.config,  # type: ignore[arg-type]
                           self.panel.step_delay.value() / 1000.0)
@@ -268,11 +273,9 @@ class MainWindow(QMainWindow):
 
     def cancel_solve(self, quiet: bool = False) -> None:
         """Stop the run in progress; whatever it still sends is ignored."""
-        if self.solver.cancel(emit=not quiet):
+        if self.solver.cancel(emit=not quiet):  # emitting calls _on_cancelled
             self._pending = None
             self._run_ended("Cancelled")
-            if not quiet:
-                self.statusBar().showMessage("Solve cancelled.", 5000)
 
     def _reset_solve_state(self) -> None:
         self.result = None
@@ -345,18 +348,19 @@ class MainWindow(QMainWindow):
                                    f"{len(result.def_samples)} samples in {total:.2f} s.")
         energy = result.energies[-1] if result.energies else float("nan")
         self.solve_label.setText(f"energy {energy:,.1f} · {result.n_handles} handles")
-        self.statusBar().showMessage(
-            f"Solved: {result.n_handles} handles (slowest UI response during the solve "
-            f"{self.latency.max_delay_ms:.0f} ms).", 10000)
+        self.statusBar().showMessage(f"Solved: {result.n_handles} handles in {total:.1f} s.",
+                                     10000)
         self.solve_finished.emit(result)
 
     def _on_cancelled(self) -> None:
         self._pending = None
         self._run_ended("Cancelled")
+        self.statusBar().showMessage("Solve cancelled.", 5000)
         self.solve_cancelled.emit()
 
     def _on_failed(self, message: str, details: str) -> None:
         self._run_ended("Failed")
+        self.statusBar().showMessage(f"Solve failed: {message}", 10000)
         self.solve_failed.emit(message)
         self.show_error("Solve failed", message, details)
 

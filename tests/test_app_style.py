@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from PySide6.QtCore import QPointF, Qt
 from toonrig.app.palette import PALETTE, assign_colours, curve_majority, sample_colours
-from toonrig.app.style import curves_path, element_brush, element_pen, parse_color
+from toonrig.app.style import curves_path, element_brush, element_pen, is_hidden, parse_color
 
 
 @pytest.mark.parametrize(("text", "rgb"), [
@@ -92,3 +92,14 @@ def test_assign_colours_new_cluster_gets_a_free_colour_and_palette_cycles() -> N
     many = assign_colours(np.arange(6), None, 4)
     assert many.tolist() == [0, 1, 2, 3, 0, 1]
     assert assign_colours(np.array([-1, -1]), None, 4).size == 0
+
+
+def test_dashes_in_user_units_and_hidden_elements() -> None:
+    pen = element_pen({"stroke": "black", "stroke-width": "2", "stroke-dasharray": "4 2"}, 1.0)
+    assert pen.dashPattern() == [2.0, 1.0]
+    odd = element_pen({"stroke": "black", "stroke-width": "1", "stroke-dasharray": "3"}, 1.0)
+    assert odd.dashPattern() == [3.0, 3.0]
+    assert element_pen({"stroke": "black", "stroke-dasharray": "none"}).style() == \
+        Qt.PenStyle.SolidLine
+    assert is_hidden({"display": "none"}) and is_hidden({"visibility": "hidden"})
+    assert not is_hidden({"display": "inline", "visibility": "visible"})
