@@ -77,3 +77,29 @@ def test_skinner_matches_per_point_blend() -> None:
     expected = np.einsum("nkh,hij,nkj->nki", weights, transforms[:, :, :2], curves) \
         + np.einsum("nkh,hi->nki", weights, transforms[:, :, 2])
     np.testing.assert_allclose(Skinner(curves, weights).skin(transforms), expected, atol=1e-12)
+
+
+def test_joints_of_a_bundled_drawing_stay_closed() -> None:
+    from toonrig.core.sampling import sample_curves
+    from toonrig.core.svg import read_svg
+    from toonrig.core.weights import control_weights
+    from toonrig.resources import example_pairs
+
+    drawing = read_svg(example_pairs()["person"][0])
+    config = Config()
+    samples = sample_curves(drawing.curves, config)
+    rng = np.random.default_rng(3)
+    weights = rng.random((len(samples), 4)) ** 4  # arbitrary, uneven weights on 4 handles
+    weights /= weights.sum(1, keepdims=True)
+    cw = control_weights(samples, weights, drawing.curves, config)
+    ends = drawing.curves[:, [0, 3]].reshape(-1, 2)
+    touching = np.argwhere(np.linalg.norm(ends[:, None] - ends[None], axis=2) < 1e-9)
+    touching = touching[touching[:, 0] < touching[:, 1]]
+    assert len(touching) > drawing.n_curves // 2  # the drawing has many joints
+    skinner = Skinner(drawing.curves, cw)
+    for _ in range(10):
+        pose = Pose(rigid(rng.uniform(-3, 3, 4), rng.uniform(-40, 40, (4, 2)),
+                          pivot=rng.uniform(0, 100, (4, 2))))
+        posed = skinner.skin(pose.transforms)[:, [0, 3]].reshape(-1, 2)
+        gaps = np.linalg.norm(posed[touching[:, 0]] - posed[touching[:, 1]], axis=1)
+        assert gaps.max() < 1e-9
