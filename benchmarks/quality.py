@@ -101,15 +101,16 @@ def evaluate(case, config: Config, with_cpd: bool) -> dict[str, float | str]:
     skinned = skin(s.xy, rig.weights, result.handles)
     half_true = case.true_positions(s.xy, s.curve, s=0.5)
     half = skin(s.xy, rig.weights, interpolate_handles(result.handles, result.pivots, 0.5))
+    groups = motion_groups(case)
     row: dict[str, float | str] = {
         "case": case.name,
-        "parts": int(motion_groups(case).max() + 1),
+        "parts": int(groups.max() + 1),
         "handles": result.n_handles,
         "samples": len(s),
         "seconds": seconds,
         "handle@2%": float(np.mean(np.linalg.norm(by_handle - true_xy, axis=1) < tol)),
         "skin@2%": float(np.mean(np.linalg.norm(skinned - true_xy, axis=1) < tol)),
-        "ARI": adjusted_rand_index(result.ref_labels, motion_groups(case)[case.true_parts(s.curve)]),
+        "ARI": adjusted_rand_index(result.ref_labels, groups[case.true_parts(s.curve)]),
         "recon": 100 * float(np.mean(np.linalg.norm(skinned - true_xy, axis=1)) / diag),
         "half": 100 * float(np.mean(np.linalg.norm(half - half_true, axis=1)) / diag),
     }

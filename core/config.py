@@ -53,8 +53,10 @@ class Config:
     #: Enumerate all (i, j, flip) pairs while 2·n·m stays under this; beyond it, partners are
     #: chosen by local shape descriptors.
     pair_budget: int = 400_000
-    #: Local shape context: radius (units), radial rings and angular sectors.
-    descriptor_radius: float = 12.0
+    #: Local shape context: radius (units), radial rings and angular sectors, and the spacing
+    #: (units) of the curve points it counts.
+    descriptor_radius: float = 20.0
+    descriptor_spacing: float = 0.5
     descriptor_rings: int = 3
     descriptor_sectors: int = 8
     #: Reference samples used to rank candidates before pruning.
@@ -69,6 +71,8 @@ class Config:
     data_cost_cap: float = 10.0
     #: Weight of the tangent disagreement term added to the distance (units per unit of 1-|cos|).
     tangent_weight: float = 2.0
+    #: Weight of the shape-context disagreement (L1 of two histograms, 0..2) added to the cost.
+    descriptor_weight: float = 5.0
     #: Resolution (cells along the longest side) of the distance field used for nearest points.
     distance_grid: int = 256
     #: Hard bound on the number of grid cells (memory).
@@ -79,7 +83,7 @@ class Config:
     reliable_weight: float = 100.0  # eq. 4.9, within-frame neighbours
     unreliable_weight: float = 10.0  # eq. 4.9, matched pairs across frames
     #: Cost per label in use (Delong et al. 2012); sets how many handles come out.
-    label_cost: float = 30.0
+    label_cost: float = 8.0
     #: Curves whose endpoints lie closer than this (units) are neighbours (and joints).
     endpoint_tolerance: float = 0.5
     #: Cap on alpha-expansion cycles (gco can loop forever on float energies).
@@ -96,7 +100,7 @@ class Config:
     refit_rounds: int = 3
     #: Algorithm 4 cross-frame neighbours only for pairs matched in both directions (the
     #: thesis's chapter 6 suggestion) instead of every one-way match.
-    mutual_pairs_only: bool = False
+    mutual_pairs_only: bool = True
     #: Give every curve the majority handle of its samples (handles are clusters of curves).
     curve_level_clusters: bool = True
     seed: int = 0

@@ -107,56 +107,28 @@ def pair_transforms(
     return Candidates(angle, mid_q - rot, i.astype(np.int64))
 
 
-def shape_descriptors(xy: Array, tangent: Array, radius: float, config: Config) -> Array:
-    """Rotation-invariant local shape contexts in each sample's tangent frame.
-
-    A histogram of the other samples within ``radius``, over ``descriptor_rings`` radial and
-    ``descriptor_sectors`` angular bins measured from the tangent; normalised to sum 1.
-
-    Returns
-    -------
-    (N, rings * sectors) float64
-    """
-    rings, sectors = config.descriptor_rings, config.descriptor_sectors
-    tree = cKDTree(xy)
-    pairs = tree.query_pairs(radius, output_type="ndarray")
-    both = np.concatenate([pairs, pairs[:, ::-1]]) if pairs.size else np.zeros((0, 2), np.int64)
-    a, b = both[:, 0], both[:, 1]
-    d = xy[b] - xy[a]
-    dist = np.linalg.norm(d, axis=1)
-    ang = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(tangent[a, 1], tangent[a, 0])
-    ring = np.minimum((np.sqrt(dist / radius) * rings).astype(np.int64), rings - 1)
-    sector = ((ang % (2 * np.pi)) / (2 * np.pi) * sectors).astype(np.int64) % sectors
-    hist = np.zeros((xy.shape[0], rings * sectors))
-    np.add.at(hist, (a, ring * sectors + sector), 1.0)
-    total = hist.sum(1, keepdims=True)
-    return hist / np.maximum(total, 1.0)
-
-
-def flipped_descriptors(desc: Array, config: Config) -> Array:
-    """Descriptors seen with the tangent reversed: every sector turns by half a circle."""
-    rings, sectors = config.descriptor_rings, config.descriptor_sectors
-    d = desc.reshape(-1, rings, sectors)
-    return np.roll(d, sectors // 2, axis=2).reshape(desc.shape)
-
-
 def candidate_pairs(
-    p: Array, v: Array, q: Array, u: Array, config: Config
+    p: Array, v: Array, q: Array, u: Array, config: Config,
+    p_desc: Array, q_desc: Array,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
     """Which (i, j, flip) pairs make candidates.
 
     All pairs if ``2 n m <= pair_budget``; otherwise each reference sample keeps the
-    ``partners_per_sample`` (j, flip) whose shape descriptors are closest (L1 distance).
+    ``partners_per_sample`` (j, flip) whose shape contexts are closest (L1 distance).
+
+    Parameters
+    ----------
+    p_desc : (n, D) float32
+        Reference shape contexts along the tangents.
+    q_desc : (2 m, D) float32
+        Deformed shape contexts, straight then reversed (``NearestField.descriptors``).
     """
     n, m = p.shape[0], q.shape[0]
     if 2 * n * m <= config.pair_budget:
         i, j = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
         i, j = i.ravel(), j.ravel()
         return np.concatenate([i, i]), np.concatenate([j, j]), np.repeat([False, True], i.size)
-    radius = config.descriptor_radius
-    dp = shape_descriptors(p, v, radius, config)
-    dq = shape_descriptors(q, u, radius, config)
-    dq2 = np.concatenate([dq, flipped_descriptors(dq, config)])  # (2m, D): straight then flipped
+    dp, dq2 = p_desc, q_desc
     k = min(config.partners_per_sample, 2 * m)
     out_i, out_j = [], []
     chunk = max(1, config.chunk_elements // max(1, dq2.shape[0] * dq2.shape[1]))
@@ -187,22 +159,25 @@ def deduplicate(pool: Candidates, config: Config) -> Candidates:
 
 def cost_matrix(
     pool: Candidates, points: Array, tangents: Array, field: NearestField, config: Config,
-    cancel=None,
+    cancel=None, descriptors: Array | None = None,
 ) -> Array | None:
     """Data costs ``(N, L)`` of every point under every candidate (eq. 4.3), chunked over labels.
 
+    ``descriptors`` ``(N, D)`` are the points' own shape contexts (see ``point_costs``).
     Returns ``None`` if ``cancel`` was set meanwhile.
     """
     n = points.shape[0]
     out = np.empty((n, len(pool)))
-    step = max(1, config.chunk_elements // max(1, n))
+    width = 1 if descriptors is None else descriptors.shape[1]
+    step = max(1, config.chunk_elements // max(1, n * width))
     for start in range(0, len(pool), step):
         if cancel is not None and cancel.is_set():
             return None
         sub = pool.take(np.arange(start, min(start + step, len(pool))))
         tp, tt = transform(sub, points, tangents)
         out[:, start : start + len(sub)] = point_costs(
-            field, tp, tt, config.data_cost_cap, config.tangent_weight
+            field, tp, tt, config.data_cost_cap, config.tangent_weight,
+            descriptors, config.descriptor_weight,
         ).T
     return out
 

@@ -13,7 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
+from ..config import Config
 from ..geometry import Array, bezier_derivative, bezier_points
 
 
@@ -37,6 +39,9 @@ class NearestField:
         Nearest *sample* of the frame to each dense point (for correspondences).
     distance : (h, w) float32
         Distance from each cell to the nearest occupied cell (units), for quick scoring.
+    descriptors : (2 N, D) float32
+        Local shape context of each of the frame's ``N`` samples (:func:`shape_contexts`): rows
+        ``0..N-1`` seen along the sample's tangent, rows ``N..2N-1`` with the tangent reversed.
     """
 
     origin: Array
@@ -46,6 +51,7 @@ class NearestField:
     tangents: Array
     sample: NDArray[np.int64]
     distance: NDArray[np.float32]
+    descriptors: NDArray[np.float32]
 
     def cells(self, query: Array) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
         """Grid row, column and inside-grid mask of query points ``(..., 2)``."""
@@ -65,39 +71,15 @@ class NearestField:
         return self.index[row, col].astype(np.int64), inside
 
 
-def build_field(
-    curves: Array,
-    samples_xy: Array,
-    margin: float,
-    resolution: int,
-    max_cells: int,
-) -> NearestField:
-    """Build the nearest-point grid of one frame.
+def dense_points(curves: Array, spacing: float) -> tuple[Array, Array]:
+    """Points every ``spacing`` or less along every curve, with unit tangents.
 
-    Parameters
-    ----------
-    curves : (n, 4, 2) float64
-        The frame's curves in solver units.
-    samples_xy : (N, 2) float64
-        The frame's samples (each dense point remembers its nearest sample).
-    margin : float
-        Extra space around the frame's box (beyond it every query costs the cap anyway).
-    resolution : int
-        Cells along the longer side of the frame's box.
-    max_cells : int
-        Hard bound on the grid size (memory).
+    Returns
+    -------
+    points, tangents : (P, 2) float64
     """
-    lo = np.minimum(curves.reshape(-1, 2).min(0), samples_xy.min(0)) - margin
-    hi = np.maximum(curves.reshape(-1, 2).max(0), samples_xy.max(0)) + margin
-    extent = np.maximum(hi - lo, 1e-9)
-    cell = float(extent.max() / resolution)
-    shape = np.ceil(extent / cell).astype(np.int64) + 1
-    while shape[0] * shape[1] > max_cells:
-        cell *= 1.5
-        shape = np.ceil(extent / cell).astype(np.int64) + 1
-    # Dense points: spacing under half a cell along every curve.
     chord = np.linalg.norm(np.diff(curves, axis=1), axis=-1).sum(1)
-    per_curve = np.clip(np.ceil(chord / (0.5 * cell)).astype(np.int64) + 1, 2, 4096)
+    per_curve = np.clip(np.ceil(chord / spacing).astype(np.int64) + 1, 2, 4096)
     curve_of = np.repeat(np.arange(curves.shape[0]), per_curve)
     starts = np.cumsum(per_curve) - per_curve
     t = (np.arange(curve_of.size) - starts[curve_of]) / (per_curve[curve_of] - 1)
@@ -108,6 +90,66 @@ def build_field(
     der = np.where(norm[:, None] > 1e-12, der, fallback)
     norm = np.linalg.norm(der, axis=1)
     der = np.where(norm[:, None] > 1e-12, der / np.maximum(norm, 1e-300)[:, None], [1.0, 0.0])
+    return pts, der
+
+
+def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config) -> Array:
+    """Rotation-invariant local shape contexts, straight and with the tangent reversed.
+
+    For each sample, the share of the nearby curve length (dense points within
+    ``descriptor_radius``) in each of ``descriptor_rings`` x ``descriptor_sectors`` log-polar
+    bins of the sample's tangent frame. Dense points are uniform in arc length, so the
+    histogram does not depend on how the curves were cut or sampled. Reversing the tangent turns
+    every sector by half a circle.
+
+    Returns
+    -------
+    (2 N, rings * sectors) float32
+    """
+    rings, sectors = config.descriptor_rings, config.descriptor_sectors
+    radius = config.descriptor_radius
+    n = xy.shape[0]
+    hits = cKDTree(dense).query_ball_point(xy, radius)
+    counts = np.fromiter((len(h) for h in hits), dtype=np.int64, count=n)
+    a = np.repeat(np.arange(n), counts)
+    b = np.fromiter((k for h in hits for k in h), dtype=np.int64, count=int(counts.sum()))
+    d = dense[b] - xy[a]
+    dist = np.linalg.norm(d, axis=1)
+    ang = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(tangent[a, 1], tangent[a, 0])
+    ring = np.minimum((np.sqrt(dist / radius) * rings).astype(np.int64), rings - 1)
+    sector = ((ang % (2 * np.pi)) / (2 * np.pi) * sectors).astype(np.int64) % sectors
+    hist = np.zeros((n, rings, sectors))
+    np.add.at(hist, (a, ring, sector), 1.0)
+    hist /= np.maximum(hist.sum((1, 2), keepdims=True), 1.0)
+    flipped = np.roll(hist, sectors // 2, axis=2)
+    return np.concatenate([hist, flipped]).reshape(2 * n, rings * sectors).astype(np.float32)
+
+
+def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config: Config
+                ) -> NearestField:
+    """Build the nearest-point grid and shape contexts of one frame.
+
+    Parameters
+    ----------
+    curves : (n, 4, 2) float64
+        The frame's curves in solver units.
+    samples_xy, samples_tangent : (N, 2) float64
+        The frame's samples (each dense point remembers its nearest sample).
+    config : Config
+        ``data_cost_cap`` (margin around the frame: beyond it every query costs the cap
+        anyway), ``distance_grid`` (cells along the longer side), ``max_grid_cells``, and the
+        descriptor settings.
+    """
+    margin = config.data_cost_cap
+    lo = np.minimum(curves.reshape(-1, 2).min(0), samples_xy.min(0)) - margin
+    hi = np.maximum(curves.reshape(-1, 2).max(0), samples_xy.max(0)) + margin
+    extent = np.maximum(hi - lo, 1e-9)
+    cell = float(extent.max() / config.distance_grid)
+    shape = np.ceil(extent / cell).astype(np.int64) + 1
+    while shape[0] * shape[1] > config.max_grid_cells:
+        cell *= 1.5
+        shape = np.ceil(extent / cell).astype(np.int64) + 1
+    pts, der = dense_points(curves, 0.5 * cell)  # spacing under half a cell
     cij = np.floor((pts - lo) / cell).astype(np.int64)
     occupied = np.zeros((shape[1], shape[0]), dtype=bool)
     owner = np.full((shape[1], shape[0]), -1, dtype=np.int64)
@@ -115,14 +157,13 @@ def build_field(
     owner[cij[:, 1], cij[:, 0]] = np.arange(pts.shape[0])
     dist, (iy, ix) = ndimage.distance_transform_edt(~occupied, return_indices=True)
     index = owner[iy, ix].astype(np.int32)
-    # Each dense point's nearest sample.
-    from scipy.spatial import cKDTree
-
     _, sample = cKDTree(samples_xy).query(pts)
+    step = max(1, int(np.ceil(config.descriptor_spacing / (0.5 * cell))))
     return NearestField(
         origin=lo, cell=cell, index=index, points=pts, tangents=der,
         sample=np.asarray(sample, dtype=np.int64),
         distance=(dist * cell).astype(np.float32),
+        descriptors=shape_contexts(samples_xy, samples_tangent, pts[::step], config),
     )
 
 
@@ -132,6 +173,8 @@ def point_costs(
     query_tangent: Array,
     cap: float,
     tangent_weight: float,
+    query_descriptor: Array | None = None,
+    descriptor_weight: float = 0.0,
 ) -> Array:
     """Robust data cost of query points against a frame (eq. 4.3, extended).
 
@@ -143,12 +186,21 @@ def point_costs(
     ----------
     query, query_tangent : (..., 2) float64
         Transformed points and their transformed unit tangents.
+    query_descriptor : (..., D) float32, optional
+        Shape contexts of the query points (in their own frame); with ``descriptor_weight``
+        their L1 distance to the matched point's context (straight or reversed, as the
+        tangents agree) is added: shapes that fit locally but differ around (an arc that
+        slides along itself, the thesis's C-shape ambiguity) then cost more.
     """
     idx, inside = field.nearest(query)
     diff = query - field.points[idx]
     dist = np.sqrt((diff * diff).sum(-1))
-    cos = np.abs((query_tangent * field.tangents[idx]).sum(-1))
-    cost = dist + tangent_weight * (1.0 - cos)
+    signed = (query_tangent * field.tangents[idx]).sum(-1)
+    cost = dist + tangent_weight * (1.0 - np.abs(signed))
+    if query_descriptor is not None and descriptor_weight > 0.0:
+        n = field.descriptors.shape[0] // 2
+        row = field.sample[idx] + n * (signed < 0.0)
+        cost += descriptor_weight * np.abs(field.descriptors[row] - query_descriptor).sum(-1)
     cost = np.minimum(cost, cap)
     cost[~inside] = cap
     return cost

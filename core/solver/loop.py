@@ -23,7 +23,7 @@ from . import candidates as cand
 from .distance import build_field
 from .graphcut import expand
 from .neighbors import neighbor_edges
-from .refit import curve_majority, dissolve_small, refit_handle
+from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
 from .result import Snapshot, SolveResult
 from .scale import shared_normalization
 
@@ -103,15 +103,16 @@ def iter_solve(
     ref_curves = norm.to_units(reference.curves)
     def_curves = norm.to_units(deformed.curves)
     n, m = p.shape[0], q.shape[0]
-    grid = (config.data_cost_cap, config.distance_grid, config.max_grid_cells)
-    def_field = build_field(def_curves, q, *grid)
-    ref_field = build_field(ref_curves, p, *grid)
+    def_field = build_field(def_curves, q, u, config)
+    ref_field = build_field(ref_curves, p, v, config)
+    p_desc = ref_field.descriptors[:n]  # each sample's own context, along its tangent
+    q_desc = def_field.descriptors[:m]
     ref_edges = neighbor_edges(ref_s, ref_curves, config.endpoint_tolerance)
     def_edges = neighbor_edges(def_s, def_curves, config.endpoint_tolerance)
     rng = np.random.default_rng(config.seed)
     tick("sampling")
 
-    i, j, flip = cand.candidate_pairs(p, v, q, u, config)
+    i, j, flip = cand.candidate_pairs(p, v, q, u, config, p_desc, def_field.descriptors)
     pool_all = cand.deduplicate(cand.pair_transforms(p, v, q, u, i, j, flip), config)
     pool = cand.prune(pool_all, p, v, def_field, config, rng, cancel)
     tick("candidates")
@@ -141,7 +142,7 @@ def iter_solve(
     for it in range(config.iterations):
         yield snapshot("candidates", it, pool, float("nan"))
         # Forward and reverse unidirectional labellings (eqs. 4.1-4.5).
-        d_fwd = cand.cost_matrix(pool, p, v, def_field, config, cancel)
+        d_fwd = cand.cost_matrix(pool, p, v, def_field, config, cancel, p_desc)
         if d_fwd is None:
             return None
         fwd = expand(d_fwd, ref_edges, np.full(len(ref_edges), weights), config.label_cost,
@@ -152,7 +153,7 @@ def iter_solve(
         ref_ids = fwd.labels
         yield snapshot("forward", it, pool, fwd.energy)
         inverse = pool.inverse()
-        d_rev = cand.cost_matrix(inverse, q, u, ref_field, config, cancel)
+        d_rev = cand.cost_matrix(inverse, q, u, ref_field, config, cancel, q_desc)
         if d_rev is None:
             return None
         rev = expand(d_rev, def_edges, np.full(len(def_edges), weights), config.label_cost,
@@ -190,6 +191,7 @@ def iter_solve(
                 curve_majority(local[n:], def_s.curve, deformed.n_curves),
             ])
         local = dissolve_small(local, data, config.min_cluster_size)
+        local = drop_orphans(local, n, data)
         ref_ids, def_ids = used[local[:n]], used[local[n:]]
         yield snapshot("bidirectional", it, pool, bi.energy)
 

@@ -59,6 +59,32 @@ def dissolve_small(
     return out
 
 
+def drop_orphans(labels: NDArray[np.int64], n_ref: int, costs: Array) -> NDArray[np.int64]:
+    """Re-assign deformed sites whose label no reference site uses to their cheapest used label.
+
+    A handle seen only in the deformed frame moves nothing of the reference drawing, so it has
+    no place in the rig.
+
+    Parameters
+    ----------
+    labels : (n + m,) int64
+        Bidirectional labels, reference sites first.
+    n_ref : int
+        Number of reference sites ``n``.
+    costs : (n + m, L) float64
+        Data costs.
+    """
+    used = np.zeros(costs.shape[1], dtype=bool)
+    used[labels[:n_ref]] = True
+    orphan = ~used[labels]
+    if not orphan.any() or not used.any():
+        return labels
+    out = labels.copy()
+    masked = np.where(used[None, :], costs[orphan], np.inf)
+    out[orphan] = np.argmin(masked, axis=1)
+    return out
+
+
 def refit_handle(
     transform: Array,
     ref_points: Array,
