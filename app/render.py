@@ -15,6 +15,7 @@ from pathlib import Path
 from PySide6.QtCore import QBuffer, QByteArray, QIODevice, QRectF, Qt
 from PySide6.QtGui import QGuiApplication, QImage, QPainter
 from PySide6.QtSvg import QSvgRenderer
+
 from toonrig.core.atomic import atomic_write_bytes
 from toonrig.core.errors import OutputError
 from toonrig.core.export import Cancel, Progress, frame_name, iter_frames, prepare_folder
@@ -86,7 +87,7 @@ def png_bytes(image: QImage) -> bytes:
     """Encode a QImage as PNG."""
     buffer = QBuffer()
     buffer.open(QIODevice.OpenModeFlag.WriteOnly)
-    if not image.save(buffer, "PNG"):
+    if not image.save(buffer, b"PNG"):  # type: ignore[call-overload]
         raise OutputError("cannot encode the frame as PNG")
     return bytes(buffer.data().data())
 

@@ -51,6 +51,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=200)
     args = parser.parse_args()
     import cvxpy  # noqa: F401  (import cost is not part of the solve)
+
     from toonrig.core.config import Config
     from toonrig.core.geometry import rigid
     from toonrig.core.pose import Skinner

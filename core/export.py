@@ -19,6 +19,7 @@ from pathlib import Path
 from xml.sax.saxutils import escape
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .atomic import atomic_write_bytes
 from .drawing import Drawing
@@ -120,7 +121,8 @@ def handle_colours(n_handles: int) -> list[str]:
     return colours
 
 
-def majority_labels(curve_of_sample: Array, labels: Array, n_curves: int) -> np.ndarray:
+def majority_labels(curve_of_sample: NDArray[np.int64], labels: NDArray[np.int64],
+                    n_curves: int) -> NDArray[np.int64]:
     """Most frequent label among each curve's samples ``(n,)``; ``-1`` for a curve with none."""
     out = np.full(n_curves, -1, dtype=np.int64)
     ok = labels >= 0

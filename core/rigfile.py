@@ -127,7 +127,9 @@ def load_rig(path: str | os.PathLike[str], reader: Reader | None = None) -> Rig:
         detail = f"line {exc.lineno}" if isinstance(exc, json.JSONDecodeError) else "bad text"
         raise RigFileError(f"{path}: corrupt or truncated rig file (not JSON, {detail})") from None
     if reader is None:
-        from .svg import read_svg as reader
+        from .svg import read_svg
+
+        reader = read_svg
     return rig_from_dict(data, path, reader)
 
 
@@ -158,6 +160,7 @@ def _array(value: Any, name: str, dtype: type, shape: tuple[int | None, ...]) ->
         raise _Bad(f"{name} has {arr.ndim} dimensions, expected {len(shape)}")
     if arr.size == 0:
         arr = arr.reshape(tuple(0 if s is None else s for s in shape))
+    got: int
     for got, want in zip(arr.shape, shape, strict=True):
         if want is not None and got != want:
             raise _Bad(f"{name} has shape {arr.shape}")

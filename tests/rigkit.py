@@ -7,6 +7,7 @@ Imported by the weights / interpolation / pose / rig-file / export / CLI tests v
 from __future__ import annotations
 
 import numpy as np
+
 from toonrig.core.drawing import Drawing, DrawnElement
 from toonrig.core.geometry import IDENTITY, apply, bezier_derivative, bezier_points, rigid
 from toonrig.core.sampling import Samples

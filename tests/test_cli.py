@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from toonrig.core import cli
 from toonrig.core.rigfile import load_rig
 from toonrig.core.svg import read_svg

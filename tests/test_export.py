@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from toonrig.core import export
 from toonrig.core.config import Config
 from toonrig.core.errors import OutputError
@@ -87,6 +88,7 @@ def test_clusters_svg_colours_each_handle(rig, tmp_path) -> None:
 
 def test_render_png_and_gif(rig, tmp_path) -> None:
     from PIL import Image
+
     from toonrig.app import render
 
     image = render.render_svg(export.clusters_svg(rig), 400)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from toonrig.core.config import Config
 from toonrig.core.geometry import IDENTITY, apply, rigid
 from toonrig.core.interpolate import (

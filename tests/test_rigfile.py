@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from toonrig.core.config import Config
 from toonrig.core.errors import RigFileError
 from toonrig.core.pose import Pose

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
 from toonrig.core.config import Config
 from toonrig.core.weights import (
     cap_handles,
