@@ -87,7 +87,7 @@ def png_bytes(image: QImage) -> bytes:
     """Encode a QImage as PNG."""
     buffer = QBuffer()
     buffer.open(QIODevice.OpenModeFlag.WriteOnly)
-    if not image.save(buffer, b"PNG"):  # type: ignore[call-overload]
+    if not image.save(buffer, "PNG"):  # type: ignore[call-overload]  # (stubs say bytes)
         raise OutputError("cannot encode the frame as PNG")
     return bytes(buffer.data().data())
 
