@@ -21,6 +21,7 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
     QWidget,
 )
+
 from toonrig.core.config import DEFAULT_CONFIG, Config
 
 #: The settings an animator changes, in order: (field, label, minimum, maximum, step, tooltip).

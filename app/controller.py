@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 from PySide6.QtCore import QObject, Signal
+
 from toonrig.core.config import Config
 from toonrig.core.drawing import Drawing
 

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from PySide6.QtCore import QSettings
+
 from toonrig.core.config import Config
 from toonrig.core.drawing import Drawing
 

@@ -67,8 +67,7 @@ def run(ref_path: str | None = None, def_path: str | None = None) -> int:
     int
         The Qt event loop's exit code.
     """
-    app = QApplication.instance() or QApplication(sys.argv[:1])
-    assert isinstance(app, QApplication)
+    app: QApplication = QApplication.instance() or QApplication(sys.argv[:1])  # type: ignore
     app.setApplicationName("toonrig")
     app.setOrganizationName("toonrig")
     icon = _icon()

@@ -26,6 +26,7 @@ from PySide6.QtWidgets import (
     QStyleOptionGraphicsItem,
     QWidget,
 )
+
 from toonrig.core.drawing import Drawing
 
 from .palette import PALETTE

@@ -60,6 +60,15 @@ def portable(drawing: Drawing) -> Drawing:
     return replace(drawing, elements=elements, document=b"", warnings=())
 
 
+def _send(conn: Connection, message: tuple[Any, ...]) -> bool:
+    """Send to the parent; ``False`` once the parent has stopped listening (a cancel)."""
+    try:
+        conn.send(message)
+        return True
+    except (BrokenPipeError, EOFError, OSError):
+        return False
+
+
 def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Drawing,
                config: Config) -> None:
     """Body of the child process: iterate the solver and report through ``conn``."""
@@ -73,17 +82,16 @@ def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Draw
             try:
                 snap = next(gen)
             except StopIteration as stop:
-                conn.send(("result", stop.value))
+                _send(conn, ("result", stop.value))
                 break
-            conn.send(("snapshot", snap))
-            if cancel.is_set():
+            if not _send(conn, ("snapshot", snap)) or cancel.is_set():
                 gen.close()
-                conn.send(("result", None))
+                _send(conn, ("result", None))
                 break
     except ToonrigError as error:
-        conn.send(("error", True, str(error), ""))
+        _send(conn, ("error", True, str(error), ""))
     except BaseException as error:  # noqa: BLE001 (report everything, the parent decides)
         message = f"{type(error).__name__}: {error}".splitlines()[0]
-        conn.send(("error", False, message, traceback.format_exc()))
+        _send(conn, ("error", False, message, traceback.format_exc()))
     finally:
         conn.close()

@@ -13,6 +13,7 @@ from collections.abc import Mapping
 import numpy as np
 from PySide6.QtCore import QPointF, Qt
 from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen
+
 from toonrig.core.drawing import Drawing
 
 _RGB = re.compile(r"rgba?\(\s*([^)]*)\)", re.IGNORECASE)

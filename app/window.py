@@ -21,6 +21,7 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
     QWidget,
 )
+
 from toonrig.core.config import Config
 from toonrig.core.drawing import Drawing
 from toonrig.core.errors import ToonrigError

@@ -21,6 +21,7 @@ def measure(example: str, mode: str, step_delay_ms: int) -> dict[str, float]:
     """One solve in a fresh window; returns latency figures in ms and the solve time in s."""
     from PySide6.QtCore import QSettings, QTimer
     from PySide6.QtWidgets import QApplication
+
     from toonrig.app.latency import LatencyProbe
     from toonrig.app.window import MainWindow
     from toonrig.core.solver import iter_solve

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-import toonrig.app.main as app_main
-from PySide6.QtCore import QMimeData, QPoint, QPointF, QSettings, Qt, QTimer, QUrl
+from PySide6.QtCore import QEventLoop, QMimeData, QPoint, QPointF, QSettings, Qt, QTimer, QUrl
 from PySide6.QtGui import QDropEvent
+
+import toonrig.app.main as app_main
 from toonrig.app.palette import PALETTE
 from toonrig.app.window import MainWindow
 from toonrig.core.solver.result import STAGES
@@ -110,7 +112,25 @@ def test_dropping_two_files_opens_the_pair_in_order(qtbot, settings, errors) -> 
     assert errors == []
 
 
-def test_run_opens_the_first_example_and_hooks_exceptions(qtbot, monkeypatch, tmp_path) -> None:
+def test_solver_error_in_the_child_process_becomes_a_dialog(qtbot, settings, errors) -> None:
+    from toonrig.core.svg import read_svg
+
+    window = small_window(qtbot, settings)
+    window.open_pair(*example_pairs()["simple"])
+    ref = read_svg(example_pairs()["simple"][0])
+    empty = ref.with_curves(ref.curves)  # same structure ...
+    object.__setattr__(empty, "curves", np.zeros((0, 4, 2)))  # ... but no curves at all
+    window.deformed = empty
+    with qtbot.waitSignal(window.solve_failed, timeout=30000) as blocker:
+        window.run_solve()
+    assert "no curves" in blocker.args[0]
+    assert errors and errors[-1][0] == "Solve failed" and "no curves" in errors[-1][1]
+    assert not window.running
+    window.wait_for_threads()
+
+
+def test_run_opens_the_first_example_and_hooks_exceptions(qtbot, qapp, monkeypatch,
+                                                         tmp_path) -> None:
     windows: list = []
     shown: list = []
 
@@ -123,22 +143,38 @@ def test_run_opens_the_first_example_and_hooks_exceptions(qtbot, monkeypatch, tm
         def show_error(self, title, message, details="") -> None:
             shown.append((title, message))
 
-    monkeypatch.setattr(app_main, "MainWindow", Recording)
-    monkeypatch.setattr(app_main.solve_process, "warm_up", lambda: None)
-    import sys
+    loop = QEventLoop()
 
+    class App:
+        """Stands in for QApplication in run(): its exec() is a local loop, so the test's
+        application never quits."""
+
+        @staticmethod
+        def instance() -> App:
+            return App()
+
+        def __getattr__(self, name):
+            return getattr(qapp, name)
+
+        def exec(self) -> int:
+            return loop.exec()
+
+    monkeypatch.setattr(app_main, "MainWindow", Recording)
+    monkeypatch.setattr(app_main, "QApplication", App)
+    monkeypatch.setattr(app_main.solve_process, "warm_up", lambda: None)
     hooks: list = []
 
     def later() -> None:
         hooks.append(sys.excepthook)
         sys.excepthook(ValueError, ValueError("oops"), None)
-        windows[0].close()
-        app_main.QApplication.quit()
+        loop.exit(0)
 
     QTimer.singleShot(300, later)
     assert app_main.run() == 0
+    windows[0].hide()
     first = next(iter(example_pairs().values()))
     assert windows[0].reference.source == first[0] and windows[0].deformed.source == first[1]
     assert hooks and hooks[0] is not sys.__excepthook__
     assert shown and shown[0][0] == "Unexpected error" and "ValueError: oops" in shown[0][1]
     assert sys.excepthook is not hooks[0]  # restored after run()
+    windows[0].wait_for_threads()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from PySide6.QtCore import QPointF, Qt
+
 from toonrig.app.palette import PALETTE, assign_colours, curve_majority, sample_colours
 from toonrig.app.style import curves_path, element_brush, element_pen, is_hidden, parse_color
 

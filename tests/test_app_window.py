@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PySide6.QtCore import QSettings
+
 from toonrig.app.files import order_pair
 from toonrig.app.window import MainWindow
 from toonrig.core.drawing import Drawing, DrawnElement
