@@ -6,6 +6,7 @@ from dataclasses import fields
 from typing import Any
 
 from PySide6.QtCore import Qt
+from PySide6.QtGui import QDoubleValidator
 from PySide6.QtWidgets import (
     QAbstractSpinBox,
     QCheckBox,
@@ -14,6 +15,7 @@ from PySide6.QtWidgets import (
     QGroupBox,
     QHBoxLayout,
     QLabel,
+    QLineEdit,
     QProgressBar,
     QPushButton,
     QSpinBox,
@@ -44,8 +46,29 @@ MAIN_FIELDS: tuple[tuple[str, str, float, float, float, str], ...] = (
 HIDDEN_FIELDS = frozenset({"max_file_bytes", "max_curves", "max_samples", "max_nesting_depth"})
 
 #: Generic ranges for the advanced editors.
-INT_RANGE = (0, 1_000_000)
-FLOAT_RANGE = (0.0, 1e9)
+INT_RANGE = (0, 2**31 - 1)
+
+
+class FloatEdit(QLineEdit):
+    """A float editor that keeps any value exactly (``1e-12`` as well as ``2.5``)."""
+
+    def __init__(self, value: float) -> None:
+        super().__init__()
+        validator = QDoubleValidator()
+        validator.setNotation(QDoubleValidator.Notation.ScientificNotation)
+        self.setValidator(validator)
+        self.setValue(value)
+
+    def value(self) -> float:
+        """The number typed (``ValueError`` if it is not one)."""
+        try:
+            return float(self.text())
+        except ValueError:
+            raise ValueError(f"{self.objectName()} must be a number") from None
+
+    def setValue(self, value: float) -> None:  # noqa: N802 (Qt-style name, like spin boxes)
+        """Show a number (shortest exact form)."""
+        self.setText(repr(float(value)))
 
 #: Default pause after each snapshot so the animator can watch the clusters form (ms).
 DEFAULT_STEP_DELAY_MS = 60
@@ -60,7 +83,7 @@ class ConfigPanel(QWidget):
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
-        self.editors: dict[str, QAbstractSpinBox | QCheckBox] = {}
+        self.editors: dict[str, QAbstractSpinBox | QCheckBox | FloatEdit] = {}
         layout = QVBoxLayout(self)
 
         main = QGroupBox("Solver")
@@ -94,10 +117,12 @@ class ConfigPanel(QWidget):
             if f.name in shown or f.name in HIDDEN_FIELDS:
                 continue
             default = getattr(DEFAULT_CONFIG, f.name)
-            editor = self._editor(default, None, None, None)
-            editor.setObjectName(f.name)
-            self.editors[f.name] = editor
-            adv_form.addRow(f.name.replace("_", " ").capitalize(), editor)
+            adv: QAbstractSpinBox | QCheckBox | FloatEdit = (
+                FloatEdit(default) if isinstance(default, float)
+                else self._editor(default, None, None, None))
+            adv.setObjectName(f.name)
+            self.editors[f.name] = adv
+            adv_form.addRow(f.name.replace("_", " ").capitalize(), adv)
         inner.setVisible(False)
 
         def toggle(shown: bool) -> None:
@@ -143,8 +168,7 @@ class ConfigPanel(QWidget):
         if isinstance(default, float):
             spin = QDoubleSpinBox()
             spin.setDecimals(3)
-            low, high = FLOAT_RANGE if lo is None or hi is None else (lo, hi)
-            spin.setRange(low, high)
+            spin.setRange(float(lo or 0.0), float(hi or 0.0))
             spin.setSingleStep(step or 0.1)
             spin.setValue(default)
             return spin
@@ -163,14 +187,33 @@ class ConfigPanel(QWidget):
 
     def values(self) -> dict[str, Any]:
         """The edited fields as a dict (``None`` for an optional field set to "auto")."""
+        return self.values_of(list(self.editors))
+
+    def changed_values(self) -> dict[str, Any]:
+        """Only the fields that differ from the defaults (what is worth remembering), skipping
+        any editor that does not hold a valid value."""
         out: dict[str, Any] = {}
-        for name, editor in self.editors.items():
+        defaults = DEFAULT_CONFIG.to_dict()
+        for name in self.editors:
+            try:
+                value = self.values_of([name])[name]
+            except ValueError:
+                continue
+            if value != defaults[name]:
+                out[name] = value
+        return out
+
+    def values_of(self, names: list[str]) -> dict[str, Any]:
+        """Values of some editors (``ValueError`` if one holds no valid number)."""
+        out: dict[str, Any] = {}
+        for name in names:
+            editor = self.editors[name]
             if isinstance(editor, QCheckBox):
                 out[name] = editor.isChecked()
             elif isinstance(editor, QSpinBox) and editor.property("optional"):
                 out[name] = None if editor.value() == editor.minimum() else editor.value()
             else:
-                out[name] = editor.value()  # type: ignore[attr-defined]
+                out[name] = editor.value()  # type: ignore[union-attr]
         return out
 
     def set_values(self, values: dict[str, Any]) -> None:
@@ -185,7 +228,7 @@ class ConfigPanel(QWidget):
                 elif isinstance(editor, QSpinBox):
                     none = value is None or value in ("", "None")
                     editor.setValue(editor.minimum() if none else int(value))
-                elif isinstance(editor, QDoubleSpinBox):
+                elif isinstance(editor, QDoubleSpinBox | FloatEdit):
                     editor.setValue(float(value))
             except (TypeError, ValueError):
                 continue

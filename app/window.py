@@ -394,7 +394,7 @@ class MainWindow(QMainWindow):
 
     def save_settings(self) -> None:
         """Remember the solver settings and window geometry."""
-        self.settings.setValue("config", json.dumps(self.panel.values()))
+        self.settings.setValue("config", json.dumps(self.panel.changed_values()))
         self.settings.setValue("step_delay_ms", self.panel.step_delay.value())
         self.settings.setValue("geometry", self.saveGeometry())
         self.settings.sync()

@@ -274,6 +274,14 @@ def test_run_without_drawings_or_with_bad_settings(qtbot, settings, errors) -> N
     window.panel.editors["min_samples_per_curve"].setValue(0)
     assert not window.run_solve()
     assert errors[-1] == ("Invalid settings", "min_samples_per_curve must be at least 1")
+    window.panel.reset()
+    from toonrig.app.config_panel import FloatEdit
+
+    name, edit = next((n, e) for n, e in window.panel.editors.items() if isinstance(e, FloatEdit))
+    edit.setText("abc")
+    assert not window.run_solve()
+    assert errors[-1] == ("Invalid settings", f"{name} must be a number")
+    window.save_settings()  # an invalid editor is not remembered, and saving does not fail
     close(window)
 
 
@@ -307,3 +315,17 @@ def test_order_pair() -> None:
     assert order_pair(["x_def.svg", "x_ref.svg"]) == ("x_ref.svg", "x_def.svg")
     assert order_pair(["b.svg", "a.svg"]) == ("a.svg", "b.svg")
     assert order_pair(["walk_pose.svg", "walk.svg"]) == ("walk.svg", "walk_pose.svg")
+
+
+def test_panel_reproduces_the_default_config_exactly(qtbot) -> None:
+    from toonrig.app.config_panel import ConfigPanel
+    from toonrig.core.config import Config
+
+    panel = ConfigPanel()
+    qtbot.addWidget(panel)
+    # Every editor holds its field's default without clamping or rounding.
+    assert panel.config() == Config()
+    panel.editors["seed"].setValue(7)
+    assert panel.config().seed == 7
+    panel.reset()
+    assert panel.config() == Config()
