@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing as mp
 import os
+import sys
 import traceback
 from dataclasses import replace
 from multiprocessing.connection import Connection
@@ -32,6 +33,20 @@ PRELOAD = ["toonrig.app.solve_process", "toonrig.core.solver"]
 CHILD_NICENESS = 10
 
 _context: Any = None
+#: Why child processes cannot be used (``None`` while they can).
+unavailable_reason: str | None = (
+    "frozen application" if getattr(sys, "frozen", False) else None)
+
+
+def available() -> bool:
+    """Whether solves can run in a child process (not in a frozen bundle, not after a failure)."""
+    return unavailable_reason is None
+
+
+def mark_unavailable(reason: str) -> None:
+    """Remember that starting a child failed; later solves run in a thread."""
+    global unavailable_reason
+    unavailable_reason = reason
 
 
 def context() -> Any:
@@ -46,11 +61,14 @@ def context() -> Any:
 
 def warm_up() -> None:
     """Start the fork server now, so the first solve does not pay for importing the solver."""
-    if START_METHOD == "forkserver":
-        context()
+    if START_METHOD == "forkserver" and available():
         from multiprocessing import forkserver
 
-        forkserver.ensure_running()
+        try:
+            context()
+            forkserver.ensure_running()
+        except (OSError, RuntimeError, ValueError) as error:
+            mark_unavailable(f"{type(error).__name__}: {error}")
 
 
 def portable(drawing: Drawing) -> Drawing:

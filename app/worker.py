@@ -28,6 +28,13 @@ SolverFn = Callable[[Drawing, Drawing, Config, threading.Event], Generator[Any, 
 SamplerFn = Callable[[Drawing, Config], Any]
 
 
+def default_thread_solver() -> SolverFn:
+    """The real solver iterated in this thread (where child processes are unavailable)."""
+    from toonrig.core.solver import iter_solve
+
+    return iter_solve  # type: ignore[no-any-return]
+
+
 def default_sampler() -> SamplerFn:
     """Samples the solver labels: ``sample_curves(drawing.curves, config)``."""
     from toonrig.core import sampling
@@ -80,10 +87,12 @@ class SolveThread(QThread):
             if self.sampler is not None:
                 self.samples_ready.emit(self.run_id, self.sampler(self.reference, self.config),
                                         self.sampler(self.deformed, self.config))
-            if self.solver is None:
-                self._run_in_process()
-            else:
+            if self.solver is not None:
                 self._run_in_thread(self.solver)
+            elif not solve_process.available():
+                self._run_in_thread(default_thread_solver())
+            else:
+                self._run_in_process()
         except ToonrigError as error:
             self.failed.emit(self.run_id, str(error), "")
         except Exception as error:  # a solver bug must not kill the app
@@ -117,7 +126,14 @@ class SolveThread(QThread):
         proc = ctx.Process(target=solve_process.child_main, daemon=True, name="toonrig-solve",
                            args=(sender, child_cancel, solve_process.portable(self.reference),
                                  solve_process.portable(self.deformed), self.config))
-        proc.start()
+        try:
+            proc.start()
+        except (OSError, RuntimeError) as error:  # no child processes here: solve in this thread
+            receiver.close()
+            sender.close()
+            solve_process.mark_unavailable(f"{type(error).__name__}: {error}")
+            self._run_in_thread(default_thread_solver())
+            return
         sender.close()
         try:
             while True:

@@ -129,6 +129,20 @@ def test_solver_error_in_the_child_process_becomes_a_dialog(qtbot, settings, err
     window.wait_for_threads()
 
 
+def test_without_child_processes_the_solve_runs_in_a_thread(qtbot, settings, errors,
+                                                            monkeypatch) -> None:
+    import toonrig.app.solve_process as sp
+
+    monkeypatch.setattr(sp, "unavailable_reason", "test")
+    monkeypatch.setattr(sp, "context", lambda: pytest.fail("no child process expected"))
+    window = small_window(qtbot, settings)
+    window.open_pair(*example_pairs()["simple"])
+    with qtbot.waitSignal(window.solve_finished, timeout=60000) as blocker:
+        window.run_solve()
+    assert blocker.args[0].n_handles >= 1 and errors == []
+    window.wait_for_threads()
+
+
 def test_run_opens_the_first_example_and_hooks_exceptions(qtbot, qapp, monkeypatch,
                                                          tmp_path) -> None:
     windows: list = []
