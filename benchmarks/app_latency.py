@@ -68,6 +68,11 @@ def main() -> None:
         os.environ["QT_QPA_PLATFORM"] = "offscreen"
     print(f"example {args.example}, step delay {args.step_delay_ms} ms, {args.repeat} runs each;"
           f" platform {os.environ.get('QT_QPA_PLATFORM', 'default')}")
+    # As run() does at start-up: start the solver's fork server before the first solve (starting
+    # it forks the GUI process once, a one-off pause of tens of ms that the app takes while idle).
+    from toonrig.app import solve_process
+
+    solve_process.warm_up()
     print(f"{'mode':8} {'max ms':>8} {'p99 ms':>8} {'median':>8} {'solve s':>8} {'snaps':>6}")
     for mode in ("process", "thread"):
         for _ in range(args.repeat):
