@@ -44,10 +44,14 @@ class Config:
 
     # --- 4. candidates (thesis 4.4, Algorithms 2-3) -------------------------------------------
     #: Keep at most this many candidate transforms for the first iteration (the best explainers).
-    max_candidates: int = 3000
+    max_candidates: int = 1000
     #: Candidates closer than these in rotation (rad) and translation (units) are merged.
     dedup_angle: float = 0.02
     dedup_translation: float = 0.5
+    #: Coarser cells for the kept candidates: one (the best) per cell survives pruning; the
+    #: re-fit makes the survivors exact.
+    coarse_angle: float = 0.05
+    coarse_translation: float = 1.5
     #: Points per reference sample considered as partners, chosen by local shape similarity.
     partners_per_sample: int = 48
     #: Enumerate all (i, j, flip) pairs while 2·n·m stays under this; beyond it, partners are
@@ -91,9 +95,9 @@ class Config:
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
     iterations: int = 5
-    #: Random labels from the initial pool put back each iteration ("n random labels" in 4.8);
-    #: ``None`` means as many as there are reference samples.
-    random_labels: int | None = None
+    #: Random labels from the (pruned) initial pool put back each iteration (4.8 puts back "n",
+    #: the number of samples, out of n^2; the pool here is already pruned to the useful ones).
+    random_labels: int = 200
     #: Clusters with fewer samples than this are dissolved before re-fitting.
     min_cluster_size: int = 3
     #: Rounds of match -> Kabsch (ICP) when re-fitting each handle, on pairs from BOTH directions.
@@ -123,6 +127,12 @@ class Config:
     max_nesting_depth: int = 200
     #: Elements an SVG walk may visit, <use> copies included (bounds <use> bombs).
     svg_max_visits: int = 200_000
+    #: Coordinates (root user space) beyond +-this are refused as enormous: float64 keeps about
+    #: 16 digits, and the solver squares distances (1e308 overflows). See docs/limits.md.
+    max_coordinate: float = 1e15
+    #: A drawing whose bounding-box diagonal is at most this times max(1, largest |coordinate|)
+    #: is refused as degenerate (all its geometry at one point: nothing to match).
+    min_extent: float = 1e-9
 
     def replace(self, **changes: Any) -> Config:
         """Return a copy with some fields changed (validated)."""

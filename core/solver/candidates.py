@@ -170,15 +170,23 @@ def cost_matrix(
     out = np.empty((n, len(pool)))
     width = 1 if descriptors is None else descriptors.shape[1]
     step = max(1, config.chunk_elements // max(1, n * width))
+    cap = config.data_cost_cap
     for start in range(0, len(pool), step):
         if cancel is not None and cancel.is_set():
             return None
         sub = pool.take(np.arange(start, min(start + step, len(pool))))
         tp, tt = transform(sub, points, tangents)
-        out[:, start : start + len(sub)] = point_costs(
-            field, tp, tt, config.data_cost_cap, config.tangent_weight,
-            descriptors, config.descriptor_weight,
-        ).T
+        # Exact costs only where the one-lookup grid distance is under the cap: most pairs of
+        # (point, candidate) land far from every curve and cost the cap anyway.
+        near = field.quick_distance(tp, cap) < cap
+        block = np.full(near.shape, cap)
+        li, si = np.nonzero(near)
+        if li.size:
+            block[li, si] = point_costs(
+                field, tp[li, si], tt[li, si], cap, config.tangent_weight,
+                None if descriptors is None else descriptors[si], config.descriptor_weight,
+            )
+        out[:, start : start + len(sub)] = block.T
     return out
 
 
@@ -224,6 +232,21 @@ def local_scores(
     return out
 
 
+def _coarse_unique(pool: Candidates, index: NDArray[np.int64], score: Array, config: Config
+                   ) -> NDArray[np.int64]:
+    """The best-scoring candidate of ``index`` in each coarse (angle, translation) cell."""
+    if index.size == 0:
+        return index
+    key = np.stack([
+        np.rint(pool.angle[index] / config.coarse_angle),
+        np.rint(pool.shift[index, 0] / config.coarse_translation),
+        np.rint(pool.shift[index, 1] / config.coarse_translation),
+    ], 1).astype(np.int64)
+    ranked = np.argsort(-score[index], kind="stable")
+    _, first = np.unique(key[ranked], axis=0, return_index=True)
+    return index[ranked[first]]
+
+
 def prune(
     pool: Candidates, p: Array, v: Array, field: NearestField, config: Config,
     rng: np.random.Generator, cancel=None,
@@ -233,7 +256,8 @@ def prune(
     Scores use the quick (grid-cell) distance. Half the budget goes to the candidates that best
     explain the neighbourhood of their own
     source sample (:func:`local_scores`, the best few per sample, so every part keeps its own
-    good motions); the other half to the best overall, scored by ``Σ (cap - cost)`` on a fixed
+    good motions, then one per coarse cell of ``coarse_angle`` x ``coarse_translation``); the
+    rest to the best overall, scored by ``Σ (cap - cost)`` on a fixed
     subset of ``score_points`` reference samples.
     """
     if len(pool) <= config.max_candidates:
@@ -256,11 +280,13 @@ def prune(
     src = pool.source[order]
     group_start = np.searchsorted(src, src, side="left")
     rank = np.arange(order.size) - group_start
+    # Many samples of one part propose nearly the same motion: keep one per coarse cell.
     chosen = np.zeros(len(pool), dtype=bool)
-    chosen[order[rank < per_sample]] = True
+    chosen[_coarse_unique(pool, order[rank < per_sample], local, config)] = True
     remaining = config.max_candidates - int(chosen.sum())
     if remaining > 0:
         rest = np.flatnonzero(~chosen)
-        best = rest[np.argsort(-score[rest], kind="stable")[:remaining]]
+        best = _coarse_unique(pool, rest, score, config)
+        best = best[np.argsort(-score[best], kind="stable")[:remaining]]
         chosen[best] = True
     return pool.take(np.flatnonzero(chosen))

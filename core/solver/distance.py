@@ -198,9 +198,13 @@ def point_costs(
     signed = (query_tangent * field.tangents[idx]).sum(-1)
     cost = dist + tangent_weight * (1.0 - np.abs(signed))
     if query_descriptor is not None and descriptor_weight > 0.0:
+        # Only where the cap is not reached already (the histogram term is the costly one).
+        open_ = np.nonzero(cost < cap)
         n = field.descriptors.shape[0] // 2
-        row = field.sample[idx] + n * (signed < 0.0)
-        cost += descriptor_weight * np.abs(field.descriptors[row] - query_descriptor).sum(-1)
+        row = field.sample[idx[open_]] + n * (signed[open_] < 0.0)
+        query_d = np.broadcast_to(query_descriptor, idx.shape + query_descriptor.shape[-1:])
+        diff = np.abs(field.descriptors[row] - query_d[open_]).sum(-1)
+        cost[open_] += descriptor_weight * diff
     cost = np.minimum(cost, cap)
     cost[~inside] = cap
     return cost

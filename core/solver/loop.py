@@ -212,8 +212,8 @@ def iter_solve(
             return None
         # Termination criteria (4.8): labels in use plus random labels from the initial pool
         # (the pruned pool: the unpruned one is mostly transforms that explain nothing).
-        k = config.random_labels if config.random_labels is not None else n
-        extra = initial.take(rng.choice(len(initial), size=min(k, len(initial)), replace=False))
+        k = min(config.random_labels, len(initial))
+        extra = initial.take(rng.choice(len(initial), size=k, replace=False))
         pool = cand.concat([refit_pool, extra])
 
     handles = norm.transforms_to_root(handles_units)
