@@ -40,7 +40,8 @@ def synthetic_pair(n_curves: int, seed: int = 0):
         angles = np.linspace(0, 2 * np.pi, per_limb + 1)
         wobble = 1 + 0.25 * rng.standard_normal(per_limb + 1)
         wobble[-1] = wobble[0]
-        pts = centre + np.stack([np.cos(angles) * radii[0], np.sin(angles) * radii[1]], 1) * wobble[:, None]
+        ring = np.stack([np.cos(angles) * radii[0], np.sin(angles) * radii[1]], 1)
+        pts = centre + ring * wobble[:, None]
         for i in range(per_limb):
             a, b = pts[i], pts[i + 1]
             bend = rng.normal(0, 5, (2, 2))
