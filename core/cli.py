@@ -12,7 +12,9 @@ Errors print one line, ``toonrig: error: <message>``, and exit non-zero; outputs
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
@@ -124,13 +126,17 @@ def _config(args: argparse.Namespace) -> Any:
 
 def _cmd_rig(args: argparse.Namespace) -> int:
     config = _config(args)
+    from .atomic import check_writable
+    from .svg import read_svg
+
+    # Bad inputs and an unwritable output fail at once, before the solver is even imported.
+    reference = read_svg(args.reference, config)
+    deformed = read_svg(args.deformed, config)
+    check_writable(args.output)
     from .rig import build_rig
     from .rigfile import save_rig
     from .solver import iter_solve
-    from .svg import read_svg
 
-    reference = read_svg(args.reference, config)
-    deformed = read_svg(args.deformed, config)
     if not args.quiet:
         for drawing in (reference, deformed):
             for warning in drawing.warnings:
@@ -261,6 +267,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except SystemExit as exc:  # --help
         return exc.code if isinstance(exc.code, int) else 0
+    except MemoryError:
+        print(f"{PROG}: error: out of memory (try fewer samples per curve)", file=sys.stderr)
+        return 1
+    except Exception as exc:  # a bug: one line, the traceback only on request
+        if os.environ.get("TOONRIG_DEBUG"):
+            traceback.print_exc()
+        print(f"{PROG}: error: internal error ({type(exc).__name__}: {_one_line(exc)}); "
+              "set TOONRIG_DEBUG=1 for the traceback", file=sys.stderr)
+        return 70
 
 
 def _one_line(exc: BaseException) -> str:

@@ -6,7 +6,9 @@ or file access); the element walk lives in :mod:`.walk`.
 
 from __future__ import annotations
 
+import stat
 import xml.etree.ElementTree as ET
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -76,13 +78,64 @@ def root_viewport(root: ET.Element, name: str) -> tuple[Array | None, tuple[floa
     return None, (100.0, 100.0)
 
 
+GZIP_MAGIC = b"\x1f\x8b"
+
+
+def gunzip(data: bytes, name: str, limit: int) -> bytes:
+    """Decompress a gzip-compressed SVG (``.svgz``), at most ``limit`` bytes (gzip bombs).
+
+    Raises
+    ------
+    SvgError
+        Corrupt or truncated gzip data.
+    LimitError
+        More than ``limit`` bytes once decompressed.
+    """
+    inflater = zlib.decompressobj(wbits=31)
+    try:
+        out = inflater.decompress(data, limit + 1)
+    except zlib.error as exc:
+        raise SvgError(f"{name}: corrupt gzip-compressed SVG ({exc})") from None
+    if len(out) > limit:
+        raise LimitError(f"{name}: larger than {limit} bytes once decompressed")
+    if not inflater.eof:
+        raise SvgError(f"{name}: truncated gzip-compressed SVG")
+    return out
+
+
+def check_extent(curves: Array, name: str, config: Config) -> None:
+    """Refuse enormous coordinates and drawings with no extent (all at one point).
+
+    Parameters
+    ----------
+    curves : (n, 4, 2) float64
+        Control points in root user space (finite).
+
+    Raises
+    ------
+    SvgError
+        Any |coordinate| above ``config.max_coordinate``, or a bounding-box diagonal at most
+        ``config.min_extent * max(1, largest |coordinate|)``.
+    """
+    flat = curves.reshape(-1, 2)
+    biggest = float(np.abs(flat).max())
+    if biggest > config.max_coordinate:
+        raise SvgError(f"{name}: coordinates too large ({biggest:.3g}; the limit is "
+                       f"{config.max_coordinate:.3g} user units)")
+    extent = flat.max(0) - flat.min(0)
+    if float(np.hypot(extent[0], extent[1])) <= config.min_extent * max(1.0, biggest):
+        raise SvgError(f"{name}: the drawing has no extent (all its geometry lies at one "
+                       "point)")
+
+
 def parse_svg(data: bytes, source: Path | None = None, config: Config = DEFAULT_CONFIG) -> Drawing:
     """Parse SVG bytes into a :class:`Drawing` (curves in root user space).
 
     Parameters
     ----------
     data : bytes
-        The document (UTF-8, or UTF-16 with a BOM / encoding declaration).
+        The document (UTF-8, or UTF-16 with a BOM / encoding declaration), possibly
+        gzip-compressed (``.svgz``).
     source : Path, optional
         Where it came from (for messages and ``Drawing.source``).
     config : Config
@@ -99,6 +152,8 @@ def parse_svg(data: bytes, source: Path | None = None, config: Config = DEFAULT_
     name = str(source) if source is not None else "<memory>"
     if len(data) > config.max_file_bytes:
         raise LimitError(f"{name}: file is larger than {config.max_file_bytes} bytes")
+    if data[:2] == GZIP_MAGIC:
+        data = gunzip(data, name, config.max_file_bytes)
     root, _ = parse_xml(data, name)
     if local_name(root.tag) != "svg":
         raise SvgError(f"{name}: not an SVG document (root element is <{root.tag}>)")
@@ -108,6 +163,7 @@ def parse_svg(data: bytes, source: Path | None = None, config: Config = DEFAULT_
     if not records:
         raise SvgError(f"{name}: no drawable geometry (no paths or shapes outside <defs>)")
     curves = np.concatenate([r.curves for r in records])
+    check_extent(curves, name, config)
     counts = [r.curves.shape[0] for r in records]
     curve_element = np.repeat(np.arange(len(records), dtype=np.int64), counts)
     curve_segment = np.concatenate([np.arange(c, dtype=np.int64) for c in counts])
@@ -149,7 +205,10 @@ def read_svg(path: str | Path, config: Config = DEFAULT_CONFIG) -> Drawing:
     if path.is_dir():
         raise SvgError(f"{path}: is a folder, not an SVG file")
     try:
-        size = path.stat().st_size
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):  # a FIFO would block forever, /dev/zero never end
+            raise SvgError(f"{path}: not a regular file (a device, pipe or socket)")
+        size = info.st_size
         if size > config.max_file_bytes:
             raise LimitError(f"{path}: file is larger than {config.max_file_bytes} bytes")
         with path.open("rb") as handle:

@@ -183,14 +183,16 @@ class Walker:
         style = cascade(pstyle, node.attrib)
         if style["display"] == "none":
             return
-        try:
-            if tag == "svg":
-                local = self.nested_svg(node)
-            else:
-                local = parse_transform(node.get("transform"))
-        except TransformError as exc:
-            raise self.fail(f"{exc} on {self.describe(node, tag)}") from None
-        parent_ctm, ctm = ctm, compose(ctm, local)
+        # Overflowing transforms give non-finite CTMs, refused in geometry(): no warnings.
+        with np.errstate(over="ignore", invalid="ignore"):
+            try:
+                if tag == "svg":
+                    local = self.nested_svg(node)
+                else:
+                    local = parse_transform(node.get("transform"))
+            except TransformError as exc:
+                raise self.fail(f"{exc} on {self.describe(node, tag)}") from None
+            parent_ctm, ctm = ctm, compose(ctm, local)
         inner = ancestors | {id(node)}
         if tag in ("g", "a", "svg"):
             self.children(node, ctm, style, depth + 1, use_targets, inner, path)
@@ -335,7 +337,8 @@ class Walker:
             raise self.fail(f"singular or non-finite transform on {self.describe(node, tag)}")
         if not np.all(np.isfinite(sub.curves)):
             raise self.fail(f"non-finite coordinates in {self.describe(node, tag)}")
-        curves = apply(ctm, sub.curves)
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow is refused just below
+            curves = apply(ctm, sub.curves)
         if not np.all(np.isfinite(curves)):
             raise self.fail(f"non-finite coordinates in {self.describe(node, tag)}")
         self.records.append(Record(node, tag, node.get("id"), ctm, frozen(style), curves,
