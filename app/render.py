@@ -18,7 +18,14 @@ from PySide6.QtSvg import QSvgRenderer
 
 from toonrig.core.atomic import atomic_write_bytes
 from toonrig.core.errors import OutputError
-from toonrig.core.export import Cancel, Progress, frame_name, iter_frames, prepare_folder
+from toonrig.core.export import (
+    Cancel,
+    Progress,
+    frame_document,
+    frame_name,
+    iter_frames,
+    prepare_folder,
+)
 from toonrig.core.pose import Pose
 from toonrig.core.rig import Rig
 
@@ -110,15 +117,13 @@ def export_png_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
 
     Returns the files written (fewer if cancelled); each is written atomically.
     """
-    from toonrig.core.svg import svg_bytes
-
     folder = prepare_folder(folder)
     total = inbetweens + 2
     written: list[Path] = []
-    for index, _t, curves in iter_frames(rig, inbetweens, easing, target):
+    for index, t, curves in iter_frames(rig, inbetweens, easing, target):
         if cancel is not None and cancel():
             break
-        data = svg_bytes(rig.reference, curves, rig.config)
+        data = frame_document(rig, curves, t, easing)
         image = render_svg(data, size, rig.reference.name)
         written.append(atomic_write_bytes(folder / frame_name(index, "png"), png_bytes(image)))
         if progress is not None:
@@ -134,14 +139,12 @@ def export_gif(rig: Rig, path: str | os.PathLike[str], inbetweens: int,
 
     Returns the path, or ``None`` if cancelled (nothing is written then).
     """
-    from toonrig.core.svg import svg_bytes
-
     total = inbetweens + 2
     frames = []
-    for index, _t, curves in iter_frames(rig, inbetweens, easing, target):
+    for index, t, curves in iter_frames(rig, inbetweens, easing, target):
         if cancel is not None and cancel():
             return None
-        data = svg_bytes(rig.reference, curves, rig.config)
+        data = frame_document(rig, curves, t, easing)
         image = render_svg(data, size, rig.reference.name)
         frames.append(to_pil(image))
         if progress is not None:

@@ -25,7 +25,7 @@ from .atomic import atomic_write_bytes
 from .drawing import Drawing
 from .errors import OutputError
 from .geometry import Array, apply, bounding_box
-from .interpolate import frame_times
+from .interpolate import ease, frame_times
 from .pose import Pose
 from .rig import Rig
 
@@ -66,11 +66,32 @@ def iter_frames(rig: Rig, inbetweens: int, easing: str = "linear",
         yield index, float(t), rig.frame(float(t), easing, target)
 
 
-def frame_svg(rig: Rig, t: float, easing: str = "linear", target: Pose | None = None) -> bytes:
-    """The reference document with the geometry of the frame at time ``t``."""
+def frame_viewbox(rig: Rig, t: float, easing: str = "linear") -> Array:
+    """The camera of the frame at ``t``: the reference viewBox moving to the deformed one.
+
+    Two keys are often drawn in different places of their canvases (a sprite sheet's cells,
+    say); following the canvas keeps every in-between framed like its keys, and the last frame
+    is framed exactly as the deformed key.
+
+    Returns
+    -------
+    (4,) float64
+        ``x, y, width, height``.
+    """
+    s = ease(t, easing)
+    return (1.0 - s) * rig.reference.viewbox + s * rig.deformed.viewbox
+
+
+def frame_document(rig: Rig, curves: Array, t: float, easing: str = "linear") -> bytes:
+    """The reference document with the frame's curves ``(n, 4, 2)`` and the camera at ``t``."""
     from .svg import svg_bytes
 
-    return svg_bytes(rig.reference, rig.frame(t, easing, target), rig.config)
+    return svg_bytes(rig.reference, curves, rig.config, viewbox=frame_viewbox(rig, t, easing))
+
+
+def frame_svg(rig: Rig, t: float, easing: str = "linear", target: Pose | None = None) -> bytes:
+    """The reference document with the geometry (and camera) of the frame at time ``t``."""
+    return frame_document(rig, rig.frame(t, easing, target), t, easing)
 
 
 def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
@@ -97,15 +118,13 @@ def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
     list of Path
         The frames written (fewer if cancelled).
     """
-    from .svg import svg_bytes
-
     folder = prepare_folder(folder)
     total = inbetweens + 2
     written: list[Path] = []
-    for index, _t, curves in iter_frames(rig, inbetweens, easing, target):
+    for index, t, curves in iter_frames(rig, inbetweens, easing, target):
         if cancel is not None and cancel():
             break
-        data = svg_bytes(rig.reference, curves, rig.config)
+        data = frame_document(rig, curves, t, easing)
         written.append(atomic_write_bytes(folder / frame_name(index, "svg"), data))
         if progress is not None:
             progress(index + 1, total)

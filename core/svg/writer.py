@@ -52,7 +52,8 @@ def _serialize(root: ET.Element, namespaces: dict[str, str]) -> bytes:
     return ('<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n").encode("utf-8")
 
 
-def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG) -> bytes:
+def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG,
+              viewbox: Array | None = None) -> bytes:
     """The drawing's source document with its geometry replaced by ``curves``.
 
     Parameters
@@ -63,6 +64,9 @@ def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG) 
         New control points in root user space, same structure as ``drawing.curves``.
     config : Config
         ``svg_write_digits`` and ``svg_close_snap``.
+    viewbox : (4,) float64, optional
+        A new root ``viewBox`` (``x, y, width, height`` in root user space), e.g. to follow a
+        character between two key frames drawn in different places of their canvases.
 
     Returns
     -------
@@ -108,6 +112,11 @@ def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG) 
                 node.attrib.pop(attr, None)
             node.tag = ns + "path"
         node.set("d", d)
+    if viewbox is not None:
+        box = np.asarray(viewbox, dtype=np.float64)
+        if box.shape != (4,) or not np.all(np.isfinite(box)) or box[2] <= 0 or box[3] <= 0:
+            raise ValueError(f"bad viewBox {viewbox!r}")
+        root.set("viewBox", " ".join(f"{v:.{config.svg_write_digits}g}" for v in box))
     return _serialize(root, namespaces)
 
 
