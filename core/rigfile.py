@@ -8,6 +8,7 @@ none); unknown keys are ignored on load. Anything wrong with the file is a
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -20,12 +21,13 @@ import numpy as np
 from .atomic import atomic_write_text
 from .config import DEFAULT_CONFIG, Config
 from .drawing import Drawing
-from .errors import RigFileError
+from .errors import RigFileError, ToonrigError
 from .geometry import bezier_derivative
 from .pose import Pose
 from .rig import Rig
 from .sampling import Samples
 from .solver.result import SolveResult
+from .svg.reader import GZIP_MAGIC, gunzip
 from .weights import control_weights as compute_control_weights
 
 FORMAT = "toonrig.rig"
@@ -55,6 +57,24 @@ def _samples_dict(samples: Samples) -> dict[str, Any]:
     return {"xy": samples.xy.tolist(), "curve": samples.curve.tolist(), "t": samples.t.tolist()}
 
 
+def _is_forest(parents: np.ndarray) -> bool:
+    """Following parents from any handle reaches a root (no cycles)."""
+    for start in range(parents.size):
+        k, steps = start, 0
+        while parents[k] >= 0:
+            k, steps = int(parents[k]), steps + 1
+            if steps > parents.size:
+                return False
+    return True
+
+
+def _parents(result: SolveResult) -> np.ndarray:
+    """Parent per handle, ``-1`` for roots (all roots when the result has no tree)."""
+    if result.parents is None:
+        return np.full(result.n_handles, -1, dtype=np.int64)
+    return result.parents
+
+
 def rig_to_dict(rig: Rig, folder: str | os.PathLike[str]) -> dict[str, Any]:
     """The rig as the version-1 JSON object, SVG paths relative to ``folder`` where possible."""
     folder = Path(folder)
@@ -67,8 +87,8 @@ def rig_to_dict(rig: Rig, folder: str | os.PathLike[str]) -> dict[str, Any]:
         "params": rig.config.to_dict(),
         "samples": {"reference": _samples_dict(res.ref_samples),
                     "deformed": _samples_dict(res.def_samples)},
-        "handles": [{"matrix": m.tolist(), "pivot": c.tolist()}
-                    for m, c in zip(res.handles, res.pivots, strict=True)],
+        "handles": [{"matrix": m.tolist(), "pivot": c.tolist(), "parent": int(parent)}
+                    for m, c, parent in zip(res.handles, res.pivots, _parents(res), strict=True)],
         "labels": res.ref_labels.tolist(),
         "correspondence": res.correspondence.tolist(),
         "weights": rig.weights.tolist(),
@@ -203,6 +223,9 @@ def _open_svg(entry: Any, which: str, path: Path, reader: Reader, config: Config
     except OSError as exc:
         raise RigFileError(f"{path}: cannot read the {which} SVG {svg} "
                            f"({exc.strerror or exc})") from None
+    if data[:2] == GZIP_MAGIC:  # .svgz: the hash is of the document as read (decompressed)
+        with contextlib.suppress(ToonrigError):  # bad gzip: hash the raw bytes (a mismatch)
+            data = gunzip(data, str(svg), config.max_file_bytes)
     if sha256_bytes(data) != entry["sha256"].lower():
         raise RigFileError(f"{path}: the {which} SVG {svg} changed since the rig was made "
                            "(sha256 mismatch); make the rig again")
@@ -240,6 +263,10 @@ def _build(data: dict[str, Any], reference: Drawing, deformed: Drawing, config: 
     n_h = len(handles)
     matrices = _array([h.get("matrix") for h in handles], "handles.matrix", float, (n_h, 2, 3))
     pivots = _array([h.get("pivot") for h in handles], "handles.pivot", float, (n_h, 2))
+    parents = _array([h.get("parent", -1) for h in handles], "handles.parent", np.int64, (n_h,))
+    if parents.size and (parents.min() < -1 or parents.max() >= n_h
+                         or not _is_forest(parents)):
+        raise _Bad("handles.parent does not form a tree")
     labels = _array(data.get("labels"), "labels", np.int64, (n,))
     corr = _array(data.get("correspondence"), "correspondence", np.int64, (n,))
     weights = _array(data.get("weights"), "weights", float, (n, n_h))
@@ -254,7 +281,7 @@ def _build(data: dict[str, Any], reference: Drawing, deformed: Drawing, config: 
     energies = data.get("energies", [])
     energies = tuple(float(e) for e in energies) if isinstance(energies, list) else ()
     result = SolveResult(ref_s, def_s, matrices, pivots, labels, def_labels, corr,
-                         energies, {})
+                         energies, {}, parents)
     cweights = data.get("control_weights")
     if cweights is None:
         cw = compute_control_weights(ref_s, weights, reference.curves, config)

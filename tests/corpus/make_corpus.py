@@ -33,7 +33,7 @@ def _doc(body: str) -> bytes:
 def _laughs() -> bytes:
     ents = ['<!ENTITY lol "lol">'] + [
         f'<!ENTITY lol{i} "{("&lol%s;" % ("" if i == 1 else i - 1)) * 10}">' for i in range(1, 10)]
-    return (f'<?xml version="1.0"?>\n<!DOCTYPE svg [\n' + "\n".join(ents) + "\n]>\n"
+    return ('<?xml version="1.0"?>\n<!DOCTYPE svg [\n' + "\n".join(ents) + "\n]>\n"
             f'{HEAD}<text>&lol9;</text>{LINE}</svg>').encode()
 
 
@@ -126,11 +126,13 @@ GOOD: dict[str, bytes] = {
     "mixed_zero_length.svg": _doc('<path d="M 10 10 L 10 10 L 50 50 L 50 50 L 90 20 Z"/>'),
     "compressed.svgz": gzip.compress(_doc(LINE + '<circle cx="50" cy="50" r="20"/>'), mtime=0),
     "external_dtd.svg": b'<?xml version="1.0"?>\n<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN" '
-                        b'"http://127.0.0.1:9/svg11.dtd">\n' + _doc(LINE + '<path d="M 0 90 L 90 90"/>'),
+                        b'"http://127.0.0.1:9/svg11.dtd">\n'
+                        + _doc(LINE + '<path d="M 0 90 L 90 90"/>'),
     "comments_and_cdata.svg": _doc('<!-- a comment --><?pi data?><style><![CDATA[ path {} ]]>'
                                    '</style>' + LINE + '<path d="M 5 80 L 95 85"/>'),
     "external_use_ignored.svg": _doc('<use href="file:///etc/passwd#x"/><use href="http://'
-                                     '127.0.0.1:9/a.svg#b"/>' + LINE + '<path d="M 0 50 L 50 95"/>'),
+                                     '127.0.0.1:9/a.svg#b"/>' + LINE
+                                     + '<path d="M 0 50 L 50 95"/>'),
 }
 
 
@@ -141,9 +143,9 @@ def _square(per_side: int, shift: tuple[float, float] = (0.0, 0.0)) -> bytes:
     for (x0, y0), (x1, y1) in zip(corners[:-1], corners[1:], strict=True):
         for k in range(per_side):
             a, b = k / per_side, (k + 1) / per_side
-            parts.append(f'<path d="M {x0 + a * (x1 - x0) + shift[0]:.6g} '
-                         f'{y0 + a * (y1 - y0) + shift[1]:.6g} L {x0 + b * (x1 - x0) + shift[0]:.6g} '
-                         f'{y0 + b * (y1 - y0) + shift[1]:.6g}"/>')
+            xa, ya = x0 + a * (x1 - x0) + shift[0], y0 + a * (y1 - y0) + shift[1]
+            xb, yb = x0 + b * (x1 - x0) + shift[0], y0 + b * (y1 - y0) + shift[1]
+            parts.append(f'<path d="M {xa:.6g} {ya:.6g} L {xb:.6g} {yb:.6g}"/>')
     return _doc("".join(parts))
 
 
