@@ -102,12 +102,19 @@ class Config:
     min_cluster_size: int = 3
     #: Rounds of match -> Kabsch (ICP) when re-fitting each handle, on pairs from BOTH directions.
     refit_rounds: int = 3
+    #: ``"both"``: fit each handle to the matches of both directions at once; ``"coverage"``:
+    #: the thesis's choice of one direction, the one whose labelling covers more of the other
+    #: frame (kept for comparison; chapter 5 shows it picking the wrong one).
+    refit_mode: str = "both"
     #: Algorithm 4 cross-frame neighbours only for pairs matched in both directions (the
     #: thesis's chapter 6 suggestion) instead of every one-way match.
     mutual_pairs_only: bool = True
     #: Give every curve the majority handle of its samples (handles are clusters of curves).
     curve_level_clusters: bool = True
     seed: int = 0
+
+    #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
+    joint_radius: float = 2.0
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
     #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.
@@ -163,6 +170,8 @@ class Config:
                 problems.append(f"{name} must be a finite number >= 0")
         if self.max_candidates < 1:
             problems.append("max_candidates must be at least 1")
+        if self.refit_mode not in ("both", "coverage"):
+            problems.append("refit_mode must be 'both' or 'coverage'")
         if self.max_handles_per_point is not None and self.max_handles_per_point < 1:
             problems.append("max_handles_per_point must be at least 1")
         if problems:

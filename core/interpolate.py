@@ -7,8 +7,11 @@ cluster's centroid in the reference) and the pivot moves by ``t`` of its displac
 
     M_j(t) : x -> R(t θ_j) (x - c_j) + c_j + t (M_j c_j - c_j)
 
-``M_j(0)`` is the identity and ``M_j(1) = M_j``. Points are then skinned by the per-point
-linear blend of the interpolated transforms (Algorithm 5, lines 12-15).
+``M_j(0)`` is the identity and ``M_j(1) = M_j``. toonrig goes one step further for
+articulated characters: a handle with a parent (``SolveResult.parents``) pivots at its joint
+and is interpolated relative to its parent, then composed with it (forward kinematics, see
+:mod:`toonrig.core.solver.joints`). Points are then skinned by the per-point linear blend of
+the interpolated transforms (Algorithm 5, lines 12-15).
 """
 
 from __future__ import annotations
@@ -16,8 +19,10 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import NDArray
 
-from .geometry import IDENTITY, Array, apply, rigid, rotation_angle
+from .geometry import IDENTITY, Array, apply, compose, invert, rigid, rotation_angle
+from .solver.joints import depth_order
 
 #: Easing curves ``t -> s`` with ``s(0) = 0`` and ``s(1) = 1``.
 EASINGS: dict[str, Callable[[float], float]] = {
@@ -56,19 +61,27 @@ def frame_times(inbetweens: int) -> Array:
     return np.arange(inbetweens + 2, dtype=np.float64) / (inbetweens + 1)
 
 
-def interpolate_handles(targets: Array, pivots: Array, t: float) -> Array:
-    """Handle transforms at time ``t``: rotation ``t·θ`` about the pivot, pivot moved by ``t``.
+def interpolate_handles(targets: Array, pivots: Array, t: float,
+                        parents: NDArray[np.int64] | None = None) -> Array:
+    """Handle transforms at time ``t`` from the reference pose (identities) to ``targets``.
 
-    Algorithm 5 lines 3-8, corrected as DESIGN step 13 (origin independent).
+    Algorithm 5 lines 3-8, corrected as DESIGN step 13: a root handle turns by ``t·θ`` about its
+    pivot while the pivot moves by ``t`` of its displacement (independent of the document
+    origin). With ``parents`` a child handle is interpolated *relative to its parent* (forward
+    kinematics): its motion relative to the parent, ``T_p⁻¹ T_h``, is interpolated the same way
+    about the child's pivot (its joint), then composed with the parent's interpolated
+    transform, so a limb swings about its joint and stays attached at every in-between.
 
     Parameters
     ----------
     targets : (H, 2, 3) float64
         Rigid transforms reference -> target pose (the solved handles or a pose).
     pivots : (H, 2) float64
-        Pivot of each handle in the reference frame.
+        Pivot of each handle in the reference frame (a child's joint with its parent).
     t : float
         Time (already eased); 0 gives identities, 1 gives ``targets`` exactly.
+    parents : (H,) int64, optional
+        Parent of each handle, ``-1`` for a root; ``None``: every handle is a root.
 
     Returns
     -------
@@ -78,13 +91,22 @@ def interpolate_handles(targets: Array, pivots: Array, t: float) -> Array:
     pivots = np.asarray(pivots, dtype=np.float64)
     if t == 0.0:
         return np.broadcast_to(IDENTITY, targets.shape).copy()
-    if t == 1.0:
+    if t == 1.0 or targets.shape[0] == 0:
         return targets.copy()
-    theta = rotation_angle(targets)
-    if targets.shape[0] == 0:
-        return targets.copy()
-    displacement = apply(targets, pivots) - pivots
-    return rigid(t * theta, t * displacement, pivot=pivots)
+    if parents is None:
+        parents = np.full(targets.shape[0], -1, dtype=np.int64)
+    parents = np.asarray(parents, dtype=np.int64)
+    relative = targets.copy()
+    child = parents >= 0
+    relative[child] = compose(invert(targets[parents[child]]), targets[child])
+    theta = rotation_angle(relative)
+    displacement = apply(relative, pivots) - pivots
+    local = rigid(t * theta, t * displacement, pivot=pivots)
+    out = local.copy()
+    for h in depth_order(parents):
+        if parents[h] >= 0:
+            out[h] = compose(out[parents[h]], local[h])
+    return out
 
 
 def blend(weights: Array, transforms: Array) -> Array:

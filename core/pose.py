@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .geometry import IDENTITY, Array, apply, compose, rigid
 from .interpolate import ease, interpolate_handles
@@ -76,9 +77,13 @@ class Pose:
         """Where this pose puts each handle's pivot ``(H, 2)``."""
         return apply(self.transforms, np.asarray(pivots, dtype=np.float64))
 
-    def at(self, t: float, pivots: Array, easing: str = "linear") -> Pose:
-        """The pose at time ``t`` on the way from the reference pose to this one (Alg. 5)."""
-        return Pose(interpolate_handles(self.transforms, pivots, ease(t, easing)))
+    def at(self, t: float, pivots: Array, easing: str = "linear",
+           parents: NDArray[np.int64] | None = None) -> Pose:
+        """The pose at time ``t`` on the way from the reference pose to this one (Alg. 5).
+
+        ``parents`` (the rig's handle tree) interpolates children relative to their parents.
+        """
+        return Pose(interpolate_handles(self.transforms, pivots, ease(t, easing), parents))
 
 
 class Skinner:
@@ -121,10 +126,10 @@ class Skinner:
         return self.skin(pose.transforms)
 
     def frame(self, target: Pose | Array, pivots: Array, t: float,
-              easing: str = "linear") -> Array:
+              easing: str = "linear", parents: NDArray[np.int64] | None = None) -> Array:
         """Control points at time ``t`` from the reference pose to ``target`` (timeline)."""
         transforms = target.transforms if isinstance(target, Pose) else np.asarray(target)
         s = ease(t, easing)
         if s == 0.0:
             return self.curves.copy()
-        return self.skin(interpolate_handles(transforms, pivots, s))
+        return self.skin(interpolate_handles(transforms, pivots, s, parents))

@@ -54,6 +54,11 @@ class Rig:
         return self.result.pivots
 
     @property
+    def parents(self) -> np.ndarray | None:
+        """Parent of each handle ``(H,)`` (``-1``: root), or ``None`` (all roots)."""
+        return self.result.parents
+
+    @property
     def solved_pose(self) -> Pose:
         """The solved deformed pose (the handles' transforms)."""
         return Pose(self.result.handles)
@@ -73,7 +78,7 @@ class Rig:
         ``target`` defaults to the solved pose; ``t = 0`` is the reference drawing exactly.
         """
         target = self.solved_pose if target is None else target
-        return self.skinner.frame(target, self.pivots, t, easing)
+        return self.skinner.frame(target, self.pivots, t, easing, self.parents)
 
     def posed_curves(self, pose: Pose) -> Array:
         """Control points ``(n, 4, 2)`` of the reference drawing skinned by ``pose``."""

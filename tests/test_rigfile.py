@@ -42,7 +42,7 @@ def test_round_trip_restores_everything(made) -> None:
     assert data["format"] == "toonrig.rig" and data["version"] == 1
     assert data["reference"]["path"] == "ref.svg" and len(data["reference"]["sha256"]) == 64
     assert len(data["weights"]) == len(data["labels"]) == len(data["correspondence"]) == 40
-    assert set(data["handles"][0]) == {"matrix", "pivot"}
+    assert set(data["handles"][0]) == {"matrix", "pivot", "parent"}
     assert set(data["samples"]["reference"]) == {"xy", "curve", "t"}
     back = load_rig(path)
     assert back.config == rig.config

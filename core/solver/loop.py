@@ -18,10 +18,12 @@ from numpy.typing import NDArray
 from ..config import DEFAULT_CONFIG, Config
 from ..drawing import Drawing
 from ..errors import LimitError, ToonrigError
+from ..geometry import Array
 from ..sampling import sample_curves
 from . import candidates as cand
-from .distance import build_field
+from .distance import NearestField, build_field
 from .graphcut import expand
+from .joints import handle_tree
 from .neighbors import neighbor_edges
 from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
 from .result import Snapshot, SolveResult
@@ -49,6 +51,27 @@ def cross_pairs(
         rows = [x for x in a.tolist() if tuple(x) in b_set]
         return np.asarray(rows, dtype=np.int64).reshape(-1, 2)
     return np.unique(np.concatenate([a, b]), axis=0).astype(np.int64)
+
+
+def coverage(transforms: Array, labels: NDArray[np.int64], points: Array,
+             other: NearestField) -> float:
+    """Share of the other frame's samples that are the nearest to some transformed point (4.7).
+
+    Parameters
+    ----------
+    transforms : (L, 2, 3) float64
+        Label transforms (solver units).
+    labels : (N,) int64
+        Label of each point.
+    points : (N, 2) float64
+        The frame's samples.
+    other : NearestField
+        The other frame.
+    """
+    moved = np.einsum("nij,nj->ni", transforms[labels, :, :2], points) + transforms[labels, :, 2]
+    hit = other.sample[other.nearest(moved)[0]]
+    total = int(other.sample.max()) + 1 if other.sample.size else 1
+    return np.unique(hit).size / total
 
 
 def iter_solve(
@@ -195,11 +218,17 @@ def iter_solve(
         ref_ids, def_ids = used[local[:n]], used[local[n:]]
         yield snapshot("bidirectional", it, pool, bi.energy)
 
-        # Clusters and re-fit (4.7), both directions at once.
+        # Clusters and re-fit (4.7): both directions at once, or the thesis's one direction
+        # chosen by coverage.
         final = np.unique(np.concatenate([ref_ids, def_ids]))
+        use_ref, use_def = True, True
+        if config.refit_mode == "coverage":
+            use_ref = coverage(mats, ref_ids, p, def_field) >= coverage(
+                inv, def_ids, q, ref_field)
+            use_def = not use_ref
         handles_units = np.stack([
-            refit_handle(mats[lab], p[ref_ids == lab], q[def_ids == lab], ref_field, def_field,
-                         config)
+            refit_handle(mats[lab], p[(ref_ids == lab) & use_ref], q[(def_ids == lab) & use_def],
+                         ref_field, def_field, config)
             for lab in final
         ])
         remap = np.full(len(pool), -1, np.int64)
@@ -220,21 +249,13 @@ def iter_solve(
     mats = handles_units
     moved = np.einsum("nij,nj->ni", mats[ref_ids, :, :2], p) + mats[ref_ids, :, 2]
     correspondence = def_field.sample[def_field.nearest(moved)[0]]
-    counts = np.bincount(ref_ids, minlength=len(handles)).astype(np.float64)
-    pivots = np.zeros((len(handles), 2))
-    np.add.at(pivots, ref_ids, ref_s.xy)
-    has_ref = counts > 0
-    pivots[has_ref] /= counts[has_ref, None]
-    if not has_ref.all():  # a handle seen only in the deformed frame: pivot from its preimage
-        for h in np.flatnonzero(~has_ref):
-            from ..geometry import apply, invert
-
-            pivots[h] = apply(invert(handles[h]), def_s.xy[def_ids == h]).mean(0)
+    parents, pivots = handle_tree(ref_s.xy, ref_ids, len(handles),
+                                  config.joint_radius / norm.scale)
     tick("final")
     return SolveResult(
         ref_samples=ref_s, def_samples=def_s, handles=handles, pivots=pivots,
         ref_labels=ref_ids, def_labels=def_ids, correspondence=correspondence,
-        energies=tuple(energies), timings=timings,
+        energies=tuple(energies), timings=timings, parents=parents,
     )
 
 

@@ -69,7 +69,8 @@ class SolveResult:
     handles : (H, 2, 3) float64
         One rigid transform per handle, reference -> deformed, root user space.
     pivots : (H, 2) float64
-        Each handle's pivot: its cluster's centroid in the reference frame.
+        Each handle's pivot in the reference frame: its joint with its parent handle, or its
+        cluster's centroid for a root handle (see :mod:`toonrig.core.solver.joints`).
     ref_labels : (n,) int64
         Handle of each reference sample.
     def_labels : (m,) int64
@@ -80,6 +81,9 @@ class SolveResult:
         Bidirectional energy per iteration.
     timings : dict
         Seconds spent per stage name, summed over iterations.
+    parents : (H,) int64 or None
+        Parent handle of each handle (``-1`` for roots); ``None`` means every handle is a root
+        (each interpolated on its own about its pivot).
     """
 
     ref_samples: Samples
@@ -91,6 +95,7 @@ class SolveResult:
     correspondence: NDArray[np.int64]
     energies: tuple[float, ...]
     timings: dict[str, float]
+    parents: NDArray[np.int64] | None = None
 
     @property
     def n_handles(self) -> int:

@@ -1,0 +1,87 @@
+"""Handle hierarchy: which handle hangs from which, and where they join.
+
+The thesis interpolates every handle on its own (Algorithm 5), and DESIGN step 13 turns each
+about its cluster's centroid. For an articulated character that makes a forearm slide along a
+straight line between its keys instead of swinging about the elbow, so the joint region is
+squeezed mid-way. toonrig instead finds a tree of handles — the biggest cluster is the root,
+and each other handle hangs from the neighbour it touches most (a maximum spanning tree of the
+contact counts) — and pivots a child handle at its joint, the centre of its contact with its
+parent. :func:`toonrig.core.interpolate.interpolate_handles` then interpolates each child
+relative to its parent (forward kinematics), so joints stay attached at every in-between.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from ..geometry import Array
+
+
+def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: float
+                ) -> tuple[NDArray[np.int64], Array]:
+    """Parents and pivots of the handles from their reference clusters.
+
+    Parameters
+    ----------
+    xy : (N, 2) float64
+        Reference samples.
+    labels : (N,) int64
+        Handle of each sample (``0 .. n_handles - 1``).
+    n_handles : int
+        Number of handles ``H``.
+    radius : float
+        Samples of two clusters closer than this are in contact (same units as ``xy``).
+
+    Returns
+    -------
+    parents : (H,) int64
+        Parent handle of each handle, ``-1`` for a root (the biggest cluster of each group of
+        touching clusters). Parents always come before their children in a breadth-first order.
+    pivots : (H, 2) float64
+        The joint with the parent for a child handle; the cluster's centroid for a root.
+    """
+    sizes = np.bincount(labels, minlength=n_handles).astype(np.float64)
+    centroid = np.zeros((n_handles, 2))
+    np.add.at(centroid, labels, xy)
+    centroid /= np.maximum(sizes, 1.0)[:, None]
+    contact = np.zeros((n_handles, n_handles))
+    middle = np.zeros((n_handles, n_handles, 2))
+    if xy.shape[0] > 1 and n_handles > 1:
+        pairs = cKDTree(xy).query_pairs(radius, output_type="ndarray")
+        if pairs.size:
+            la, lb = labels[pairs[:, 0]], labels[pairs[:, 1]]
+            cross = la != lb
+            la, lb, pairs = la[cross], lb[cross], pairs[cross]
+            mid = 0.5 * (xy[pairs[:, 0]] + xy[pairs[:, 1]])
+            np.add.at(contact, (la, lb), 1.0)
+            np.add.at(contact, (lb, la), 1.0)
+            np.add.at(middle, (la, lb), mid)
+            np.add.at(middle, (lb, la), mid)
+    parents = np.full(n_handles, -1, dtype=np.int64)
+    pivots = centroid.copy()
+    placed = np.zeros(n_handles, dtype=bool)
+    while not placed.all():
+        root = int(np.argmax(np.where(placed, -1.0, sizes)))
+        placed[root] = True
+        while True:  # Prim's algorithm on the contact counts, from this root
+            links = np.where(placed[:, None] & ~placed[None, :], contact, 0.0)
+            if links.max(initial=0.0) <= 0.0:
+                break
+            parent, child = np.unravel_index(int(np.argmax(links)), links.shape)
+            parents[child] = parent
+            pivots[child] = middle[child, parent] / contact[child, parent]
+            placed[child] = True
+    return parents, pivots
+
+
+def depth_order(parents: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Handles ordered so that every parent comes before its children."""
+    depth = np.zeros(parents.size, dtype=np.int64)
+    for h in range(parents.size):
+        k, d = h, 0
+        while parents[k] >= 0 and d <= parents.size:
+            k, d = int(parents[k]), d + 1
+        depth[h] = d
+    return np.argsort(depth, kind="stable")

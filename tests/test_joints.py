@@ -1,0 +1,65 @@
+"""The handle tree and hierarchical (forward-kinematics) interpolation."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toonrig.core import geometry as geo
+from toonrig.core.interpolate import interpolate_handles
+from toonrig.core.solver.joints import depth_order, handle_tree
+
+
+def arm_samples():
+    """Upper arm (0 -> 10 on x), forearm (10 -> 20), and a lone shape far away."""
+    upper = np.stack([np.linspace(0, 9.5, 20), np.zeros(20)], 1)
+    fore = np.stack([np.linspace(10.5, 20, 20), np.zeros(20)], 1)
+    lone = np.stack([np.linspace(50, 55, 6), np.full(6, 30.0)], 1)
+    xy = np.concatenate([upper, fore, lone])
+    labels = np.repeat([0, 1, 2], [20, 20, 6])
+    return xy, labels
+
+
+def test_tree_hangs_the_forearm_from_the_upper_arm_at_the_elbow():
+    xy, labels = arm_samples()
+    parents, pivots = handle_tree(xy, labels, 3, radius=1.5)
+    assert parents.tolist() == [-1, 0, -1]
+    np.testing.assert_allclose(pivots[1], [10.0, 0.0], atol=0.5)
+    np.testing.assert_allclose(pivots[0], xy[labels == 0].mean(0))
+    np.testing.assert_allclose(pivots[2], xy[labels == 2].mean(0))
+    order = depth_order(parents).tolist()
+    assert order.index(0) < order.index(1)
+
+
+def test_hierarchical_interpolation_keeps_the_joint_attached_and_hits_both_keys():
+    elbow = np.array([10.0, 0.0])
+    upper = geo.rigid(0.6, [3.0, -2.0], pivot=[0.0, 0.0])
+    fore = geo.compose(upper, geo.rigid(1.4, [0.0, 0.0], pivot=elbow))  # bent at the elbow
+    targets = np.stack([upper, fore])
+    pivots = np.array([[5.0, 0.0], elbow])
+    parents = np.array([-1, 0])
+    for t in np.linspace(0, 1, 11):
+        out = interpolate_handles(targets, pivots, float(t), parents)
+        np.testing.assert_allclose(geo.apply(out[0], elbow), geo.apply(out[1], elbow), atol=1e-9)
+    np.testing.assert_allclose(interpolate_handles(targets, pivots, 1.0, parents), targets)
+    np.testing.assert_allclose(interpolate_handles(targets, pivots, 0.0, parents),
+                               np.stack([geo.IDENTITY] * 2))
+    # Without the tree the elbow opens mid-way: the tree is what keeps it closed.
+    flat = interpolate_handles(targets, pivots, 0.5)
+    gap = np.linalg.norm(geo.apply(flat[0], elbow) - geo.apply(flat[1], elbow))
+    assert gap > 0.1
+
+
+def test_hierarchical_interpolation_does_not_depend_on_the_origin():
+    elbow = np.array([10.0, 0.0])
+    targets = np.stack([geo.rigid(0.3, [1.0, 2.0]), geo.rigid(-0.9, [4.0, 1.0], pivot=elbow)])
+    pivots = np.array([[5.0, 0.0], elbow])
+    parents = np.array([-1, 0])
+    shift = np.array([123.0, -77.0])
+    move = geo.rigid(0.0, shift)
+    moved_targets = np.stack([geo.compose(move, geo.compose(T, geo.invert(move))) for T in targets])
+    for t in (0.25, 0.5, 0.8):
+        a = interpolate_handles(targets, pivots, t, parents)
+        b = interpolate_handles(moved_targets, pivots + shift, t, parents)
+        x = np.array([[3.0, 4.0], [15.0, -2.0]])
+        np.testing.assert_allclose(geo.apply(a[1], x) + shift, geo.apply(b[1], x + shift),
+                                   atol=1e-9)
