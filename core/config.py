@@ -130,7 +130,9 @@ class Config:
     # --- limits (refused with a clear message before memory runs out) -------------------------
     max_file_bytes: int = 50_000_000
     max_curves: int = 5000
-    max_samples: int = 20000
+    #: Samples per frame the solver accepts. Measured (benchmarks/limits.py, 2 shared cores):
+    #: 5000 samples 49 s / 0.5 GB peak RSS; 10000 took 181 s / 1.4 GB, so 20000 was lowered.
+    max_samples: int = 5000
     max_nesting_depth: int = 200
     #: Elements an SVG walk may visit, <use> copies included (bounds <use> bombs).
     svg_max_visits: int = 200_000
