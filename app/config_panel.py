@@ -74,6 +74,16 @@ class FloatEdit(QLineEdit):
 DEFAULT_STEP_DELAY_MS = 60
 
 
+class TextEdit(QLineEdit):
+    """An editor for a string setting (``value`` / ``setValue`` like the spin boxes)."""
+
+    def value(self) -> str:
+        return self.text().strip()
+
+    def setValue(self, value: str) -> None:  # noqa: N802 (Qt-style name, like spin boxes)
+        self.setText(str(value))
+
+
 class ConfigPanel(QWidget):
     """Solver settings, Run / Cancel buttons and the progress bar.
 
@@ -117,8 +127,9 @@ class ConfigPanel(QWidget):
             if f.name in shown or f.name in HIDDEN_FIELDS:
                 continue
             default = getattr(DEFAULT_CONFIG, f.name)
-            adv: QAbstractSpinBox | QCheckBox | FloatEdit = (
+            adv: QAbstractSpinBox | QCheckBox | QLineEdit = (
                 FloatEdit(default) if isinstance(default, float)
+                else TextEdit(default) if isinstance(default, str)
                 else self._editor(default, None, None, None))
             adv.setObjectName(f.name)
             self.editors[f.name] = adv
@@ -228,6 +239,8 @@ class ConfigPanel(QWidget):
                 elif isinstance(editor, QSpinBox):
                     none = value is None or value in ("", "None")
                     editor.setValue(editor.minimum() if none else int(value))
+                elif isinstance(editor, TextEdit):
+                    editor.setValue(str(value))
                 elif isinstance(editor, QDoubleSpinBox | FloatEdit):
                     editor.setValue(float(value))
             except (TypeError, ValueError):

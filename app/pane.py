@@ -30,6 +30,7 @@ from PySide6.QtWidgets import (
 from toonrig.core.drawing import Drawing
 
 from .palette import PALETTE
+from .skinpaths import SkinnedPaths
 from .style import curves_path, element_paths
 
 #: Opacity of the drawing's own colours while cluster colours are shown over it.
@@ -126,6 +127,8 @@ class DrawingPane(QGraphicsView):
         self._bounds = QRectF()
         self._fit_scale = 1.0
         self._curve_colours: np.ndarray | None = None
+        self._items: list[QGraphicsPathItem] = []
+        self._skinned: SkinnedPaths | None = None
         self.scene().addItem(self._layer)
         self.scene().addItem(self._overlay)
 
@@ -136,6 +139,7 @@ class DrawingPane(QGraphicsView):
         for item in self._layer.childItems():
             self.scene().removeItem(item)
         self.drawing = drawing
+        self._items, self._skinned = [], None
         self.clear_clusters()
         if drawing is None or drawing.n_curves == 0:
             self._bounds = QRectF()
@@ -144,6 +148,7 @@ class DrawingPane(QGraphicsView):
                 item = QGraphicsPathItem(path, self._layer)
                 item.setPen(pen)
                 item.setBrush(brush)
+                self._items.append(item)
             x0, y0, x1, y1 = (float(v) for v in drawing.bbox())
             self._bounds = QRectF(x0, y0, max(x1 - x0, 1e-6), max(y1 - y0, 1e-6))
             # Room to pan well past the drawing in every direction.
@@ -151,6 +156,28 @@ class DrawingPane(QGraphicsView):
             self.setSceneRect(self._bounds.adjusted(-big, -big, big, big))
         self.fit()
         self.viewport().update()
+
+    def show_posed(self, drawing: Drawing) -> None:
+        """Show ``drawing`` (the reference) ready for live re-skinning by :meth:`set_curves`."""
+        self.set_drawing(drawing)
+        if drawing is not None:
+            self._skinned = SkinnedPaths(drawing, [item.path() for item in self._items])
+
+    @property
+    def posing(self) -> bool:
+        """Whether the pane shows a re-skinnable (posed) drawing."""
+        return self._skinned is not None
+
+    def set_curves(self, curves: np.ndarray) -> None:
+        """Move the posed drawing to new control points ``(n, 4, 2)`` (paths updated in place)."""
+        if self._skinned is None:
+            return
+        for item, path in zip(self._items, self._skinned.update(curves), strict=True):
+            item.setPath(path)
+
+    def element_items(self) -> list[QGraphicsPathItem]:
+        """The drawing's path items, one per element (for tests and screenshots)."""
+        return list(self._items)
 
     def set_clusters(self, curve_colours: np.ndarray, sample_xy: np.ndarray | None = None,
                      sample_colours: np.ndarray | None = None) -> None:

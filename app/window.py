@@ -26,13 +26,15 @@ from toonrig.core.config import Config
 from toonrig.core.drawing import Drawing
 from toonrig.core.errors import ToonrigError
 
+from .colouring import handles_in_use, paint_labels
 from .config_panel import ConfigPanel
 from .controller import SolveController
+from .dialogs import ask_recover, ask_unsaved
 from .files import SVG_FILTER, LoaderFn, add_recent, default_loader, order_pair, recent_entries
 from .latency import LatencyProbe
 from .menus import build_menus, refresh_recent_menu
-from .palette import PALETTE, assign_colours, curve_majority, sample_colours
 from .pane import DrawingPane
+from .studio import Studio
 from .worker import SamplerFn, SolverFn
 
 
@@ -58,7 +60,7 @@ class MainWindow(QMainWindow):
 
     def __init__(self, settings: QSettings | None = None, loader: LoaderFn | None = None,
                  solver: SolverFn | None = None, sampler: SamplerFn | None = None,
-                 parent: QWidget | None = None) -> None:
+                 parent: QWidget | None = None, autosave_path: Path | None = None) -> None:
         super().__init__(parent)
         self.settings = settings if settings is not None else QSettings("toonrig", "toonrig")
         self._loader = loader
@@ -109,6 +111,7 @@ class MainWindow(QMainWindow):
         self.recent_menu: QMenu
         self.examples_menu: QMenu
         build_menus(self)
+        self.studio = Studio(self, autosave_path)  # posing, timeline, undo, export, rig files
         self._restore_settings()
         self._update_title()
         self.resize(1280, 720)
@@ -122,6 +125,14 @@ class MainWindow(QMainWindow):
         if details:
             box.setDetailedText(details)
         box.exec()
+
+    def ask_unsaved(self) -> str:
+        """Unsaved pose edits: ``"save"``, ``"discard"`` or ``"cancel"`` (a modal question)."""
+        return ask_unsaved(self)
+
+    def ask_recover(self, when: str) -> bool:
+        """Offer to recover the autosave written at ``when`` (a modal question)."""
+        return ask_recover(self, when)
 
     # --- opening files -------------------------------------------------------------------------
 
@@ -146,6 +157,8 @@ class MainWindow(QMainWindow):
 
     def open_pair(self, ref_path: str | Path | None, def_path: str | Path | None) -> bool:
         """Open either or both key frames (``None`` keeps that pane); ``True`` if all loaded."""
+        if not self.studio.session.maybe_discard():
+            return False
         ok = True
         loaded: dict[str, Drawing] = {}
         for key, path in (("reference", ref_path), ("deformed", def_path)):
@@ -262,6 +275,8 @@ class MainWindow(QMainWindow):
         except ValueError as error:
             self.show_error("Invalid settings", str(error))
             return False
+        if not self.studio.session.maybe_discard():
+            return False
         self.solver.cancel(emit=False)
         self._reset_solve_state()
         self.panel.set_running(True)
@@ -286,6 +301,7 @@ class MainWindow(QMainWindow):
         self.panel.progress.setValue(0)
         self.panel.summary.setText("")
         self.solve_label.setText("")
+        self.studio.clear()
 
     def _run_ended(self, state: str) -> None:
         self.latency.stop()
@@ -304,7 +320,7 @@ class MainWindow(QMainWindow):
         self.panel.progress.setValue(int(round(1000 * snap.progress)))
         self.panel.progress.setFormat(
             f"{snap.stage} — iteration {snap.iteration + 1}/{snap.iterations}  (%p%)")
-        n_handles = _handles_in_use(snap.ref_labels, snap.def_labels)
+        n_handles = handles_in_use(snap.ref_labels, snap.def_labels)
         energy = "—" if not np.isfinite(snap.energy) else f"{snap.energy:,.1f}"
         self.solve_label.setText(f"energy {energy} · {n_handles} handles · "
                                  f"{snap.elapsed:.2f} s")
@@ -322,20 +338,7 @@ class MainWindow(QMainWindow):
     def _paint_labels(self, ref_samples: Any, def_samples: Any, ref_labels: np.ndarray,
                       def_labels: np.ndarray) -> None:
         """Recolour both panes: one palette colour per handle, shared by the two frames."""
-        if self.reference is None or self.deformed is None:
-            return
-        if len(ref_labels) != len(ref_samples) or len(def_labels) != len(def_samples):
-            return  # labels for other samples than ours: nothing sensible to paint
-        labels = np.concatenate([ref_labels, def_labels]).astype(np.int64)
-        colour_of = assign_colours(labels, self._prev_colours, len(PALETTE))
-        per_sample = sample_colours(labels, colour_of)
-        self._prev_colours = per_sample
-        n = len(ref_labels)
-        for pane, drawing, samples, colours in (
-                (self.ref_pane, self.reference, ref_samples, per_sample[:n]),
-                (self.def_pane, self.deformed, def_samples, per_sample[n:])):
-            curves = curve_majority(samples.curve, colours, drawing.n_curves)
-            pane.set_clusters(curves, samples.xy, colours)
+        paint_labels(self, ref_samples, def_samples, ref_labels, def_labels)
 
     def _on_solved(self, result: Any) -> None:
         self.result = result
@@ -352,6 +355,7 @@ class MainWindow(QMainWindow):
         self.statusBar().showMessage(f"Solved: {result.n_handles} handles in {total:.1f} s.",
                                      10000)
         self.solve_finished.emit(result)
+        self.studio.solved(result)
 
     def _on_cancelled(self) -> None:
         self._pending = None
@@ -391,22 +395,25 @@ class MainWindow(QMainWindow):
         geometry = self.settings.value("geometry")
         if geometry is not None:
             self.restoreGeometry(geometry)
+        state = self.settings.value("window_state")
+        if state is not None:
+            self.restoreState(state)
 
     def save_settings(self) -> None:
         """Remember the solver settings and window geometry."""
         self.settings.setValue("config", json.dumps(self.panel.changed_values()))
         self.settings.setValue("step_delay_ms", self.panel.step_delay.value())
         self.settings.setValue("geometry", self.saveGeometry())
+        self.settings.setValue("window_state", self.saveState())
         self.settings.sync()
 
     def closeEvent(self, event: QCloseEvent) -> None:  # noqa: N802 (Qt API)
+        if not self.studio.close_requested():
+            event.ignore()
+            return
         self.cancel_solve(quiet=True)
+        self.studio.shutdown()
         self.save_settings()
         self.wait_for_threads(3000)
         super().closeEvent(event)
-
-
-def _handles_in_use(ref_labels: np.ndarray, def_labels: np.ndarray) -> int:
-    labels = np.concatenate([np.asarray(ref_labels), np.asarray(def_labels)])
-    return int(np.unique(labels[labels >= 0]).size)
 

@@ -1,0 +1,274 @@
+"""Posing and scrubbing on the posed pane: the handles, live re-skinning, onion skin.
+
+:class:`PoseEditor` owns what the posed pane shows: the frame at time ``t`` (the timeline)
+from the reference pose to the target pose (the solved pose, or the animator's pose). At
+``t = 1`` the handles are shown and can be dragged; every mouse move re-skins the drawing
+with the rig's precomputed :class:`~toonrig.core.pose.Skinner` (one matrix product) and moves
+the pane's painter paths in place. A finished drag is reported by :attr:`PoseEditor.pose_edited`
+so the window can push it on the undo stack.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from PySide6.QtCore import QObject, QPointF, Qt, Signal
+from PySide6.QtGui import QColor, QPen
+from PySide6.QtWidgets import QGraphicsPathItem
+
+from toonrig.core.geometry import apply
+from toonrig.core.pose import Pose
+from toonrig.core.rig import Rig
+
+from .handles import HandleItem
+from .pane import DrawingPane
+from .style import curves_path
+
+#: Width in screen pixels of a highlighted cluster's curves.
+HIGHLIGHT_PX = 3.5
+#: Onion skin: colours (with alpha) of the reference and target keys, pen width in pixels.
+ONION_REFERENCE, ONION_TARGET, ONION_PX = "#5a8dd6", "#d6735a", 1.5
+ONION_ALPHA = 110
+
+
+def _pen(colour: str, width: float, alpha: int = 255) -> QPen:
+    c = QColor(colour)
+    c.setAlpha(alpha)
+    pen = QPen(c, width)
+    pen.setCosmetic(True)
+    pen.setCapStyle(Qt.PenCapStyle.RoundCap)
+    pen.setJoinStyle(Qt.PenJoinStyle.RoundJoin)
+    return pen
+
+
+def same_pose(a: Pose | None, b: Pose | None) -> bool:
+    """Whether two optional poses hold identical transforms."""
+    if a is None or b is None:
+        return a is b
+    return bool(np.array_equal(a.transforms, b.transforms))
+
+
+class PoseEditor(QObject):
+    """The posed pane's state: rig, pose, timeline time, easing, target, onion skin.
+
+    Signals
+    -------
+    changed()
+        The displayed frame changed (after every re-skin).
+    state_changed()
+        ``t``, the target or the pose was set from outside the timeline (undo, load, drag).
+    pose_edited(object, bool, object, str)
+        A drag ended: ``(pose before, target-was-posed before, pose after, description)``.
+    """
+
+    changed = Signal()
+    state_changed = Signal()
+    pose_edited = Signal(object, bool, object, str)
+
+    def __init__(self, pane: DrawingPane, parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self.pane = pane
+        self.rig: Rig | None = None
+        self.pose: Pose | None = None
+        self.t = 1.0
+        self.easing = "linear"
+        self.target_posed = False
+        self.onion = False
+        self.curves: np.ndarray | None = None
+        self.colours: list[str] = []
+        self.handles: list[HandleItem] = []
+        self.selected: int | None = None
+        self._hover: int | None = None
+        self._drag: dict | None = None
+        self._curve_handle = np.zeros(0, dtype=np.int64)
+        self._highlight = QGraphicsPathItem()
+        self._highlight.setZValue(5.0)
+        self._onion = [QGraphicsPathItem(), QGraphicsPathItem()]
+        for item, colour in zip(self._onion, (ONION_REFERENCE, ONION_TARGET), strict=True):
+            item.setPen(_pen(colour, ONION_PX, ONION_ALPHA))
+            item.setZValue(4.0)
+        for item in (self._highlight, *self._onion):
+            item.setVisible(False)
+            pane.scene().addItem(item)
+
+    # --- rig -----------------------------------------------------------------------------------
+
+    def set_rig(self, rig: Rig | None, colours: list[str] | None = None) -> None:
+        """Pose ``rig`` (``None``: stop posing); ``colours`` gives each handle's ``#rrggbb``."""
+        for item in self.handles:
+            self.pane.scene().removeItem(item)
+        self.handles, self._drag, self._hover, self.selected = [], None, None, None
+        self.rig = rig
+        for item in (self._highlight, *self._onion):
+            item.setVisible(False)
+        if rig is None:
+            self.pose, self.curves = None, None
+            return
+        self.pose = rig.pose
+        self.target_posed = rig.pose is not None
+        self.t = 1.0
+        self.colours = list(colours or ["#4e79a7"] * rig.n_handles)
+        self._curve_handle = rig.curve_handles()
+        self.pane.show_posed(rig.reference)
+        for h in range(rig.n_handles):
+            item = HandleItem(h, self.colours[h % len(self.colours)], self)
+            self.pane.scene().addItem(item)
+            self.handles.append(item)
+        self.refresh()
+        self.state_changed.emit()
+
+    @property
+    def target(self) -> Pose:
+        """The pose at ``t = 1``: the animator's pose if chosen and made, else the solved one."""
+        assert self.rig is not None
+        if self.target_posed and self.pose is not None:
+            return self.pose
+        return self.rig.solved_pose
+
+    def current_rig(self) -> Rig | None:
+        """The rig holding the animator's pose (what Save writes)."""
+        return None if self.rig is None else self.rig.with_pose(self.pose)
+
+    def frame_transforms(self) -> np.ndarray:
+        """Handle transforms ``(H, 2, 3)`` of the displayed frame."""
+        assert self.rig is not None
+        return self.target.at(self.t, self.rig.pivots, self.easing).transforms
+
+    # --- what is shown -------------------------------------------------------------------------
+
+    def set_time(self, t: float) -> None:
+        """Show the frame at time ``t`` in [0, 1]."""
+        self.t = min(max(float(t), 0.0), 1.0)
+        self.refresh()
+
+    def set_easing(self, easing: str) -> None:
+        self.easing = easing
+        self.refresh()
+
+    def set_target_posed(self, posed: bool) -> None:
+        """Target the animator's pose (``True``) or the solved pose."""
+        self.target_posed = bool(posed)
+        self.refresh()
+
+    def set_onion(self, show: bool) -> None:
+        """Show the reference and target keys faintly behind the frame."""
+        self.onion = bool(show)
+        self.refresh()
+
+    def apply_pose(self, pose: Pose | None, posed: bool) -> None:
+        """Set the animator's pose and the target (undo / redo / reset); shows ``t = 1``."""
+        self.pose = pose
+        self.target_posed = posed
+        self.t = 1.0
+        self.refresh()
+        self.state_changed.emit()
+
+    def refresh(self) -> None:
+        """Re-skin and redraw the displayed frame, handles, highlight and onion skin."""
+        rig = self.rig
+        if rig is None:
+            return
+        target = self.target
+        self.curves = rig.frame(self.t, self.easing, target)
+        self.pane.set_curves(self.curves)
+        editable = self.t == 1.0
+        if rig.n_handles:
+            where = apply(self.frame_transforms(), rig.pivots).tolist()
+            for item, (x, y) in zip(self.handles, where, strict=True):
+                item.setPos(x, y)
+                item.setVisible(editable)
+        self._update_highlight()
+        if self.onion:
+            target_curves = self.curves if editable else rig.frame(1.0, self.easing, target)
+            self._onion[0].setPath(curves_path(rig.reference.curves))
+            self._onion[1].setPath(curves_path(target_curves))
+        for item in self._onion:
+            item.setVisible(self.onion)
+        self.changed.emit()
+
+    def _update_highlight(self) -> None:
+        h = self._hover if self._hover is not None else self.selected
+        if h is None or self.curves is None or self.t != 1.0:
+            self._highlight.setVisible(False)
+            return
+        self._highlight.setPen(_pen(self.colours[h % len(self.colours)], HIGHLIGHT_PX))
+        self._highlight.setPath(curves_path(self.curves[self._curve_handle == h]))
+        self._highlight.setVisible(True)
+
+    def highlighted(self) -> int | None:
+        """The handle whose curves are highlighted (hovered, else selected)."""
+        if not self._highlight.isVisible():
+            return None
+        return self._hover if self._hover is not None else self.selected
+
+    def select(self, handle: int | None) -> None:
+        """Select a handle (its curves stay highlighted)."""
+        self.selected = handle
+        for item in self.handles:
+            item.set_highlight(selected=item.index == handle)
+        self._update_highlight()
+
+    # --- gestures (called by HandleItem) -------------------------------------------------------
+
+    def hover(self, handle: int, inside: bool) -> None:
+        if inside:
+            self._hover = handle
+        elif self._hover == handle:
+            self._hover = None
+        if 0 <= handle < len(self.handles):
+            self.handles[handle].set_highlight(hovered=inside)
+        self._update_highlight()
+
+    def begin_drag(self, handle: int, mode: str, scene_pos: QPointF) -> None:
+        """Start moving (``mode="move"``) or rotating (``"rotate"``) ``handle``."""
+        if self.rig is None or self.t != 1.0:
+            return
+        base = self.target
+        centre = apply(base.transforms[handle], self.rig.pivots[handle])
+        x, y = scene_pos.x(), scene_pos.y()
+        self._drag = {"handle": handle, "mode": mode, "start": (x, y), "base": base,
+                      "before": (self.pose, self.target_posed), "centre": centre,
+                      "angle": math.atan2(y - centre[1], x - centre[0]), "turned": 0.0}
+        self.select(handle)
+
+    def drag_to(self, scene_pos: QPointF) -> None:
+        """Follow the mouse: re-skin the drawing for the pose it makes."""
+        drag = self._drag
+        if drag is None or self.rig is None:
+            return
+        h, base = drag["handle"], drag["base"]
+        x, y = scene_pos.x(), scene_pos.y()
+        if drag["mode"] == "move":
+            pose = base.moved(h, x - drag["start"][0], y - drag["start"][1])
+        else:
+            cx, cy = drag["centre"]
+            if math.hypot(x - cx, y - cy) > 1e-9:
+                angle = math.atan2(y - cy, x - cx)
+                step = (angle - drag["angle"] + math.pi) % (2 * math.pi) - math.pi
+                drag["turned"] += step
+                drag["angle"] = angle
+            pose = base.rotated(h, drag["turned"], self.rig.pivots[h])
+        self.pose = pose
+        self.target_posed = True
+        self.refresh()
+
+    def end_drag(self) -> None:
+        """Finish the gesture; reports it (for undo) if the pose changed."""
+        drag, self._drag = self._drag, None
+        if drag is None:
+            return
+        before, before_posed = drag["before"]
+        if same_pose(before, self.pose) and before_posed == self.target_posed:
+            return
+        h = drag["handle"] + 1
+        if drag["mode"] == "move":
+            text = f"Move handle {h}"
+        else:
+            text = f"Rotate handle {h} by {math.degrees(drag['turned']):.0f}°"
+        self.state_changed.emit()
+        self.pose_edited.emit(before, before_posed, self.pose, text)
+
+    @property
+    def dragging(self) -> bool:
+        return self._drag is not None

@@ -1,0 +1,343 @@
+"""Everything after the solve: the rig, posing, timeline, undo, export and the session.
+
+:class:`Studio` is created by the main window and owns the parts of app part 2: the
+:class:`~toonrig.app.posing.PoseEditor` on the posed (right) pane, the timeline dock, the undo
+stack, the export dialog and the :class:`~toonrig.app.session.Session`. After a solve it builds
+the rig (skinning weights, a QP that imports cvxpy) in a worker thread under a busy cursor.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+import time
+import traceback
+from dataclasses import asdict
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from PySide6.QtCore import QObject, Qt, QThread, QTimer, Signal
+from PySide6.QtGui import QGuiApplication, QUndoStack
+from PySide6.QtWidgets import QDockWidget, QSizePolicy
+
+from toonrig.core.rig import Rig, build_rig
+
+from .export_dialog import ExportDialog, ExportSettings
+from .palette import PALETTE
+from .posing import PoseEditor, same_pose
+from .session import Session
+from .studio_menus import build_studio_menus
+from .timeline import Timeline
+from .undo import PoseCommand
+
+if TYPE_CHECKING:
+    from .window import MainWindow
+
+
+class RigThread(QThread):
+    """Builds the rig (``build_rig``) off the main thread."""
+
+    built = Signal(int, object)
+    failed = Signal(int, str, str)
+
+    def __init__(self, run_id: int, window: MainWindow, result: Any) -> None:
+        super().__init__()
+        self.run_id = run_id
+        self.args = (window.reference, window.deformed, result, window.config)
+
+    def run(self) -> None:
+        try:
+            self.built.emit(self.run_id, build_rig(*self.args))
+        except Exception as error:  # noqa: BLE001 (becomes a dialog)
+            self.failed.emit(self.run_id, f"{type(error).__name__}: {error}",
+                             traceback.format_exc())
+
+
+def warm_up_weights() -> threading.Thread:
+    """Import cvxpy in the background, so the first rig after a solve builds quickly."""
+
+    def work() -> None:
+        import contextlib
+
+        with contextlib.suppress(Exception):
+            import cvxpy  # noqa: F401
+
+    thread = threading.Thread(target=work, name="toonrig-warm-cvxpy", daemon=True)
+    thread.start()
+    return thread
+
+
+def handle_colours(result: Any, sample_colours: np.ndarray | None) -> list[str]:
+    """Each handle's palette colour as the reference pane shows it (majority of its samples)."""
+    labels = np.asarray(result.ref_labels, dtype=np.int64)
+    out = []
+    for h in range(result.n_handles):
+        colour = h
+        if sample_colours is not None and len(sample_colours) >= len(labels):
+            mine = np.asarray(sample_colours[:len(labels)])[labels == h]
+            mine = mine[mine >= 0]
+            if mine.size:
+                colour = int(np.bincount(mine).argmax())
+        out.append(PALETTE[colour % len(PALETTE)])
+    return out
+
+
+class Studio(QObject):
+    """Posing, timeline, undo, export and session for a :class:`MainWindow`.
+
+    Signals
+    -------
+    rig_ready(object)
+        A rig is on screen (after a solve, or opened from a file).
+    rig_failed(str)
+        Building the rig failed (the message; a dialog was shown).
+    """
+
+    rig_ready = Signal(object)
+    rig_failed = Signal(str)
+
+    def __init__(self, window: MainWindow, autosave_path: Path | None = None) -> None:
+        super().__init__(window)
+        self.window = window
+        self.undo = QUndoStack(self)
+        self.editor = PoseEditor(window.def_pane, self)
+        self.timeline = Timeline()
+        self.timeline.setEnabled(False)
+        self.dock = QDockWidget("Timeline", window)
+        self.dock.setObjectName("timeline_dock")
+        self.dock.setWidget(self.timeline)
+        self.dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
+                              | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
+        window.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.dock)
+        for label in (window.ref_title, window.def_title):  # long names never resize panes
+            label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.session = Session(self, autosave_path)
+        self.export_settings = self._load_export_settings()
+        self._build_id = 0
+        self._threads: list[RigThread] = []
+        self._busy = False
+        self._t0 = 0.0
+        self.last_build_s = float("nan")
+        self.editor.pose_edited.connect(self._pose_edited)
+        self.editor.state_changed.connect(self._sync_timeline)
+        tl = self.timeline
+        tl.time_changed.connect(self.editor.set_time)
+        tl.easing_changed.connect(self.editor.set_easing)
+        tl.target_changed.connect(self.editor.set_target_posed)
+        tl.onion_changed.connect(self.editor.set_onion)
+        tl.inbetweens_changed.connect(lambda k: setattr(self.export_settings, "inbetweens", k))
+        self.undo.cleanChanged.connect(self._clean_changed)
+        self._restore_timeline()
+        build_studio_menus(self)
+
+    # --- the rig -------------------------------------------------------------------------------
+
+    @property
+    def rig(self) -> Rig | None:
+        """The current rig with the animator's pose (``None`` before a solve)."""
+        return self.editor.current_rig()
+
+    def clear(self) -> None:
+        """Drop the rig (new drawings or a new solve); a rig still being built is ignored."""
+        self._build_id += 1
+        self._set_busy(False)
+        if self.editor.rig is not None:
+            self.editor.set_rig(None)
+            self.window.def_pane.set_drawing(self.window.deformed)
+        self.undo.clear()
+        self.session.path = None
+        self.timeline.set_playing(False)
+        self.timeline.setEnabled(False)
+        self.update_titles()
+
+    def solved(self, result: Any) -> None:
+        """A solve finished: build its rig in a worker thread."""
+        self._build_id += 1
+        thread = RigThread(self._build_id, self.window, result)
+        thread.built.connect(self._built)
+        thread.failed.connect(self._build_failed)
+        thread.finished.connect(lambda t=thread: self._threads.remove(t)
+                                if t in self._threads else None)
+        self._threads.append(thread)
+        self._set_busy(True)
+        self.window.statusBar().showMessage("Computing skinning weights…")
+        self._t0 = time.perf_counter()
+        thread.start()
+
+    def _built(self, run_id: int, rig: Rig) -> None:
+        if run_id != self._build_id:
+            return
+        self.last_build_s = time.perf_counter() - self._t0
+        self._set_busy(False)
+        self.set_rig(rig)
+        self.window.statusBar().showMessage(
+            f"Rig ready: drag a handle to pose ({rig.n_handles} handles).", 10000)
+
+    def _build_failed(self, run_id: int, message: str, details: str) -> None:
+        if run_id != self._build_id:
+            return
+        self._set_busy(False)
+        self.rig_failed.emit(message)
+        self.window.show_error("Cannot build the rig", message, details)
+
+    def _set_busy(self, busy: bool) -> None:
+        if busy and not self._busy:
+            QGuiApplication.setOverrideCursor(Qt.CursorShape.BusyCursor)
+        elif not busy and self._busy:
+            QGuiApplication.restoreOverrideCursor()
+        self._busy = busy
+
+    @property
+    def building(self) -> bool:
+        return self._busy
+
+    def set_rig(self, rig: Rig) -> None:
+        """Show ``rig`` on the posed pane with its handles (and its saved pose)."""
+        colours = handle_colours(rig.result, self.window._prev_colours)
+        self.undo.clear()
+        self.editor.set_rig(rig, colours)
+        self.timeline.setEnabled(True)
+        self.timeline.set_time(1.0, emit=False)
+        self.editor.set_easing(self.timeline.easing.currentText())
+        self.editor.set_onion(self.timeline.onion.isChecked())
+        self._sync_timeline()
+        self.update_titles()
+        self.rig_ready.emit(rig)
+
+    def load_session(self, rig: Rig) -> None:
+        """Show an opened rig file: both drawings, the clusters, the handles and the pose."""
+        w = self.window
+        w.cancel_solve(quiet=True)
+        w._reset_solve_state()
+        w.reference, w.deformed = rig.reference, rig.deformed
+        w.ref_pane.set_drawing(rig.reference)
+        w.def_pane.set_drawing(rig.deformed)
+        w.result, w.config = rig.result, rig.config
+        w.panel.set_values(rig.config.to_dict())
+        res = rig.result
+        w._paint_labels(res.ref_samples, res.def_samples, res.ref_labels, res.def_labels)
+        w._update_title()
+        w.panel.progress.setFormat(f"Rig — {rig.n_handles} handles")
+        self.set_rig(rig)
+
+    def mark_recovered(self) -> None:
+        """After recovering an autosave: the session is unsaved (one undo step)."""
+        pose, posed = self.editor.pose, self.editor.target_posed
+        self.undo.push(PoseCommand(self.editor, None, False, pose, posed, "Recover autosave"))
+
+    # --- posing --------------------------------------------------------------------------------
+
+    def _pose_edited(self, before: Any, before_posed: bool, after: Any, text: str) -> None:
+        self.undo.push(PoseCommand(self.editor, before, before_posed, after, True, text))
+        QTimer.singleShot(0, self.session.autosave)
+
+    def reset_pose(self) -> None:
+        """Back to the solved pose (an undo step)."""
+        ed = self.editor
+        if ed.rig is None or (ed.pose is None and not ed.target_posed):
+            return
+        if same_pose(ed.pose, None) and not ed.target_posed:
+            return
+        self.undo.push(PoseCommand(ed, ed.pose, ed.target_posed, None, False, "Reset pose"))
+
+    def _sync_timeline(self) -> None:
+        tl, ed = self.timeline, self.editor
+        tl.set_time(ed.t, emit=False)
+        tl.set_target_posed(ed.target_posed)
+
+    # --- export --------------------------------------------------------------------------------
+
+    def export_dialog(self, run: bool = True) -> ExportDialog | None:
+        """File ▸ Export… (``run=False`` returns the dialog unshown, for tests)."""
+        ed = self.editor
+        rig = self.rig
+        if rig is None:
+            self.window.show_error("Nothing to export", "Solve first: there is no rig yet.")
+            return None
+        s = self.export_settings
+        s.inbetweens = self.timeline.inbetweens.value()
+        s.easing = self.timeline.easing.currentText()
+        s.folder = ExportDialog.default_folder(s.folder, rig)
+        target = rig.target(ed.target_posed)
+        dialog = ExportDialog(rig, target, s, self.window.show_error, self.window)
+        dialog.finished_export.connect(lambda files: self._exported(dialog, files))
+        if run:
+            dialog.exec()
+        return dialog
+
+    def _exported(self, dialog: ExportDialog, files: list) -> None:
+        s = dialog.settings()
+        self.export_settings = s
+        self.timeline.inbetweens.setValue(s.inbetweens)
+        self.timeline.easing.setCurrentText(s.easing)
+        self.window.settings.setValue("export", asdict(s))
+        folder = Path(files[0]).parent if files else s.folder
+        self.window.statusBar().showMessage(f"Exported {len(files)} files to {folder}", 10000)
+
+    def _load_export_settings(self) -> ExportSettings:
+        raw = self.window.settings.value("export")
+        s = ExportSettings()
+        if isinstance(raw, dict):
+            for key, value in raw.items():
+                if hasattr(s, key):
+                    try:
+                        setattr(s, key, type(getattr(s, key))(value))
+                    except (TypeError, ValueError):
+                        continue
+        return s
+
+    # --- titles and settings -------------------------------------------------------------------
+
+    def _clean_changed(self, _clean: bool) -> None:
+        with contextlib.suppress(RuntimeError):  # the window is being destroyed
+            self.update_titles()
+
+    def update_titles(self) -> None:
+        w = self.window
+        rig = self.editor.rig
+        if rig is None:
+            return
+        w.def_title.setText(f"Posed — {rig.reference.name}, {rig.n_handles} handles")
+        w.def_title.setToolTip("Drag a handle to move it; drag its ring (or Shift-drag) "
+                               "to rotate it")
+        name = self.session.path.name if self.session.path else "unsaved rig"
+        mark = "*" if self.session.dirty else ""
+        w.setWindowTitle(f"{mark}{name} — {rig.reference.name} ↔ {rig.deformed.name} — toonrig")
+
+    def _restore_timeline(self) -> None:
+        st, tl = self.window.settings, self.timeline
+        tl.inbetweens.setValue(int(self.export_settings.inbetweens))
+        for key, widget in (("timeline/fps", tl.fps),):
+            value = st.value(key)
+            if value is not None:
+                widget.setValue(float(value))
+        tl.loop.setChecked(st.value("timeline/loop", False) in (True, "true"))
+        tl.onion.setChecked(st.value("timeline/onion", False) in (True, "true"))
+        easing = st.value("timeline/easing")
+        if easing:
+            tl.easing.setCurrentText(str(easing))
+
+    def save_settings(self) -> None:
+        st, tl = self.window.settings, self.timeline
+        st.setValue("timeline/fps", tl.fps.value())
+        st.setValue("timeline/loop", tl.loop.isChecked())
+        st.setValue("timeline/onion", tl.onion.isChecked())
+        st.setValue("timeline/easing", tl.easing.currentText())
+        self.export_settings.inbetweens = tl.inbetweens.value()
+        st.setValue("export", asdict(self.export_settings))
+
+    def close_requested(self) -> bool:
+        """Quit / close: ``False`` if the animator cancelled at the unsaved-changes prompt."""
+        return self.session.maybe_discard()
+
+    def shutdown(self) -> None:
+        """A clean quit: remember settings, delete the autosave, stop threads."""
+        self.timeline.set_playing(False)
+        self.save_settings()
+        self.session.timer.stop()
+        self.session.clear_autosave()
+        self._build_id += 1
+        self._set_busy(False)
+        for thread in list(self._threads):
+            thread.wait(10000)
