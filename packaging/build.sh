@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Build the toonrig desktop bundle (one folder) with PyInstaller: bash packaging/build.sh
+#
+# Result: packaging/dist/toonrig/ (run packaging/dist/toonrig/toonrig) and
+# packaging/dist/toonrig.desktop (a launcher entry pointing at that folder). Copy the folder
+# anywhere; inside it, ./install-desktop-entry.sh registers it with the desktop.
+# See docs/packaging.md.
+#
+# Environment:
+#   TOONRIG_BUILD_VENV  path of an existing venv to build with instead of creating
+#                       packaging/.build-venv (e.g. /work/venv). toonrig is NOT reinstalled into
+#                       it (an editable install stays editable): a plain copy is staged under
+#                       packaging/build/stage and bundled from there.
+#   PYTHON              interpreter that creates packaging/.build-venv (default: python3)
+#   TOONRIG_WINDOWED=1  Windows/macOS only: no console window (see toonrig.spec)
+set -euo pipefail
+
+usage() {
+    sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'
+}
+case "${1:-}" in
+    -h|--help) usage; exit 0 ;;
+    "") ;;
+    *) echo "build.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
+esac
+
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+ROOT="$(dirname "$HERE")"
+DIST="$HERE/dist"
+WORK="$HERE/build"
+cd "$ROOT"
+
+if [[ -n "${TOONRIG_BUILD_VENV:-}" ]]; then
+    VENV="$TOONRIG_BUILD_VENV"
+    [[ -x "$VENV/bin/python" ]] || { echo "build.sh: $VENV/bin/python not found" >&2; exit 1; }
+    PY="$VENV/bin/python"
+    "$PY" -c "import PyInstaller" 2>/dev/null || "$PY" -m pip install --quiet "pyinstaller>=6.0"
+    echo "== staging a copy of toonrig (the venv's own install is left alone)"
+    rm -rf "$WORK/stage"
+    "$PY" -m pip install --quiet --no-deps --no-compile --target "$WORK/stage" "$ROOT"
+    export TOONRIG_STAGE="$WORK/stage"
+else
+    VENV="$HERE/.build-venv"
+    if [[ ! -x "$VENV/bin/python" ]]; then
+        echo "== creating $VENV"
+        "${PYTHON:-python3}" -m venv "$VENV"
+        "$VENV/bin/python" -m pip install --quiet --upgrade pip
+    fi
+    PY="$VENV/bin/python"
+    echo "== installing toonrig and PyInstaller into $VENV"
+    # A plain (non-editable) install: the bundle is made from it, not from the checkout.
+    "$PY" -m pip install --quiet "$ROOT" "pyinstaller>=6.0"
+    unset TOONRIG_STAGE
+fi
+
+echo "== PyInstaller $("$PY" -m PyInstaller --version)"
+rm -rf "$DIST/toonrig" "$DIST/toonrig.app" "$DIST/toonrig.desktop"
+start=$(date +%s)
+"$PY" -m PyInstaller --noconfirm --clean --log-level WARN \
+    --distpath "$DIST" --workpath "$WORK" "$HERE/toonrig.spec"
+BUNDLE="$DIST/toonrig"
+
+# Desktop integration travels inside the bundle (it is relocatable: the script writes the
+# entry for wherever the folder is when it runs) ...
+cp "$HERE/install-desktop-entry.sh" "$BUNDLE/install-desktop-entry.sh"
+chmod +x "$BUNDLE/install-desktop-entry.sh"
+# ... and a ready entry for the freshly built folder sits next to it.
+"$BUNDLE/install-desktop-entry.sh" --print > "$DIST/toonrig.desktop"
+
+echo "== built in $(( $(date +%s) - start )) s"
+echo "bundle: $BUNDLE"
+echo "entry:  $DIST/toonrig.desktop"
+echo "size:   $(du -sh "$BUNDLE" | cut -f1) ($(find "$BUNDLE" -type f | wc -l) files)"
