@@ -12,6 +12,7 @@ from PySide6.QtGui import QIcon
 from PySide6.QtWidgets import QApplication
 
 from . import solve_process
+from .studio import warm_up_weights
 from .window import MainWindow
 
 ExceptHook = Callable[[type[BaseException], BaseException, TracebackType | None], None]
@@ -80,17 +81,21 @@ def run(ref_path: str | None = None, def_path: str | None = None) -> int:
     def open_start() -> None:
         if ref_path or def_path:
             window.open_pair(ref_path, def_path)
-            return
-        from toonrig.resources import example_pairs
+        else:
+            from toonrig.resources import example_pairs
 
-        pairs = example_pairs()
-        if pairs:
-            window.open_pair(*next(iter(pairs.values())))
+            pairs = example_pairs()
+            if pairs:
+                window.open_pair(*next(iter(pairs.values())))
+        # An autosave left by a crash: offer to recover it (it replaces what opened above).
+        window.studio.session.offer_recovery()
 
     window.show()
     QTimer.singleShot(0, open_start)
     # Start the solver's fork server while the animator looks at the drawing.
     QTimer.singleShot(200, solve_process.warm_up)
+    # ... and import the weights QP's cvxpy (1.8 s) in the background before the first rig.
+    QTimer.singleShot(1500, warm_up_weights)
     try:
         return int(app.exec())
     finally:

@@ -1,0 +1,83 @@
+"""The export dialog writes, through the CLI's functions, what the CLI writes."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+sys.path.insert(0, str(Path(__file__).parent))
+import posekit as pk  # noqa: E402
+
+from toonrig.core.export import frame_svg  # noqa: E402
+from toonrig.core.svg import read_svg  # noqa: E402
+
+
+def _dialog(window, folder, fmt: int, k: int = 8, clusters: bool = False):
+    dialog = window.studio.export_dialog(run=False)
+    dialog.folder.setText(str(folder))
+    dialog.inbetweens.setValue(k)
+    dialog.fmt.setCurrentIndex(fmt)
+    dialog.clusters.setChecked(clusters)
+    dialog.size.setValue(96)
+    return dialog
+
+
+def test_export_svg_frames_of_the_posed_target(qtbot, tmp_path, monkeypatch) -> None:
+    window = pk.make_window(qtbot, tmp_path, monkeypatch)
+    rig = pk.solve_example(qtbot, window)
+    start = pk.handle_point(window, 1)
+    pk.drag(window, start, [pk.offset(start, 30, -30)])
+    pose = window.studio.editor.pose
+    dialog = _dialog(window, tmp_path / "out", 0, clusters=True)
+    with qtbot.waitSignal(dialog.finished_export, timeout=30000) as blocker:
+        assert dialog.start()
+    files = sorted(Path(f).name for f in blocker.args[0])
+    assert files == ["clusters.svg"] + [f"frame_{i:04d}.svg" for i in range(10)]
+    # Frame 5 of 9 is t = 5/9 towards the posed target, read back from disk.
+    back = read_svg(tmp_path / "out" / "frame_0005.svg")
+    assert np.allclose(back.curves, rig.frame(5 / 9, "linear", pose), atol=1e-4)
+    assert (tmp_path / "out" / "frame_0005.svg").read_bytes() == frame_svg(
+        rig.with_pose(pose), 5 / 9, "linear", pose)
+    assert window.errors == []
+
+
+def test_export_gif_and_png(qtbot, tmp_path, monkeypatch) -> None:
+    window = pk.make_window(qtbot, tmp_path, monkeypatch)
+    pk.solve_example(qtbot, window)
+    dialog = _dialog(window, tmp_path / "gif", 2, k=8)
+    with qtbot.waitSignal(dialog.finished_export, timeout=60000):
+        dialog.start()
+    with Image.open(tmp_path / "gif" / "animation.gif") as gif:
+        assert gif.n_frames == 10 and max(gif.size) == 96
+    dialog = _dialog(window, tmp_path / "png", 1, k=1)
+    with qtbot.waitSignal(dialog.finished_export, timeout=60000):
+        dialog.start()
+    assert sorted(p.name for p in (tmp_path / "png").iterdir()) == [
+        "frame_0000.png", "frame_0001.png", "frame_0002.png"]
+
+
+def test_export_cancel_and_unwritable_folder(qtbot, tmp_path, monkeypatch) -> None:
+    window = pk.make_window(qtbot, tmp_path, monkeypatch)
+    pk.solve_example(qtbot, window)
+    blocker_file = tmp_path / "a_file"
+    blocker_file.write_text("x")
+    dialog = _dialog(window, blocker_file, 0)
+    errors = []
+    dialog.show_error = lambda title, message, details="": errors.append(message)
+    dialog.start()
+    qtbot.waitUntil(lambda: not dialog.running, timeout=10000)
+    assert errors and "a_file" in errors[0] and "\n" not in errors[0]
+    # Cancel mid-export: stops early, fewer frames, no half-written file.
+    dialog = _dialog(window, tmp_path / "cancel", 0, k=400)
+    got = []
+    dialog.finished_export.connect(got.append)
+    dialog.job_started = dialog.start()
+    dialog.cancel_or_close()
+    qtbot.waitUntil(lambda: bool(got), timeout=30000)
+    names = os.listdir(tmp_path / "cancel")
+    assert len(got[0]) < 402 and len(names) == len(got[0])
+    assert all(n.endswith(".svg") for n in names)
