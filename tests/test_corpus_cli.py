@@ -227,3 +227,44 @@ def test_the_good_rig_still_exports_and_poses(rig_dir, tmp_path) -> None:
     assert r.code == 0, r.stderr
     assert sorted(p.name for p in (tmp_path / "frames").iterdir()) == [
         "frame_0000.svg", "frame_0001.svg", "frame_0002.svg"]
+
+
+# --- atomic saves and exports -------------------------------------------------------------------
+
+def test_a_failed_rig_save_keeps_the_old_file_and_leaves_no_temporary(rig_dir, tmp_path,
+                                                                      monkeypatch) -> None:
+    import os
+
+    from toonrig.core import atomic
+    from toonrig.core.errors import OutputError
+    from toonrig.core.rigfile import load_rig, save_rig
+
+    rig = load_rig(rig_dir / "good.rig.json")
+    target = rig_dir / "saved.rig.json"
+    save_rig(rig, target)
+    before = target.read_bytes()
+    for broken in ("replace", "fsync"):
+        with monkeypatch.context() as m:
+            def fail(*args, **kwargs):
+                raise OSError(28, "No space left on device")
+
+            m.setattr(atomic.os, broken, fail)
+            with pytest.raises(OutputError, match="No space left"):
+                save_rig(rig.with_pose(rig.solved_pose), target)
+        assert target.read_bytes() == before, broken
+        assert not [p for p in os.listdir(rig_dir) if p.endswith(".tmp")], broken
+
+
+def test_a_cancelled_export_leaves_only_whole_frames(rig_dir, tmp_path) -> None:
+    from toonrig.core.export import export_svg_frames
+    from toonrig.core.rigfile import load_rig
+    from toonrig.core.svg import read_svg
+
+    rig = load_rig(rig_dir / "good.rig.json")
+    seen: list[int] = []
+    written = export_svg_frames(rig, tmp_path, 8, progress=lambda d, t: seen.append(d),
+                                cancel=lambda: len(seen) >= 3)
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == sorted(p.name for p in written) and 1 <= len(names) < 10
+    for path in written:  # every file written is a complete, readable SVG
+        assert read_svg(path).n_curves == rig.reference.n_curves
