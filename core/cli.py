@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from .config import DEFAULT_CONFIG as _D
 from .errors import ToonrigError
 
 PROG = "toonrig"
@@ -64,15 +65,21 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
     rig.add_argument("-o", "--output", required=True, metavar="OUT.rig.json",
                      help="rig file to write")
     rig.add_argument("--samples-per-curve", type=int, metavar="K",
-                     help="samples per curve (default 8)")
-    rig.add_argument("--iterations", type=int, metavar="N", help="solver iterations (default 5)")
-    rig.add_argument("--seed", type=int, metavar="S", help="random seed (default 0)")
+                     help=f"samples per curve (default {_D.samples_per_curve})")
+    rig.add_argument("--iterations", type=int, metavar="N",
+                     help=f"solver iterations (default {_D.iterations})")
+    rig.add_argument("--seed", type=int, metavar="S", help=f"random seed (default {_D.seed})")
     rig.add_argument("--label-cost", type=float, metavar="X",
-                     help="cost per handle; higher gives fewer handles (default 400)")
+                     help=f"cost per handle; more gives fewer handles (default {_D.label_cost:g})")
     rig.add_argument("--smooth-weight", type=float, metavar="X",
-                     help="Potts smoothness between neighbouring samples (default 10)")
+                     help="Potts smoothness between neighbouring samples "
+                          f"(default {_D.smooth_weight:g})")
     rig.add_argument("--weight-smoothness", type=float, metavar="X",
-                     help="smoothness of the skinning weights; 0 = thesis (default 1)")
+                     help="smoothness of the skinning weights; 0 = thesis "
+                          f"(default {_D.weight_smoothness:g})")
+    rig.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                     help="set any other parameter (a field of toonrig's Config, see "
+                          "docs/parameters.md); repeatable")
     rig.add_argument("--max-handles", type=int, metavar="K", dest="max_handles_per_point",
                      help="at most K handles influence a point (default: no cap)")
     rig.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
@@ -117,11 +124,35 @@ def _config(args: argparse.Namespace) -> Any:
 
     names = ("samples_per_curve", "iterations", "seed", "label_cost", "smooth_weight",
              "weight_smoothness", "max_handles_per_point")
-    changes = {n: getattr(args, n) for n in names if getattr(args, n) is not None}
+    changes: dict[str, Any] = {n: getattr(args, n) for n in names if getattr(args, n) is not None}
+    for item in getattr(args, "set", []):
+        changes.update(_parse_setting(item))
     try:
         return Config(**changes)
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:
         raise UsageError(str(exc)) from None
+
+
+def _parse_setting(item: str) -> dict[str, Any]:
+    """``NAME=VALUE`` for a Config field, converted to the field's type."""
+    name, sep, text = item.partition("=")
+    default = getattr(_D, name.strip().replace("-", "_"), _MISSING) if sep else _MISSING
+    if default is _MISSING:
+        raise UsageError(f"--set {item!r}: expected NAME=VALUE with NAME a parameter")
+    name = name.strip().replace("-", "_")
+    try:
+        if isinstance(default, bool):
+            if text.lower() not in ("1", "0", "true", "false", "yes", "no"):
+                raise ValueError(text)
+            return {name: text.lower() in ("1", "true", "yes")}
+        if default is None:
+            return {name: None if text.lower() in ("none", "") else int(text)}
+        return {name: type(default)(text)}
+    except ValueError:
+        raise UsageError(f"--set {item!r}: bad value for {name}") from None
+
+
+_MISSING = object()
 
 
 def _cmd_rig(args: argparse.Namespace) -> int:

@@ -61,6 +61,8 @@ class Config:
     #: (units) of the curve points it counts.
     descriptor_radius: float = 20.0
     descriptor_spacing: float = 0.5
+    #: Count only the sample's own stroke (connected curves) in its shape context.
+    stroke_contexts: bool = False
     descriptor_rings: int = 3
     descriptor_sectors: int = 8
     #: Reference samples used to rank candidates before pruning.
@@ -115,6 +117,16 @@ class Config:
 
     #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
     joint_radius: float = 2.0
+    #: Joint repair (core/solver/repair.py): labels within this data cost per sample of a
+    #: cluster's best are its ambiguous alternatives; among them the one keeping its joints
+    #: closed wins, the gap weighted by this (per sample at the cap); ICM sweeps (0: off).
+    repair_ambiguity: float = 0.5
+    repair_joint_weight: float = 1.0
+    #: ... and the share of its matches already claimed by another cluster, weighted by this
+    #: (per sample); a claim reaches this far (units).
+    repair_overlap_weight: float = 10.0
+    repair_claim_radius: float = 2.0
+    repair_sweeps: int = 20
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
     #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.

@@ -208,18 +208,38 @@ def _support(field: NearestField, angle: Array, shift: Array, x: Array, y: Array
     return gain.sum(-1)
 
 
-def local_scores(
-    pool: Candidates, p: Array, field: NearestField, config: Config, cancel=None
-) -> Array | None:
-    """How well each candidate explains the neighbourhood of the sample it was made from.
+def support_sets(p: Array, component: NDArray[np.int64], k: int) -> NDArray[np.int64]:
+    """The ``k`` nearest samples to each sample *on the same connected stroke* ``(n, k)``.
 
-    ``Σ (cap - distance)`` over the ``local_support`` reference samples nearest to the
-    candidate's source sample: a correct candidate for a small part explains its own part well
-    even when it explains little of the whole drawing.
+    ``component`` is the connected component of each sample in the neighbour graph (curves
+    chained by shared endpoints). Staying on the stroke keeps a limb's support off the torso it
+    overlaps; a stroke with fewer than ``k`` samples repeats its nearest ones.
     """
-    k = min(config.local_support, p.shape[0])
-    _, knn = cKDTree(p).query(p, k=k)
-    knn = np.asarray(knn).reshape(p.shape[0], k)
+    n = p.shape[0]
+    k = min(k, n)
+    wide = min(n, 4 * k)
+    _, near = cKDTree(p).query(p, k=wide)
+    near = np.asarray(near).reshape(n, wide)
+    same = component[near] == component[:, None]
+    order = np.argsort(~same, axis=1, kind="stable")  # same-stroke neighbours first, by distance
+    ranked = np.take_along_axis(near, order, axis=1)[:, :k]
+    count = np.minimum(same.sum(1), k)
+    slot = np.minimum(np.arange(k)[None, :], np.maximum(count, 1)[:, None] - 1)
+    return np.take_along_axis(ranked, slot, axis=1)
+
+
+def local_scores(
+    pool: Candidates, p: Array, field: NearestField, config: Config,
+    component: NDArray[np.int64], cancel=None,
+) -> Array | None:
+    """How well each candidate explains the stroke around the sample it was made from.
+
+    ``Σ (cap - distance)`` over the ``local_support`` samples nearest to the candidate's source
+    sample on the same connected stroke (:func:`support_sets`): a correct candidate for a
+    small part explains its own part well even when it explains little of the whole drawing.
+    """
+    knn = support_sets(p, component, config.local_support)
+    k = knn.shape[1]
     out = np.empty(len(pool))
     step = max(1, config.chunk_elements // max(1, k))
     for start in range(0, len(pool), step):
@@ -249,7 +269,7 @@ def _coarse_unique(pool: Candidates, index: NDArray[np.int64], score: Array, con
 
 def prune(
     pool: Candidates, p: Array, v: Array, field: NearestField, config: Config,
-    rng: np.random.Generator, cancel=None,
+    rng: np.random.Generator, component: NDArray[np.int64], cancel=None,
 ) -> Candidates | None:
     """Keep the candidates that explain the most reference samples (at most ``max_candidates``).
 
@@ -263,7 +283,7 @@ def prune(
     if len(pool) <= config.max_candidates:
         return pool
     n = p.shape[0]
-    local = local_scores(pool, p, field, config, cancel)
+    local = local_scores(pool, p, field, config, component, cancel)
     if local is None:
         return None
     subset = np.sort(rng.choice(n, size=min(n, config.score_points), replace=False))

@@ -71,12 +71,14 @@ class NearestField:
         return self.index[row, col].astype(np.int64), inside
 
 
-def dense_points(curves: Array, spacing: float) -> tuple[Array, Array]:
+def dense_points(curves: Array, spacing: float) -> tuple[Array, Array, NDArray[np.int64]]:
     """Points every ``spacing`` or less along every curve, with unit tangents.
 
     Returns
     -------
     points, tangents : (P, 2) float64
+    curve : (P,) int64
+        The curve of each point.
     """
     chord = np.linalg.norm(np.diff(curves, axis=1), axis=-1).sum(1)
     per_curve = np.clip(np.ceil(chord / spacing).astype(np.int64) + 1, 2, 4096)
@@ -90,17 +92,21 @@ def dense_points(curves: Array, spacing: float) -> tuple[Array, Array]:
     der = np.where(norm[:, None] > 1e-12, der, fallback)
     norm = np.linalg.norm(der, axis=1)
     der = np.where(norm[:, None] > 1e-12, der / np.maximum(norm, 1e-300)[:, None], [1.0, 0.0])
-    return pts, der
+    return pts, der, curve_of
 
 
-def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config) -> Array:
+def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config,
+                   sample_stroke: NDArray[np.int64] | None = None,
+                   dense_stroke: NDArray[np.int64] | None = None) -> Array:
     """Rotation-invariant local shape contexts, straight and with the tangent reversed.
 
     For each sample, the share of the nearby curve length (dense points within
     ``descriptor_radius``) in each of ``descriptor_rings`` x ``descriptor_sectors`` log-polar
     bins of the sample's tangent frame. Dense points are uniform in arc length, so the
     histogram does not depend on how the curves were cut or sampled. Reversing the tangent turns
-    every sector by half a circle.
+    every sector by half a circle. With strokes given (connected components of the neighbour
+    graph), only the sample's own stroke counts: the context then moves rigidly with a limb,
+    and a forearm raised away from the torso still looks like the forearm that hung beside it.
 
     Returns
     -------
@@ -113,6 +119,9 @@ def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config) -> A
     counts = np.fromiter((len(h) for h in hits), dtype=np.int64, count=n)
     a = np.repeat(np.arange(n), counts)
     b = np.fromiter((k for h in hits for k in h), dtype=np.int64, count=int(counts.sum()))
+    if sample_stroke is not None and dense_stroke is not None:
+        same = sample_stroke[a] == dense_stroke[b]
+        a, b = a[same], b[same]
     d = dense[b] - xy[a]
     dist = np.linalg.norm(d, axis=1)
     ang = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(tangent[a, 1], tangent[a, 0])
@@ -125,8 +134,9 @@ def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config) -> A
     return np.concatenate([hist, flipped]).reshape(2 * n, rings * sectors).astype(np.float32)
 
 
-def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config: Config
-                ) -> NearestField:
+def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config: Config,
+                curve_stroke: NDArray[np.int64] | None = None,
+                sample_curve: NDArray[np.int64] | None = None) -> NearestField:
     """Build the nearest-point grid and shape contexts of one frame.
 
     Parameters
@@ -135,6 +145,9 @@ def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config
         The frame's curves in solver units.
     samples_xy, samples_tangent : (N, 2) float64
         The frame's samples (each dense point remembers its nearest sample).
+    curve_stroke : (n,) int64, optional
+        Connected stroke of each curve; with ``sample_curve`` (the curve of each sample) the
+        shape contexts count only the sample's own stroke.
     config : Config
         ``data_cost_cap`` (margin around the frame: beyond it every query costs the cap
         anyway), ``distance_grid`` (cells along the longer side), ``max_grid_cells``, and the
@@ -149,7 +162,7 @@ def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config
     while shape[0] * shape[1] > config.max_grid_cells:
         cell *= 1.5
         shape = np.ceil(extent / cell).astype(np.int64) + 1
-    pts, der = dense_points(curves, 0.5 * cell)  # spacing under half a cell
+    pts, der, dense_curve = dense_points(curves, 0.5 * cell)  # spacing under half a cell
     cij = np.floor((pts - lo) / cell).astype(np.int64)
     occupied = np.zeros((shape[1], shape[0]), dtype=bool)
     owner = np.full((shape[1], shape[0]), -1, dtype=np.int64)
@@ -163,7 +176,11 @@ def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config
         origin=lo, cell=cell, index=index, points=pts, tangents=der,
         sample=np.asarray(sample, dtype=np.int64),
         distance=(dist * cell).astype(np.float32),
-        descriptors=shape_contexts(samples_xy, samples_tangent, pts[::step], config),
+        descriptors=shape_contexts(samples_xy, samples_tangent, pts[::step], config,
+                                   None if curve_stroke is None or sample_curve is None
+                                   else curve_stroke[sample_curve],
+                                   None if curve_stroke is None else curve_stroke[
+                                       dense_curve[::step]]),
     )
 
 

@@ -14,6 +14,8 @@ from time import perf_counter
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ..config import DEFAULT_CONFIG, Config
 from ..drawing import Drawing
@@ -26,6 +28,7 @@ from .graphcut import expand
 from .joints import handle_tree
 from .neighbors import neighbor_edges
 from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
+from .repair import contact_pairs, repair_joints
 from .result import Snapshot, SolveResult
 from .scale import shared_normalization
 
@@ -51,6 +54,40 @@ def cross_pairs(
         rows = [x for x in a.tolist() if tuple(x) in b_set]
         return np.asarray(rows, dtype=np.int64).reshape(-1, 2)
     return np.unique(np.concatenate([a, b]), axis=0).astype(np.int64)
+
+
+def strokes(edges: NDArray[np.int64], n: int) -> NDArray[np.int64]:
+    """Connected component of each of ``n`` samples in the neighbour graph (its stroke)."""
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1].astype(np.int64)
+
+
+def curve_strokes(sample_stroke: NDArray[np.int64], sample_curve: NDArray[np.int64],
+                  n_curves: int) -> NDArray[np.int64]:
+    """Stroke of each curve (a curve's samples share one); curves without samples get their own."""
+    out = np.arange(n_curves, dtype=np.int64) + int(sample_stroke.max(initial=-1)) + 1
+    out[sample_curve] = sample_stroke
+    return out
+
+
+def follow_repair(
+    before: NDArray[np.int64], after: NDArray[np.int64], def_ids: NDArray[np.int64],
+    d_rev: Array, def_curve: NDArray[np.int64], n_def_curves: int,
+) -> NDArray[np.int64]:
+    """Deformed labels after a joint repair changed reference labels ``before`` -> ``after``.
+
+    Deformed samples whose label the reference no longer uses, or for which a label the repair
+    brought in is now the cheapest, take their cheapest label in use (curve by curve).
+    """
+    keep = np.unique(after)
+    new = np.setdiff1d(keep, np.unique(before))
+    best = keep[np.argmin(d_rev[:, keep], axis=1)]
+    move = ~np.isin(def_ids, keep) | np.isin(best, new)
+    out = np.where(move, best, def_ids)
+    majority = curve_majority(out, def_curve, n_def_curves)
+    touched = np.zeros(n_def_curves, dtype=bool)
+    touched[def_curve[move]] = True
+    return np.where(touched[def_curve], majority, out)
 
 
 def coverage(transforms: Array, labels: NDArray[np.int64], points: Array,
@@ -126,18 +163,26 @@ def iter_solve(
     ref_curves = norm.to_units(reference.curves)
     def_curves = norm.to_units(deformed.curves)
     n, m = p.shape[0], q.shape[0]
-    def_field = build_field(def_curves, q, u, config)
-    ref_field = build_field(ref_curves, p, v, config)
-    p_desc = ref_field.descriptors[:n]  # each sample's own context, along its tangent
-    q_desc = def_field.descriptors[:m]
     ref_edges = neighbor_edges(ref_s, ref_curves, config.endpoint_tolerance)
     def_edges = neighbor_edges(def_s, def_curves, config.endpoint_tolerance)
+    ref_strokes = strokes(ref_edges, n)
+    def_strokes = strokes(def_edges, m)
+    ref_curve_stroke = curve_strokes(ref_strokes, ref_s.curve, reference.n_curves)
+    def_curve_stroke = curve_strokes(def_strokes, def_s.curve, deformed.n_curves)
+    local = config.stroke_contexts
+    def_field = build_field(def_curves, q, u, config, def_curve_stroke if local else None,
+                            def_s.curve)
+    ref_field = build_field(ref_curves, p, v, config, ref_curve_stroke if local else None,
+                            ref_s.curve)
+    p_desc = ref_field.descriptors[:n]  # each sample's own context, along its tangent
+    q_desc = def_field.descriptors[:m]
+    contacts, contact_mid = contact_pairs(p, ref_s.curve, config.joint_radius)
     rng = np.random.default_rng(config.seed)
     tick("sampling")
 
     i, j, flip = cand.candidate_pairs(p, v, q, u, config, p_desc, def_field.descriptors)
     pool_all = cand.deduplicate(cand.pair_transforms(p, v, q, u, i, j, flip), config)
-    pool = cand.prune(pool_all, p, v, def_field, config, rng, cancel)
+    pool = cand.prune(pool_all, p, v, def_field, config, rng, ref_strokes, cancel)
     tick("candidates")
     if pool is None:
         return None
@@ -216,6 +261,13 @@ def iter_solve(
         local = dissolve_small(local, data, config.min_cluster_size)
         local = drop_orphans(local, n, data)
         ref_ids, def_ids = used[local[:n]], used[local[n:]]
+        if config.repair_sweeps > 0:
+            repaired = repair_joints(ref_ids, d_fwd, mats, contacts, contact_mid, config,
+                                     p, def_field)
+            if not np.array_equal(repaired, ref_ids):
+                def_ids = follow_repair(ref_ids, repaired, def_ids, d_rev, def_s.curve,
+                                        deformed.n_curves)
+                ref_ids = repaired
         yield snapshot("bidirectional", it, pool, bi.energy)
 
         # Clusters and re-fit (4.7): both directions at once, or the thesis's one direction

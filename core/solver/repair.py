@@ -1,0 +1,164 @@
+"""Joint repair: among labels that fit a cluster equally well, take the one that keeps it attached.
+
+The thesis's energy is local: data terms and Potts smoothness. A left and a right forearm, or
+two round hands, fit each other's places equally well, and nothing in that energy says that a
+forearm must stay at the end of *its own* upper arm — the thesis's chapter 5 reports exactly
+such wrong matches of ambiguous shapes and suggests "logic that adjusts the incorrect choices
+based on global parameters" (chapter 6). This stage is that logic. Clusters that touch in the
+reference (samples of two clusters within ``joint_radius``) have a joint, the mean of their
+contacts. For each cluster, the labels whose data cost is within ``repair_ambiguity`` per
+sample of the best are its *ambiguous alternatives*; among them it takes the one that best keeps
+its joints together — the gap ``|T_a(J) - T_b(J)|`` between its own and its neighbours'
+transforms — by iterated conditional modes over the clusters. A cluster whose shape is
+unambiguous is never moved: only the gating alternatives compete.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from ..config import Config
+from ..geometry import Array
+from .distance import NearestField
+
+
+def contact_pairs(xy: Array, curve: NDArray[np.int64], radius: float
+                  ) -> tuple[NDArray[np.int64], Array]:
+    """Pairs of samples on different curves closer than ``radius``, and their midpoints.
+
+    Returns
+    -------
+    pairs : (K, 2) int64
+    middle : (K, 2) float64
+    """
+    pairs = cKDTree(xy).query_pairs(radius, output_type="ndarray")
+    if pairs.size == 0:
+        return np.zeros((0, 2), np.int64), np.zeros((0, 2))
+    pairs = pairs[curve[pairs[:, 0]] != curve[pairs[:, 1]]].astype(np.int64)
+    return pairs, 0.5 * (xy[pairs[:, 0]] + xy[pairs[:, 1]])
+
+
+def cluster_joints(labels: NDArray[np.int64], pairs: NDArray[np.int64], middle: Array
+                   ) -> dict[int, list[tuple[int, Array]]]:
+    """For each label, its touching labels and the joint (mean contact point) with each."""
+    la, lb = labels[pairs[:, 0]], labels[pairs[:, 1]]
+    cross = la != lb
+    la, lb, mid = la[cross], lb[cross], middle[cross]
+    out: dict[int, list[tuple[int, Array]]] = {}
+    if la.size == 0:
+        return out
+    key = np.stack([np.minimum(la, lb), np.maximum(la, lb)], 1)
+    uniq, inverse = np.unique(key, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    sums = np.zeros((len(uniq), 2))
+    np.add.at(sums, inverse, mid)
+    counts = np.bincount(inverse, minlength=len(uniq))
+    for (a, b), s, c in zip(uniq.tolist(), sums, counts, strict=True):
+        joint = s / c
+        out.setdefault(a, []).append((b, joint))
+        out.setdefault(b, []).append((a, joint))
+    return out
+
+
+def claims(labels: NDArray[np.int64], points: Array, matrices: Array, field: NearestField,
+           radius: float) -> NDArray[np.int64]:
+    """Which label claims each of the other frame's samples (``-1``: none, ``-2``: several).
+
+    A label claims the samples nearest to its transformed points (within ``radius``).
+    """
+    moved = np.einsum("nij,nj->ni", matrices[labels, :, :2], points) + matrices[labels, :, 2]
+    dense, inside = field.nearest(moved)
+    near = inside & (np.linalg.norm(field.points[dense] - moved, axis=1) < radius)
+    total = int(field.sample.max()) + 1
+    owner = np.full(total, -1, dtype=np.int64)
+    for lab in np.unique(labels):
+        hit = np.unique(field.sample[dense[near & (labels == lab)]])
+        owner[hit] = np.where(owner[hit] == -1, lab, -2)
+    return owner
+
+
+def _taken(labels: NDArray[np.int64], own: int, points: Array, matrices: Array,
+           field: NearestField, owner: NDArray[np.int64], n_labels: int) -> Array:
+    """Share of the points' matches claimed by another label, for each of ``labels``."""
+    out = np.zeros(n_labels)
+    mats = matrices[labels]
+    moved = np.einsum("lij,nj->lni", mats[:, :, :2], points) + mats[:, None, :, 2]
+    who = owner[field.sample[field.nearest(moved)[0]]]  # (l, n)
+    out[labels] = ((who != -1) & (who != own)).mean(1)
+    return out
+
+
+def repair_joints(
+    labels: NDArray[np.int64],
+    costs: Array,
+    matrices: Array,
+    pairs: NDArray[np.int64],
+    middle: Array,
+    config: Config,
+    points: Array | None = None,
+    field: NearestField | None = None,
+) -> NDArray[np.int64]:
+    """Re-label ambiguous clusters so that touching clusters stay joined (ICM over clusters).
+
+    With ``points`` (the reference samples) and ``field`` (the deformed frame), a second term
+    counts the share of the cluster's matches already claimed by *another* cluster, so two
+    reference parts do not both take the same deformed part (the thesis's overlapping
+    correspondences, chapter 6).
+
+    Parameters
+    ----------
+    labels : (n,) int64
+        Label (column of ``costs``) of each reference sample.
+    costs : (n, L) float64
+        Forward data costs of every label at every reference sample.
+    matrices : (L, 2, 3) float64
+        The labels' transforms (solver units).
+    pairs, middle
+        Reference contacts from :func:`contact_pairs`.
+    config : Config
+        ``repair_ambiguity``, ``repair_joint_weight``, ``repair_overlap_weight``,
+        ``repair_sweeps``, ``data_cost_cap``.
+
+    Returns
+    -------
+    (n,) int64
+        The repaired labels.
+    """
+    labels = labels.copy()
+    cap = config.data_cost_cap
+    for _ in range(config.repair_sweeps):
+        changed = False
+        joints = cluster_joints(labels, pairs, middle)
+        owner = None
+        if points is not None and field is not None:
+            owner = claims(labels, points, matrices, field, config.repair_claim_radius)
+        for a in sorted(np.unique(labels).tolist(), key=lambda k: -int(np.sum(labels == k))):
+            members = labels == a
+            size = int(members.sum())
+            data = costs[members].sum(0)  # (L,)
+            allowed = data <= data.min() + config.repair_ambiguity * size
+            allowed[a] = True
+            if allowed.sum() < 2:
+                continue
+            total = data.copy()
+            if a in joints:
+                jp = np.stack([j for _, j in joints[a]])  # (B, 2) joints with the neighbours
+                theirs = np.stack([matrices[b] for b, _ in joints[a]])  # their transforms
+                target = np.einsum("bij,bj->bi", theirs[:, :, :2], jp) + theirs[:, :, 2]
+                mine = np.einsum("lij,bj->lbi", matrices[:, :, :2], jp) + matrices[:, None, :, 2]
+                gap = np.minimum(np.linalg.norm(mine - target[None], axis=-1), cap).mean(1)
+                total += config.repair_joint_weight * size * gap / cap
+            if owner is not None:
+                total += config.repair_overlap_weight * size * _taken(
+                    np.flatnonzero(allowed), a, points[members], matrices, field, owner,
+                    len(total))
+            best = int(np.argmin(np.where(allowed, total, np.inf)))
+            if best != a and total[best] < total[a] - 1e-9:
+                labels[members] = best
+                changed = True
+                break  # the joints changed: recompute them
+        if not changed:
+            break
+    return labels
