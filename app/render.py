@@ -1,6 +1,6 @@
 """Raster output: SVG bytes -> QImage with QtSvg, PNG frame sequences and animated GIFs.
 
-Works headless: a ``QGuiApplication`` is created if none exists, on the ``offscreen`` platform
+Works headless: a ``QApplication`` is created if none exists, on the ``offscreen`` platform
 when there is no display. Pillow assembles the GIF. Callbacks and atomic writes follow
 :mod:`toonrig.core.export`.
 """
@@ -14,6 +14,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QBuffer, QByteArray, QIODevice, QRectF, Qt
 from PySide6.QtGui import QGuiApplication, QImage, QPainter
+from PySide6.QtWidgets import QApplication
 from PySide6.QtSvg import QSvgRenderer
 
 from toonrig.core.atomic import atomic_write_bytes
@@ -32,7 +33,7 @@ from toonrig.core.rig import Rig
 #: Default GIF frame rate (frames per second).
 DEFAULT_FPS = 12.0
 
-_APP: QGuiApplication | None = None
+_APP: QGuiApplication | None = None  # a QApplication, so windows can follow in-process
 
 
 def ensure_gui() -> None:
@@ -43,7 +44,7 @@ def ensure_gui() -> None:
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) \
             and sys.platform.startswith("linux"):
         os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-    _APP = QGuiApplication(sys.argv[:1])
+    _APP = QApplication(sys.argv[:1])
 
 
 def render_svg(data: bytes, size: int | None = None, name: str = "<svg>") -> QImage:
