@@ -33,13 +33,25 @@ PRELOAD = ["toonrig.app.solve_process", "toonrig.core.solver"]
 CHILD_NICENESS = 10
 
 _context: Any = None
+#: Set to "1" by the frozen bundle's entry point (``packaging/launcher.py``) once it has called
+#: ``multiprocessing.freeze_support()``, which turns the fork server and its children (the
+#: bundle's own executable started again) into solver processes instead of a second app.
+FROZEN_CHILDREN_ENV = "TOONRIG_FROZEN_CHILDREN"
+
+
+def _frozen_reason() -> str | None:
+    """Why a frozen application cannot start children (``None`` if not frozen, or it can)."""
+    if not getattr(sys, "frozen", False) or os.environ.get(FROZEN_CHILDREN_ENV) == "1":
+        return None
+    return "frozen application without multiprocessing.freeze_support()"
+
+
 #: Why child processes cannot be used (``None`` while they can).
-unavailable_reason: str | None = (
-    "frozen application" if getattr(sys, "frozen", False) else None)
+unavailable_reason: str | None = _frozen_reason()
 
 
 def available() -> bool:
-    """Whether solves can run in a child process (not in a frozen bundle, not after a failure)."""
+    """Whether solves can run in a child process (not after a failure; see ``_frozen_reason``)."""
     return unavailable_reason is None
 
 
