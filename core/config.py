@@ -30,10 +30,12 @@ class Config:
     svg_close_snap: float = 1e-9
 
     # --- 2. sampling (thesis 4.2) -------------------------------------------------------------
+    #: Samples per curve (the thesis used 4-8); the most a curve gets when adaptive.
     samples_per_curve: int = 8
     #: Adapt the sample count to curve length: a curve gets between ``min_samples_per_curve`` and
     #: ``samples_per_curve`` samples, in proportion to its length relative to the median curve.
     adaptive_samples: bool = True
+    #: The fewest samples a short curve gets when ``adaptive_samples``.
     min_samples_per_curve: int = 3
     #: Points used per curve to measure arc length before placing samples.
     arclength_resolution: int = 64
@@ -47,23 +49,27 @@ class Config:
     max_candidates: int = 1000
     #: Candidates closer than these in rotation (rad) and translation (units) are merged.
     dedup_angle: float = 0.02
+    #: Translation tolerance (units) of that merge.
     dedup_translation: float = 0.5
     #: Coarser cells for the kept candidates: one (the best) per cell survives pruning; the
     #: re-fit makes the survivors exact.
     coarse_angle: float = 0.05
+    #: Translation size (units) of those coarse cells.
     coarse_translation: float = 1.5
     #: Points per reference sample considered as partners, chosen by local shape similarity.
     partners_per_sample: int = 48
     #: Enumerate all (i, j, flip) pairs while 2·n·m stays under this; beyond it, partners are
     #: chosen by local shape descriptors.
     pair_budget: int = 400_000
-    #: Local shape context: radius (units), radial rings and angular sectors, and the spacing
-    #: (units) of the curve points it counts.
+    #: Radius (units) of the local shape context (a log-polar histogram of nearby curve length).
     descriptor_radius: float = 20.0
+    #: Spacing (units) of the curve points the shape context counts.
     descriptor_spacing: float = 0.5
     #: Count only the sample's own stroke (connected curves) in its shape context.
     stroke_contexts: bool = False
+    #: Radial rings of the shape context.
     descriptor_rings: int = 3
+    #: Angular sectors of the shape context (even, so reversing a tangent is a shift).
     descriptor_sectors: int = 8
     #: Reference samples used to rank candidates before pruning.
     score_points: int = 64
@@ -96,6 +102,7 @@ class Config:
     gco_max_cycles: int = 8
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
+    #: Iterations of the main loop (thesis 4.8 used 5).
     iterations: int = 5
     #: Random labels from the (pruned) initial pool put back each iteration (4.8 puts back "n",
     #: the number of samples, out of n^2; the pool here is already pruned to the useful ones).
@@ -113,19 +120,22 @@ class Config:
     mutual_pairs_only: bool = True
     #: Give every curve the majority handle of its samples (handles are clusters of curves).
     curve_level_clusters: bool = True
+    #: Seed of every random choice: the same seed gives the same rig.
     seed: int = 0
 
     #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
     joint_radius: float = 2.0
     #: Joint repair (core/solver/repair.py): labels within this data cost per sample of a
-    #: cluster's best are its ambiguous alternatives; among them the one keeping its joints
-    #: closed wins, the gap weighted by this (per sample at the cap); ICM sweeps (0: off).
+    #: cluster's best are its ambiguous alternatives; among them the one that keeps its joints
+    #: closed and claims nobody else's match wins.
     repair_ambiguity: float = 0.5
+    #: Weight of the joint gap in the repair (per sample, at the cap).
     repair_joint_weight: float = 1.0
-    #: ... and the share of its matches already claimed by another cluster, weighted by this
-    #: (per sample); a claim reaches this far (units).
+    #: Weight (per sample) of the share of a cluster's matches already claimed by another.
     repair_overlap_weight: float = 10.0
+    #: A cluster claims the other frame's samples within this distance (units).
     repair_claim_radius: float = 2.0
+    #: Most clusters re-labelled by the repair per iteration (0 turns it off).
     repair_sweeps: int = 20
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
@@ -140,11 +150,14 @@ class Config:
     weight_support: float | None = 10.0
 
     # --- limits (refused with a clear message before memory runs out) -------------------------
+    #: Largest SVG file read (bytes).
     max_file_bytes: int = 50_000_000
+    #: Most curves in one drawing.
     max_curves: int = 5000
     #: Samples per frame the solver accepts. Measured (benchmarks/limits.py, 2 shared cores):
     #: 5000 samples 49 s / 0.5 GB peak RSS; 10000 took 181 s / 1.4 GB, so 20000 was lowered.
     max_samples: int = 5000
+    #: Deepest element nesting in an SVG.
     max_nesting_depth: int = 200
     #: Elements an SVG walk may visit, <use> copies included (bounds <use> bombs).
     svg_max_visits: int = 200_000
