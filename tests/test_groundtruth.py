@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from toonrig.core.geometry import IDENTITY, apply, bezier_points, rigid
 from toonrig.core.groundtruth import (
     auto_skeleton,

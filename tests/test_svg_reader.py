@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from toonrig.core.config import Config
 from toonrig.core.errors import LimitError, SvgError
 from toonrig.core.geometry import bezier_points

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from toonrig.core.config import Config
 from toonrig.core.errors import OutputError
 from toonrig.core.svg import parse_svg, read_svg, svg_bytes, write_svg
