@@ -147,7 +147,8 @@ def _parse_setting(item: str) -> dict[str, Any]:
             return {name: text.lower() in ("1", "true", "yes")}
         if default is None:
             return {name: None if text.lower() in ("none", "") else int(text)}
-        return {name: type(default)(text)}
+        kind: Any = type(default)
+        return {name: kind(text)}
     except ValueError:
         raise UsageError(f"--set {item!r}: bad value for {name}") from None
 

@@ -109,7 +109,7 @@ def pair_transforms(
 
 def candidate_pairs(
     p: Array, v: Array, q: Array, u: Array, config: Config,
-    p_desc: Array, q_desc: Array,
+    p_desc: NDArray[np.float32], q_desc: NDArray[np.float32],
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
     """Which (i, j, flip) pairs make candidates.
 
@@ -125,8 +125,8 @@ def candidate_pairs(
     """
     n, m = p.shape[0], q.shape[0]
     if 2 * n * m <= config.pair_budget:
-        i, j = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
-        i, j = i.ravel(), j.ravel()
+        grid_i, grid_j = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
+        i, j = grid_i.ravel(), grid_j.ravel()
         return np.concatenate([i, i]), np.concatenate([j, j]), np.repeat([False, True], i.size)
     dp, dq2 = p_desc, q_desc
     k = min(config.partners_per_sample, 2 * m)
@@ -159,7 +159,7 @@ def deduplicate(pool: Candidates, config: Config) -> Candidates:
 
 def cost_matrix(
     pool: Candidates, points: Array, tangents: Array, field: NearestField, config: Config,
-    cancel=None, descriptors: Array | None = None,
+    cancel=None, descriptors: NDArray[np.float32] | None = None,
 ) -> Array | None:
     """Data costs ``(N, L)`` of every point under every candidate (eq. 4.3), chunked over labels.
 

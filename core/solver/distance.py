@@ -97,7 +97,7 @@ def dense_points(curves: Array, spacing: float) -> tuple[Array, Array, NDArray[n
 
 def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config,
                    sample_stroke: NDArray[np.int64] | None = None,
-                   dense_stroke: NDArray[np.int64] | None = None) -> Array:
+                   dense_stroke: NDArray[np.int64] | None = None) -> NDArray[np.float32]:
     """Rotation-invariant local shape contexts, straight and with the tangent reversed.
 
     For each sample, the share of the nearby curve length (dense points within
@@ -190,7 +190,7 @@ def point_costs(
     query_tangent: Array,
     cap: float,
     tangent_weight: float,
-    query_descriptor: Array | None = None,
+    query_descriptor: NDArray[np.float32] | None = None,
     descriptor_weight: float = 0.0,
 ) -> Array:
     """Robust data cost of query points against a frame (eq. 4.3, extended).

@@ -169,10 +169,10 @@ def iter_solve(
     def_strokes = strokes(def_edges, m)
     ref_curve_stroke = curve_strokes(ref_strokes, ref_s.curve, reference.n_curves)
     def_curve_stroke = curve_strokes(def_strokes, def_s.curve, deformed.n_curves)
-    local = config.stroke_contexts
-    def_field = build_field(def_curves, q, u, config, def_curve_stroke if local else None,
+    by_stroke = config.stroke_contexts
+    def_field = build_field(def_curves, q, u, config, def_curve_stroke if by_stroke else None,
                             def_s.curve)
-    ref_field = build_field(ref_curves, p, v, config, ref_curve_stroke if local else None,
+    ref_field = build_field(ref_curves, p, v, config, ref_curve_stroke if by_stroke else None,
                             ref_s.curve)
     p_desc = ref_field.descriptors[:n]  # each sample's own context, along its tangent
     q_desc = def_field.descriptors[:m]

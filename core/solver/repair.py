@@ -150,7 +150,7 @@ def repair_joints(
                 mine = np.einsum("lij,bj->lbi", matrices[:, :, :2], jp) + matrices[:, None, :, 2]
                 gap = np.minimum(np.linalg.norm(mine - target[None], axis=-1), cap).mean(1)
                 total += config.repair_joint_weight * size * gap / cap
-            if owner is not None:
+            if owner is not None and points is not None and field is not None:
                 total += config.repair_overlap_weight * size * _taken(
                     np.flatnonzero(allowed), a, points[members], matrices, field, owner,
                     len(total))
