@@ -264,6 +264,4 @@ class ExportDialog(QDialog):
     def default_folder(settings_folder: str, rig: Rig) -> str:
         if settings_folder:
             return settings_folder
-        source = rig.reference.source
-        base = Path(source).parent if source else Path.home()
-        return str(base / f"{rig.reference.name.rsplit('.', 1)[0]}_frames")
+        return str(Path.home() / f"{rig.reference.name.rsplit('.', 1)[0]}_frames")

@@ -163,6 +163,12 @@ class DrawingPane(QGraphicsView):
         if drawing is not None:
             self._skinned = SkinnedPaths(drawing, [item.path() for item in self._items])
 
+    def fit_box(self, box: np.ndarray) -> None:
+        """Fit the view to ``box`` ``(x0, y0, x1, y1)`` (e.g. the posed frames' extent)."""
+        x0, y0, x1, y1 = (float(v) for v in box)
+        self._bounds = QRectF(x0, y0, max(x1 - x0, 1e-6), max(y1 - y0, 1e-6))
+        self.fit()
+
     @property
     def posing(self) -> bool:
         """Whether the pane shows a re-skinnable (posed) drawing."""

@@ -89,15 +89,16 @@ def build_studio_menus(studio: Studio) -> None:
     _add(studio, timeline, "Go to &Target (t = 1)", lambda: tl.set_time(1.0), ["End"],
          "go_end")
     timeline.addSeparator()
-    onion = _add(studio, timeline, "&Onion Skin", tl.onion.setChecked, ["O"], "onion")
+    onion = _add(studio, timeline, "&Onion Skin", tl.onion.toggle, ["O"], "onion")
     onion.setCheckable(True)
     onion.setChecked(tl.onion.isChecked())
     tl.onion.toggled.connect(onion.setChecked)
-    loop = _add(studio, timeline, "&Loop", tl.loop.setChecked, ["L"], "loop")
+    loop = _add(studio, timeline, "&Loop", tl.loop.toggle, ["L"], "loop")
     loop.setCheckable(True)
     loop.setChecked(tl.loop.isChecked())
     tl.loop.toggled.connect(loop.setChecked)
-    target = _add(studio, timeline, "Target: &Posed", tl.set_target_posed_emit, ["P"],
+    target = _add(studio, timeline, "Target: &Posed",
+                  lambda: tl.set_target_posed_emit(not tl.target_posed), ["P"],
                   "target_posed")
     target.setCheckable(True)
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import json
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +33,7 @@ from .latency import LatencyProbe
 from .menus import build_menus, refresh_recent_menu
 from .pane import DrawingPane
 from .studio import Studio
+from .window_settings import restore_window_settings, save_window_settings
 from .worker import SamplerFn, SolverFn
 
 
@@ -385,27 +384,11 @@ class MainWindow(QMainWindow):
     # --- settings --------------------------------------------------------------------------------
 
     def _restore_settings(self) -> None:
-        raw = self.settings.value("config", "")
-        if isinstance(raw, str) and raw:
-            with contextlib.suppress(ValueError):
-                self.panel.set_values(json.loads(raw))
-        delay = self.settings.value("step_delay_ms")
-        if delay is not None:
-            self.panel.step_delay.setValue(int(delay))
-        geometry = self.settings.value("geometry")
-        if geometry is not None:
-            self.restoreGeometry(geometry)
-        state = self.settings.value("window_state")
-        if state is not None:
-            self.restoreState(state)
+        restore_window_settings(self)
 
     def save_settings(self) -> None:
         """Remember the solver settings and window geometry."""
-        self.settings.setValue("config", json.dumps(self.panel.changed_values()))
-        self.settings.setValue("step_delay_ms", self.panel.step_delay.value())
-        self.settings.setValue("geometry", self.saveGeometry())
-        self.settings.setValue("window_state", self.saveState())
-        self.settings.sync()
+        save_window_settings(self)
 
     def closeEvent(self, event: QCloseEvent) -> None:  # noqa: N802 (Qt API)
         if not self.studio.close_requested():

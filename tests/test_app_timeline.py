@@ -84,3 +84,20 @@ def test_play_steps_through_the_export_frames(qtbot, tmp_path, monkeypatch) -> N
     tl.set_playing(False)
     assert np.allclose(seen[:6], [1 / 3, 2 / 3, 1.0, 0.0, 1 / 3, 2 / 3]) or \
         np.allclose(seen[:6], [0.0, 1 / 3, 2 / 3, 1.0, 0.0, 1 / 3])
+
+
+def test_timeline_keyboard_shortcuts(qtbot, tmp_path, monkeypatch) -> None:
+    window = pk.make_window(qtbot, tmp_path, monkeypatch)
+    rig = pk.solve_example(qtbot, window)
+    tl, editor = window.studio.timeline, window.studio.editor
+    tl.inbetweens.setValue(3)
+    for key in (Qt.Key.Key_Comma, Qt.Key.Key_Comma):
+        QTest.keyClick(window, key)
+    assert tl.t == 0.5 and np.array_equal(editor.curves, rig.frame(0.5))
+    QTest.keyClick(window, Qt.Key.Key_Home)
+    assert tl.t == 0.0
+    QTest.keyClick(window, Qt.Key.Key_Period)
+    assert tl.t == 0.25
+    for key in (Qt.Key.Key_O, Qt.Key.Key_L, Qt.Key.Key_P):
+        QTest.keyClick(window, key)
+    assert tl.onion.isChecked() and tl.loop.isChecked() and tl.target_posed
