@@ -60,6 +60,20 @@ start=$(date +%s)
     --distpath "$DIST" --workpath "$WORK" "$HERE/toonrig.spec"
 BUNDLE="$DIST/toonrig"
 
+# Debug symbols: an interpreter built from source (pyenv) ships libpython and its extension
+# modules with DWARF debug info (~45 MB). Strip only the files that carry .debug_info; the
+# wheels' libraries are already stripped and are left untouched (auditwheel/patchelf-repaired
+# libraries are not safe to re-strip, which is why the spec says strip=False).
+if [[ "$(uname -s)" == Linux ]] && command -v strip >/dev/null && command -v readelf >/dev/null; then
+    before=$(du -sk "$BUNDLE" | cut -f1)
+    while IFS= read -r -d '' lib; do
+        if readelf -S "$lib" 2>/dev/null | grep -q '\.debug_info'; then
+            strip --strip-debug "$lib"
+        fi
+    done < <(find "$BUNDLE" -type f \( -name '*.so' -o -name '*.so.*' \) -print0)
+    echo "== stripped debug info: $(( (before - $(du -sk "$BUNDLE" | cut -f1)) / 1024 )) MB saved"
+fi
+
 # Desktop integration travels inside the bundle (it is relocatable: the script writes the
 # entry for wherever the folder is when it runs) ...
 cp "$HERE/install-desktop-entry.sh" "$BUNDLE/install-desktop-entry.sh"
