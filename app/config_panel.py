@@ -93,7 +93,7 @@ class ConfigPanel(QWidget):
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
-        self.editors: dict[str, QAbstractSpinBox | QCheckBox | FloatEdit] = {}
+        self.editors: dict[str, QAbstractSpinBox | QCheckBox | QLineEdit] = {}
         layout = QVBoxLayout(self)
 
         main = QGroupBox("Solver")

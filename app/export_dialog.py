@@ -149,10 +149,10 @@ class ExportDialog(QDialog):
         self.fmt = QComboBox()
         self.fmt.addItems(["SVG frames", "PNG frames", "animated GIF"])
         self.fmt.setCurrentIndex(FORMATS.index(settings.fmt) if settings.fmt in FORMATS else 0)
-        self.size = QSpinBox()
-        self.size.setRange(*SIZE_RANGE)
-        self.size.setValue(settings.size)
-        self.size.setSuffix(" px")
+        self.pixels = QSpinBox()
+        self.pixels.setRange(*SIZE_RANGE)
+        self.pixels.setValue(settings.size)
+        self.pixels.setSuffix(" px")
         self.fps = QDoubleSpinBox()
         self.fps.setRange(1.0, 60.0)
         self.fps.setValue(settings.fps)
@@ -167,7 +167,7 @@ class ExportDialog(QDialog):
         form.addRow("Easing", self.easing)
         form.addRow("Folder", row)
         form.addRow("Format", self.fmt)
-        form.addRow("Size (PNG, GIF)", self.size)
+        form.addRow("Size (PNG, GIF)", self.pixels)
         form.addRow("Frame rate (GIF)", self.fps)
         form.addRow("", self.clusters)
         self.buttons = QDialogButtonBox()
@@ -187,11 +187,11 @@ class ExportDialog(QDialog):
         """The settings as edited."""
         return ExportSettings(self.inbetweens.value(), self.easing.currentText(),
                               self.folder.text().strip(), FORMATS[self.fmt.currentIndex()],
-                              self.clusters.isChecked(), self.size.value(), self.fps.value())
+                              self.clusters.isChecked(), self.pixels.value(), self.fps.value())
 
     def _format_changed(self) -> None:
         raster = self.fmt.currentIndex() > 0
-        self.size.setEnabled(raster)
+        self.pixels.setEnabled(raster)
         self.fps.setEnabled(self.fmt.currentIndex() == 2)
 
     def browse(self) -> None:

@@ -85,12 +85,12 @@ class PoseEditor(QObject):
         self._highlight = QGraphicsPathItem()
         self._highlight.setZValue(5.0)
         self._onion = [QGraphicsPathItem(), QGraphicsPathItem()]
-        for item, colour in zip(self._onion, (ONION_REFERENCE, ONION_TARGET), strict=True):
-            item.setPen(_pen(colour, ONION_PX, ONION_ALPHA))
-            item.setZValue(4.0)
-        for item in (self._highlight, *self._onion):
-            item.setVisible(False)
-            pane.scene().addItem(item)
+        for onion, colour in zip(self._onion, (ONION_REFERENCE, ONION_TARGET), strict=True):
+            onion.setPen(_pen(colour, ONION_PX, ONION_ALPHA))
+            onion.setZValue(4.0)
+        for extra in (self._highlight, *self._onion):
+            extra.setVisible(False)
+            pane.scene().addItem(extra)
 
     # --- rig -----------------------------------------------------------------------------------
 
@@ -100,8 +100,8 @@ class PoseEditor(QObject):
             self.pane.scene().removeItem(item)
         self.handles, self._drag, self._hover, self.selected = [], None, None, None
         self.rig = rig
-        for item in (self._highlight, *self._onion):
-            item.setVisible(False)
+        for extra in (self._highlight, *self._onion):
+            extra.setVisible(False)
         if rig is None:
             self.pose, self.curves = None, None
             return
@@ -187,8 +187,8 @@ class PoseEditor(QObject):
             target_curves = self.curves if editable else rig.frame(1.0, self.easing, target)
             self._onion[0].setPath(curves_path(rig.reference.curves))
             self._onion[1].setPath(curves_path(target_curves))
-        for item in self._onion:
-            item.setVisible(self.onion)
+        for onion in self._onion:
+            onion.setVisible(self.onion)
         self.changed.emit()
 
     def _update_highlight(self) -> None:

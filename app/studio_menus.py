@@ -54,7 +54,8 @@ def build_studio_menus(studio: Studio) -> None:
              [QKeySequence.StandardKey.Save], "save_rig", before)
         _add(studio, file_menu, "Save Rig &As…", session.save_as, ["Ctrl+Shift+S"],
              "save_rig_as", before)
-        file_menu.insertSeparator(before)
+        if before is not None:
+            file_menu.insertSeparator(before)
         _add(studio, file_menu, "&Export In-betweens…", lambda: studio.export_dialog(),
              ["Ctrl+E"], "export", before)
 
@@ -65,7 +66,7 @@ def build_studio_menus(studio: Studio) -> None:
     else:
         window.menuBar().addMenu(edit)
     undo = studio.undo.createUndoAction(window, "&Undo")
-    undo.setShortcuts([QKeySequence.StandardKey.Undo])
+    undo.setShortcuts([QKeySequence(QKeySequence.StandardKey.Undo)])
     redo = studio.undo.createRedoAction(window, "&Redo")
     redo.setShortcuts([QKeySequence("Ctrl+Shift+Z"), QKeySequence("Ctrl+Y")])
     for name, act in (("undo", undo), ("redo", redo)):
@@ -77,8 +78,11 @@ def build_studio_menus(studio: Studio) -> None:
     _add(studio, edit, "Reset &Pose", studio.reset_pose, ["Ctrl+Backspace"], "reset_pose")
 
     timeline = QMenu("&Timeline", window)
-    window.menuBar().insertMenu(_menu(studio, "Solve").menuAction()  # type: ignore[union-attr]
-                                if _menu(studio, "Solve") else None, timeline)
+    solve_menu = _menu(studio, "Solve")
+    if solve_menu is not None:
+        window.menuBar().insertMenu(solve_menu.menuAction(), timeline)
+    else:
+        window.menuBar().addMenu(timeline)
     tl = studio.timeline
     _add(studio, timeline, "&Play / Pause", lambda: tl.set_playing(not tl.playing), ["Space"],
          "play")

@@ -22,7 +22,7 @@ def _dialog(window, folder, fmt: int, k: int = 8, clusters: bool = False):
     dialog.inbetweens.setValue(k)
     dialog.fmt.setCurrentIndex(fmt)
     dialog.clusters.setChecked(clusters)
-    dialog.size.setValue(96)
+    dialog.pixels.setValue(96)
     return dialog
 
 
