@@ -137,7 +137,7 @@ class PoseEditor(QObject):
     def frame_transforms(self) -> np.ndarray:
         """Handle transforms ``(H, 2, 3)`` of the displayed frame."""
         assert self.rig is not None
-        return self.target.at(self.t, self.rig.pivots, self.easing).transforms
+        return self.target.at(self.t, self.rig.pivots, self.easing, self.rig.parents).transforms
 
     # --- what is shown -------------------------------------------------------------------------
 
@@ -244,7 +244,7 @@ class PoseEditor(QObject):
         h, base = drag["handle"], drag["base"]
         x, y = scene_pos.x(), scene_pos.y()
         if drag["mode"] == "move":
-            pose = base.moved(h, x - drag["start"][0], y - drag["start"][1])
+            pose = base.moved(h, x - drag["start"][0], y - drag["start"][1], self.rig.parents)
         else:
             cx, cy = drag["centre"]
             if math.hypot(x - cx, y - cy) > 1e-9:
@@ -252,7 +252,7 @@ class PoseEditor(QObject):
                 step = (angle - drag["angle"] + math.pi) % (2 * math.pi) - math.pi
                 drag["turned"] += step
                 drag["angle"] = angle
-            pose = base.rotated(h, drag["turned"], self.rig.pivots[h])
+            pose = base.rotated(h, drag["turned"], self.rig.pivots[h], self.rig.parents)
         self.pose = pose
         self.target_posed = True
         self.refresh()

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from .geometry import IDENTITY, Array, apply, compose, rigid
 from .interpolate import ease, interpolate_handles
+from .solver.joints import descendants
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,12 +56,25 @@ class Pose:
         transforms[handle] = np.asarray(transform, dtype=np.float64)
         return Pose(transforms)
 
-    def moved(self, handle: int, dx: float, dy: float) -> Pose:
-        """A copy with one handle translated by ``(dx, dy)`` in the posed frame."""
-        shift = rigid(0.0, np.array([dx, dy], dtype=np.float64))
-        return self.with_transform(handle, compose(shift, self.transforms[handle]))
+    def applied(self, handle: int, delta: Array,
+                parents: NDArray[np.int64] | None = None) -> Pose:
+        """A copy with ``delta`` (2, 3) applied after one handle's transform.
 
-    def rotated(self, handle: int, angle: float, pivot: Array) -> Pose:
+        With ``parents`` (the rig's handle tree) the handle's descendants follow it, as the
+        forearm and hand follow a turned upper arm.
+        """
+        moving = [handle] if parents is None else descendants(parents, handle)
+        transforms = self.transforms.copy()
+        transforms[moving] = compose(np.asarray(delta, dtype=np.float64), transforms[moving])
+        return Pose(transforms)
+
+    def moved(self, handle: int, dx: float, dy: float,
+              parents: NDArray[np.int64] | None = None) -> Pose:
+        """A copy with one handle (and, with ``parents``, its descendants) moved by (dx, dy)."""
+        return self.applied(handle, rigid(0.0, np.array([dx, dy], dtype=np.float64)), parents)
+
+    def rotated(self, handle: int, angle: float, pivot: Array,
+                parents: NDArray[np.int64] | None = None) -> Pose:
         """A copy with one handle rotated by ``angle`` (radians) about its posed pivot.
 
         Parameters
@@ -68,10 +82,11 @@ class Pose:
         pivot : (2,) float64
             The handle's pivot in the *reference* frame; the rotation is about where the
             current pose puts it, so the pivot stays in place.
+        parents : (H,) int64, optional
+            The handle tree: descendants turn with the handle about the same point.
         """
         centre = apply(self.transforms[handle], np.asarray(pivot, dtype=np.float64))
-        turn = rigid(float(angle), np.zeros(2), pivot=centre)
-        return self.with_transform(handle, compose(turn, self.transforms[handle]))
+        return self.applied(handle, rigid(float(angle), np.zeros(2), pivot=centre), parents)
 
     def posed_pivots(self, pivots: Array) -> Array:
         """Where this pose puts each handle's pivot ``(H, 2)``."""

@@ -63,3 +63,20 @@ def test_hierarchical_interpolation_does_not_depend_on_the_origin():
         x = np.array([[3.0, 4.0], [15.0, -2.0]])
         np.testing.assert_allclose(geo.apply(a[1], x) + shift, geo.apply(b[1], x + shift),
                                    atol=1e-9)
+
+
+def test_posing_a_parent_carries_its_descendants():
+    from toonrig.core.pose import Pose
+    from toonrig.core.solver.joints import descendants
+
+    parents = np.array([-1, 0, 1, -1])
+    assert descendants(parents, 0) == [0, 1, 2]
+    assert descendants(parents, 1) == [1, 2]
+    pose = Pose(np.stack([geo.IDENTITY] * 4))
+    turned = pose.rotated(0, 0.5, np.array([1.0, 2.0]), parents)
+    for h in (0, 1, 2):
+        np.testing.assert_allclose(turned.transforms[h], geo.rigid(0.5, [0, 0], pivot=[1.0, 2.0]))
+    np.testing.assert_allclose(turned.transforms[3], geo.IDENTITY)
+    moved = pose.moved(1, 3.0, 4.0, parents)
+    np.testing.assert_allclose(moved.transforms[2][:, 2], [3.0, 4.0])
+    np.testing.assert_allclose(moved.transforms[0], geo.IDENTITY)

@@ -85,3 +85,12 @@ def depth_order(parents: NDArray[np.int64]) -> NDArray[np.int64]:
             k, d = int(parents[k]), d + 1
         depth[h] = d
     return np.argsort(depth, kind="stable")
+
+
+def descendants(parents: NDArray[np.int64], handle: int) -> list[int]:
+    """``handle`` and every handle below it in the tree, parents first."""
+    out = [handle]
+    for h in depth_order(parents).tolist():
+        if h != handle and parents[h] >= 0 and int(parents[h]) in out:
+            out.append(h)
+    return out
