@@ -57,10 +57,10 @@ class Config:
     #: Translation size (units) of those coarse cells.
     coarse_translation: float = 1.5
     #: Points per reference sample considered as partners, chosen by local shape similarity.
-    partners_per_sample: int = 48
+    partners_per_sample: int = 128
     #: Enumerate all (i, j, flip) pairs while 2·n·m stays under this; beyond it, partners are
     #: chosen by local shape descriptors.
-    pair_budget: int = 400_000
+    pair_budget: int = 100_000
     #: Radius (units) of the local shape context (a log-polar histogram of nearby curve length).
     descriptor_radius: float = 20.0
     #: Spacing (units) of the curve points the shape context counts.
