@@ -67,7 +67,9 @@ BUNDLE="$DIST/toonrig"
 if [[ "$(uname -s)" == Linux ]] && command -v strip >/dev/null && command -v readelf >/dev/null; then
     before=$(du -sk "$BUNDLE" | cut -f1)
     while IFS= read -r -d '' lib; do
-        if readelf -S "$lib" 2>/dev/null | grep -q '\.debug_info'; then
+        # (no `readelf | grep -q`: under pipefail, grep quitting early fails the pipeline)
+        sections="$(readelf -S "$lib" 2>/dev/null || true)"
+        if [[ "$sections" == *.debug_info* ]]; then
             strip --strip-debug "$lib"
         fi
     done < <(find "$BUNDLE" -type f \( -name '*.so' -o -name '*.so.*' \) -print0)
