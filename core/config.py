@@ -125,6 +125,9 @@ class Config:
 
     #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
     joint_radius: float = 2.0
+    #: Find the handle tree (children pivot at their joints and are interpolated relative to
+    #: their parents); off: every handle is a root pivoting at its centroid (DESIGN step 13).
+    handle_tree: bool = True
     #: Joint repair (core/solver/repair.py): labels within this data cost per sample of a
     #: cluster's best are its ambiguous alternatives; among them the one that keeps its joints
     #: closed and claims nobody else's match wins.

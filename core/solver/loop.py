@@ -301,8 +301,8 @@ def iter_solve(
     mats = handles_units
     moved = np.einsum("nij,nj->ni", mats[ref_ids, :, :2], p) + mats[ref_ids, :, 2]
     correspondence = def_field.sample[def_field.nearest(moved)[0]]
-    parents, pivots = handle_tree(ref_s.xy, ref_ids, len(handles),
-                                  config.joint_radius / norm.scale)
+    radius = config.joint_radius / norm.scale if config.handle_tree else 0.0
+    parents, pivots = handle_tree(ref_s.xy, ref_ids, len(handles), radius)
     tick("final")
     return SolveResult(
         ref_samples=ref_s, def_samples=def_s, handles=handles, pivots=pivots,
