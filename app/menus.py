@@ -14,7 +14,8 @@ if TYPE_CHECKING:
 
 
 def _action(window: MainWindow, menu: QMenu, text: str, slot, shortcuts=(),
-            name: str = "") -> QAction:
+            name: str = "", before: QAction | None = None) -> QAction:
+    """A window-wide action in ``menu`` (before ``before`` if given), named for tests."""
     act = QAction(text, window)
     if shortcuts:
         act.setShortcuts([QKeySequence(s) for s in shortcuts])
@@ -23,7 +24,10 @@ def _action(window: MainWindow, menu: QMenu, text: str, slot, shortcuts=(),
     if name:
         act.setObjectName(name)
         window.actions_by_name[name] = act
-    menu.addAction(act)
+    if before is not None:
+        menu.insertAction(before, act)
+    else:
+        menu.addAction(act)
     return act
 
 

@@ -23,9 +23,8 @@ from toonrig.core.export import (
     Cancel,
     Progress,
     frame_document,
-    frame_name,
     iter_frames,
-    prepare_folder,
+    write_frames,
 )
 from toonrig.core.pose import Pose
 from toonrig.core.rig import Rig
@@ -118,18 +117,9 @@ def export_png_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
 
     Returns the files written (fewer if cancelled); each is written atomically.
     """
-    folder = prepare_folder(folder)
-    total = inbetweens + 2
-    written: list[Path] = []
-    for index, t, curves in iter_frames(rig, inbetweens, easing, target):
-        if cancel is not None and cancel():
-            break
-        data = frame_document(rig, curves, t, easing)
-        image = render_svg(data, size, rig.reference.name)
-        written.append(atomic_write_bytes(folder / frame_name(index, "png"), png_bytes(image)))
-        if progress is not None:
-            progress(index + 1, total)
-    return written
+    return write_frames(rig, folder, inbetweens,
+                        lambda data: png_bytes(render_svg(data, size, rig.reference.name)),
+                        "png", easing, target, progress, cancel)
 
 
 def export_gif(rig: Rig, path: str | os.PathLike[str], inbetweens: int,

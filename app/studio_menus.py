@@ -9,26 +9,15 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QMenu
 
+from .menus import _action
+
 if TYPE_CHECKING:
     from .studio import Studio
 
 
 def _add(studio: Studio, menu: QMenu, text: str, slot, shortcuts=(), name: str = "",
          before: QAction | None = None) -> QAction:
-    window = studio.window
-    act = QAction(text, window)
-    if shortcuts:
-        act.setShortcuts([QKeySequence(s) for s in shortcuts])
-    act.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
-    act.triggered.connect(slot)
-    if name:
-        act.setObjectName(name)
-        window.actions_by_name[name] = act
-    if before is not None:
-        menu.insertAction(before, act)
-    else:
-        menu.addAction(act)
-    return act
+    return _action(studio.window, menu, text, slot, shortcuts, name, before)
 
 
 def _menu(studio: Studio, title: str) -> QMenu | None:

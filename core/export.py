@@ -118,14 +118,27 @@ def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
     list of Path
         The frames written (fewer if cancelled).
     """
+    return write_frames(rig, folder, inbetweens, lambda data: data, "svg", easing, target,
+                        progress, cancel)
+
+
+def write_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
+                 encode: Callable[[bytes], bytes], ext: str, easing: str = "linear",
+                 target: Pose | None = None, progress: Progress | None = None,
+                 cancel: Cancel | None = None) -> list[Path]:
+    """Write ``frame_NNNN.<ext>``: each frame's SVG document passed through ``encode``.
+
+    Shared by the SVG and PNG exports; each file is written atomically, and a cancel keeps the
+    frames already written (each complete).
+    """
     folder = prepare_folder(folder)
     total = inbetweens + 2
     written: list[Path] = []
     for index, t, curves in iter_frames(rig, inbetweens, easing, target):
         if cancel is not None and cancel():
             break
-        data = frame_document(rig, curves, t, easing)
-        written.append(atomic_write_bytes(folder / frame_name(index, "svg"), data))
+        data = encode(frame_document(rig, curves, t, easing))
+        written.append(atomic_write_bytes(folder / frame_name(index, ext), data))
         if progress is not None:
             progress(index + 1, total)
     return written

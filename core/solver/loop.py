@@ -206,31 +206,31 @@ def iter_solve(
 
     energies: list[float] = []
     handles_units = np.zeros((0, 2, 3))
-    weights = config.smooth_weight
     for it in range(config.iterations):
         yield snapshot("candidates", it, pool, float("nan"))
-        # Forward and reverse unidirectional labellings (eqs. 4.1-4.5).
-        d_fwd = cand.cost_matrix(pool, p, v, def_field, config, cancel, p_desc)
-        if d_fwd is None:
-            return None
-        fwd = expand(d_fwd, ref_edges, np.full(len(ref_edges), weights), config.label_cost,
-                     config.gco_max_cycles, cancel)
-        tick("forward")
-        if fwd.cancelled or stopped():
-            return None
-        ref_ids = fwd.labels
-        yield snapshot("forward", it, pool, fwd.energy)
+        # Forward and reverse unidirectional labellings (eqs. 4.1-4.5); the reverse one has
+        # the deformed samples as sites and the inverse transforms, with the same label ids.
         inverse = pool.inverse()
-        d_rev = cand.cost_matrix(inverse, q, u, ref_field, config, cancel, q_desc)
-        if d_rev is None:
-            return None
-        rev = expand(d_rev, def_edges, np.full(len(def_edges), weights), config.label_cost,
-                     config.gco_max_cycles, cancel)
-        tick("reverse")
-        if rev.cancelled or stopped():
-            return None
-        def_ids = rev.labels
-        yield snapshot("reverse", it, pool, rev.energy)
+        runs = {}
+        directions = (("forward", pool, (p, v, def_field, ref_edges, p_desc)),
+                      ("reverse", inverse, (q, u, ref_field, def_edges, q_desc)))
+        for stage, labels_of, sites in directions:
+            pts, tangents, field, edges_, desc = sites
+            costs = cand.cost_matrix(labels_of, pts, tangents, field, config, cancel, desc)
+            if costs is None:
+                return None
+            run = expand(costs, edges_, np.full(len(edges_), config.smooth_weight),
+                         config.label_cost, config.gco_max_cycles, cancel)
+            tick(stage)
+            if run.cancelled or stopped():
+                return None
+            runs[stage] = (costs, run)
+            if stage == "forward":
+                ref_ids = run.labels
+            else:
+                def_ids = run.labels
+            yield snapshot(stage, it, pool, run.energy)
+        (d_fwd, fwd), (d_rev, rev) = runs["forward"], runs["reverse"]
 
         # Bidirectional labelling (eqs. 4.6-4.9, Algorithm 4).
         used = np.unique(np.concatenate([fwd.labels, rev.labels]))
