@@ -117,7 +117,7 @@ class Config:
     refit_mode: str = "both"
     #: Algorithm 4 cross-frame neighbours only for pairs matched in both directions (the
     #: thesis's chapter 6 suggestion) instead of every one-way match.
-    mutual_pairs_only: bool = False
+    mutual_pairs_only: bool = True
     #: Give every curve the majority handle of its samples (handles are clusters of curves).
     curve_level_clusters: bool = True
     #: Seed of every random choice: the same seed gives the same rig.
