@@ -43,7 +43,8 @@ grep -q "<svg" half.svg
 
 # The app, offscreen: it must stay up (timeout's exit status 124) and print no traceback.
 set +e
-QT_QPA_PLATFORM=offscreen timeout 15 "$B/toonrig" > app.log 2>&1
+# Its own settings folder: the test neither reads nor changes the user's toonrig settings.
+XDG_CONFIG_HOME="$WHERE/config" QT_QPA_PLATFORM=offscreen timeout 15 "$B/toonrig" > app.log 2>&1
 status=$?
 set -e
 if [[ $status -ne 124 ]] || grep -q "Traceback" app.log; then

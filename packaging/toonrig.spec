@@ -94,6 +94,10 @@ excludes = [
     "scs", "osqp", "ecos", "cvxopt", "mosek", "gurobipy", "highspy", "pyscipopt",
     "torch", "jax", "cupy", "sparsediffpy",
     "cvxpy.reductions.solvers.nlp_solvers.diff_engine",
+    # build tools and optional extras nothing imports at run time; leaving out setuptools and
+    # pkg_resources also drops their runtime hooks (faster start)
+    "setuptools", "pkg_resources", "distutils", "_distutils_hack", "numpy.distutils",
+    "cffi", "pycparser", "jinja2", "markupsafe", "PySide6.scripts",
 ]
 # Only QtCore, QtGui, QtWidgets and QtSvg of PySide6 are used.
 excludes += ["PySide6." + name for name in (
