@@ -30,10 +30,14 @@ DIST="$HERE/dist"
 WORK="$HERE/build"
 cd "$ROOT"
 
+venv_python() {  # a venv's interpreter: bin/python (Linux, macOS) or Scripts/python.exe (Git Bash)
+    if [[ -x "$1/bin/python" ]]; then echo "$1/bin/python"; else echo "$1/Scripts/python.exe"; fi
+}
+
 if [[ -n "${TOONRIG_BUILD_VENV:-}" ]]; then
     VENV="$TOONRIG_BUILD_VENV"
-    [[ -x "$VENV/bin/python" ]] || { echo "build.sh: $VENV/bin/python not found" >&2; exit 1; }
-    PY="$VENV/bin/python"
+    PY="$(venv_python "$VENV")"
+    [[ -x "$PY" ]] || { echo "build.sh: no python in $VENV" >&2; exit 1; }
     "$PY" -c "import PyInstaller" 2>/dev/null || "$PY" -m pip install --quiet "pyinstaller>=6.0"
     echo "== staging a copy of toonrig (the venv's own install is left alone)"
     rm -rf "$WORK/stage"
@@ -41,12 +45,12 @@ if [[ -n "${TOONRIG_BUILD_VENV:-}" ]]; then
     export TOONRIG_STAGE="$WORK/stage"
 else
     VENV="$HERE/.build-venv"
-    if [[ ! -x "$VENV/bin/python" ]]; then
+    if [[ ! -x "$(venv_python "$VENV")" ]]; then
         echo "== creating $VENV"
         "${PYTHON:-python3}" -m venv "$VENV"
-        "$VENV/bin/python" -m pip install --quiet --upgrade pip
+        "$(venv_python "$VENV")" -m pip install --quiet --upgrade pip
     fi
-    PY="$VENV/bin/python"
+    PY="$(venv_python "$VENV")"
     echo "== installing toonrig and PyInstaller into $VENV"
     # A plain (non-editable) install: the bundle is made from it, not from the checkout.
     "$PY" -m pip install --quiet "$ROOT" "pyinstaller>=6.0"
@@ -76,14 +80,16 @@ if [[ "$(uname -s)" == Linux ]] && command -v strip >/dev/null && command -v rea
     echo "== stripped debug info: $(( (before - $(du -sk "$BUNDLE" | cut -f1)) / 1024 )) MB saved"
 fi
 
-# Desktop integration travels inside the bundle (it is relocatable: the script writes the
-# entry for wherever the folder is when it runs) ...
-cp "$HERE/install-desktop-entry.sh" "$BUNDLE/install-desktop-entry.sh"
-chmod +x "$BUNDLE/install-desktop-entry.sh"
-# ... and a ready entry for the freshly built folder sits next to it.
-"$BUNDLE/install-desktop-entry.sh" --print > "$DIST/toonrig.desktop"
+if [[ "$(uname -s)" == Linux ]]; then
+    # Desktop integration travels inside the bundle (it is relocatable: the script writes the
+    # entry for wherever the folder is when it runs) ...
+    cp "$HERE/install-desktop-entry.sh" "$BUNDLE/install-desktop-entry.sh"
+    chmod +x "$BUNDLE/install-desktop-entry.sh"
+    # ... and a ready entry for the freshly built folder sits next to it.
+    "$BUNDLE/install-desktop-entry.sh" --print > "$DIST/toonrig.desktop"
+fi
 
 echo "== built in $(( $(date +%s) - start )) s"
 echo "bundle: $BUNDLE"
-echo "entry:  $DIST/toonrig.desktop"
+[[ -f "$DIST/toonrig.desktop" ]] && echo "entry:  $DIST/toonrig.desktop"
 echo "size:   $(du -sh "$BUNDLE" | cut -f1) ($(find "$BUNDLE" -type f | wc -l) files)"
