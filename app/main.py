@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 import traceback
 from collections.abc import Callable
@@ -60,6 +61,15 @@ def _icon() -> QIcon | None:
     return None
 
 
+def has_display() -> bool:
+    """Whether Qt can open windows: a display server, or a platform chosen explicitly."""
+    if os.environ.get("QT_QPA_PLATFORM"):
+        return True
+    if not sys.platform.startswith("linux"):
+        return True  # Windows and macOS always have their native platform
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
 def run(ref_path: str | None = None, def_path: str | None = None) -> int:
     """Start the app; open the given key frames, or the first bundled example if none.
 
@@ -68,6 +78,11 @@ def run(ref_path: str | None = None, def_path: str | None = None) -> int:
     int
         The Qt event loop's exit code.
     """
+    if QApplication.instance() is None and not has_display():
+        print("toonrig: error: no display to open the app on (set DISPLAY, or "
+              "QT_QPA_PLATFORM=offscreen to run it headless); the command line works without one: "
+              "see 'toonrig --help'", file=sys.stderr)
+        return 2
     app: QApplication = QApplication.instance() or QApplication(sys.argv[:1])  # type: ignore
     app.setApplicationName("toonrig")
     app.setOrganizationName("toonrig")

@@ -111,6 +111,7 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
     pose.add_argument("--easing", choices=EASING_NAMES, default="linear")
     pose.add_argument("--posed", action="store_true",
                       help="interpolate to the pose saved in the rig instead of the solved pose")
+    pose.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
 
     app = _Parser(prog=PROG, description="Open the toonrig app (with the bundled example if no "
                   "files are given).", add_help=False)
@@ -183,9 +184,9 @@ def _cmd_rig(args: argparse.Namespace) -> int:
             result = stop.value
             break
         if not args.quiet:
+            energy = "" if snap.energy != snap.energy else f", energy {snap.energy:.6g}"
             _say(f"[{snap.progress:4.0%}] iteration {snap.iteration + 1}/{snap.iterations} "
-                 f"{snap.stage}: {len(snap.handles)} handles, energy {snap.energy:.6g} "
-                 f"({snap.elapsed:.2f} s)")
+                 f"{snap.stage}: {len(snap.handles)} handles{energy} ({snap.elapsed:.2f} s)")
     if result is None:  # pragma: no cover - no cancel here
         raise ToonrigError("the solve was cancelled")
     if not args.quiet:
@@ -255,12 +256,16 @@ def _cmd_export(args: argparse.Namespace) -> int:
 def _cmd_pose(args: argparse.Namespace) -> int:
     if not 0.0 <= args.t <= 1.0:
         raise UsageError(f"--t must be in [0, 1], got {args.t}")
+    from .atomic import atomic_write_bytes, check_writable
+    from .export import frame_svg
     from .rigfile import load_rig
-    from .svg import write_svg
 
+    check_writable(args.output)
     rig = load_rig(args.rig)
-    curves = rig.frame(args.t, args.easing, _target(rig, args.posed))
-    write_svg(rig.reference, curves, args.output, rig.config)
+    data = frame_svg(rig, args.t, args.easing, _target(rig, args.posed))
+    path = atomic_write_bytes(args.output, data)
+    if not getattr(args, "quiet", False):
+        _say(f"wrote {path} (t = {args.t:g})")
     return 0
 
 
@@ -268,6 +273,9 @@ def _run_app(argv: Sequence[str], app_parser: _Parser) -> int:
     args = app_parser.parse_args(list(argv))
     for name in (args.reference, args.deformed):
         if name is not None and not Path(name).is_file():
+            if name == argv[0] and not Path(name).suffix and not Path(name).exists():
+                raise UsageError(f"unknown command {name!r} (choose from {', '.join(COMMANDS)}, "
+                                 "or give two SVG files to open in the app)")
             raise ToonrigError(f"{name}: no such file")
     try:
         from toonrig.app.main import run

@@ -129,7 +129,8 @@ def write_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
     """Write ``frame_NNNN.<ext>``: each frame's SVG document passed through ``encode``.
 
     Shared by the SVG and PNG exports; each file is written atomically, and a cancel keeps the
-    frames already written (each complete).
+    frames already written (each complete). A complete export removes the higher-numbered
+    ``frame_NNNN.<ext>`` files an earlier, longer export left in the folder.
     """
     folder = prepare_folder(folder)
     total = inbetweens + 2
@@ -141,6 +142,10 @@ def write_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
         written.append(atomic_write_bytes(folder / frame_name(index, ext), data))
         if progress is not None:
             progress(index + 1, total)
+    else:  # complete: frames of an earlier, longer export would mix with these
+        for old in folder.glob(f"frame_[0-9][0-9][0-9][0-9].{ext}"):
+            if old not in written and int(old.stem[6:]) >= total:
+                old.unlink()
     return written
 
 

@@ -98,6 +98,9 @@ def test_pose_writes_one_frame(rig_file, tmp_path, capsys) -> None:
     (["export", "{rig}", "-o", "{tmp}/o", "--inbetweens", "1", "--format", "jpg"], 2, "jpg"),
     (["rig", "{ref}", "{def}", "-o", "{tmp}/r.json", "--iterations", "0"], 2, "iterations"),
     (["--frobnicate"], 2, "--frobnicate"),
+    (["exprot", "x.rig.json"], 2, "unknown command 'exprot'"),
+    (["rig", "{ref}", "{def}", "-o", "{tmp}/r.json", "--set", "label_cost=abc"], 2, "label_cost"),
+    (["rig", "{ref}", "{def}", "-o", "{tmp}/r.json", "--set", "nonsense=1"], 2, "NAME=VALUE"),
     (["nothing_here.svg"], 1, "nothing_here.svg"),
 ])
 def test_errors_are_one_line_without_traceback(rig_file, tmp_path, capsys, argv, status,
@@ -131,3 +134,38 @@ def test_console_script_runs(rig_file, tmp_path) -> None:
                            str(tmp_path / "end.svg")], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "end.svg").read_bytes().startswith(b"<?xml")
+
+
+def test_set_option_reaches_the_config(tmp_path, capsys) -> None:
+    ref, de = example_pairs()["arm"]
+    out = tmp_path / "arm.rig.json"
+    code, _, err = run(["rig", ref, de, "-o", out, "-q", "--iterations", "1",
+                        "--set", "label_cost=123.5", "--set", "mutual_pairs_only=false"], capsys)
+    assert code == 0, err
+    rig = load_rig(out)
+    assert rig.config.label_cost == 123.5 and rig.config.mutual_pairs_only is False
+
+
+def test_a_shorter_export_removes_the_stale_frames_of_a_longer_one(rig_file, tmp_path, capsys):
+    folder = tmp_path / "frames"
+    assert run(["export", rig_file, "-o", folder, "--inbetweens", "6", "-q"], capsys)[0] == 0
+    assert len(list(folder.glob("frame_*.svg"))) == 8
+    (folder / "notes.txt").write_text("keep me")
+    assert run(["export", rig_file, "-o", folder, "--inbetweens", "2", "-q"], capsys)[0] == 0
+    assert sorted(p.name for p in folder.glob("frame_*.svg")) == [
+        f"frame_{i:04d}.svg" for i in range(4)]
+    assert (folder / "notes.txt").read_text() == "keep me"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="X11/Wayland displays only")
+def test_the_app_without_a_display_gives_one_line(monkeypatch) -> None:
+    code = (
+        "import os, sys\n"
+        "for k in ('DISPLAY', 'WAYLAND_DISPLAY', 'QT_QPA_PLATFORM'): os.environ.pop(k, None)\n"
+        "from toonrig.core.cli import main\n"
+        "sys.exit(main([]))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.startswith("toonrig: error: no display") and "Traceback" not in done.stderr
+    assert done.stderr.count("\n") == 1
