@@ -3,11 +3,12 @@
 The thesis interpolates every handle on its own (Algorithm 5), and DESIGN step 13 turns each
 about its cluster's centroid. For an articulated character that makes a forearm slide along a
 straight line between its keys instead of swinging about the elbow, so the joint region is
-squeezed mid-way. toonrig instead finds a tree of handles — the biggest cluster is the root,
-and each other handle hangs from the neighbour it touches most (a maximum spanning tree of the
-contact counts) — and pivots a child handle at its joint, the centre of its contact with its
-parent. :func:`toonrig.core.interpolate.interpolate_handles` then interpolates each child
-relative to its parent (forward kinematics), so joints stay attached at every in-between.
+squeezed mid-way. toonrig instead finds a tree of handles — the cluster touching the most
+others is the root, and each other handle hangs from the neighbour it touches most (a maximum
+spanning tree of the contact counts) — and pivots a child handle at its joint, the centre of
+its contact with its parent. :func:`toonrig.core.interpolate.interpolate_handles` then
+interpolates each child relative to its parent (forward kinematics), so joints stay attached
+at every in-between.
 """
 
 from __future__ import annotations
@@ -37,8 +38,8 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
     Returns
     -------
     parents : (H,) int64
-        Parent handle of each handle, ``-1`` for a root (the biggest cluster of each group of
-        touching clusters). Parents always come before their children in a breadth-first order.
+        Parent handle of each handle, ``-1`` for a root (in each group of touching clusters,
+        the one touching the most others).
     pivots : (H, 2) float64
         The joint with the parent for a child handle; the cluster's centroid for a root.
     """
@@ -62,8 +63,14 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
     parents = np.full(n_handles, -1, dtype=np.int64)
     pivots = centroid.copy()
     placed = np.zeros(n_handles, dtype=bool)
+    degree = (contact > 0).sum(1)
+    # The root of each group of touching clusters is the one touching the most others (a torso
+    # touches head, arms and legs; a long-haired head is bigger but touches fewer), then the
+    # most contacts, then the biggest.
+    total = contact.sum(1)
+    rank = sorted(range(n_handles), key=lambda h: (-degree[h], -total[h], -sizes[h], h))
     while not placed.all():
-        root = int(np.argmax(np.where(placed, -1.0, sizes)))
+        root = int(next(h for h in rank if not placed[h]))
         placed[root] = True
         while True:  # Prim's algorithm on the contact counts, from this root
             links = np.where(placed[:, None] & ~placed[None, :], contact, 0.0)
