@@ -66,7 +66,7 @@ class Config:
     #: Spacing (units) of the curve points the shape context counts.
     descriptor_spacing: float = 0.5
     #: Count only the sample's own stroke (connected curves) in its shape context.
-    stroke_contexts: bool = False
+    stroke_contexts: bool = True
     #: Radial rings of the shape context.
     descriptor_rings: int = 3
     #: Angular sectors of the shape context (even, so reversing a tangent is a shift).
@@ -123,19 +123,27 @@ class Config:
     #: Seed of every random choice: the same seed gives the same rig.
     seed: int = 0
 
+    #: Also offer each handle turned half a circle about its cluster (symmetric limbs fit both
+    #: ways; the joint repair picks the one that keeps the joints closed).
+    flip_alternatives: bool = True
     #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
     joint_radius: float = 2.0
     #: Find the handle tree (children pivot at their joints and are interpolated relative to
     #: their parents); off: every handle is a root pivoting at its centroid (DESIGN step 13).
     handle_tree: bool = True
+    #: A child turning less than this (radians) relative to its parent pivots at the centre of
+    #: their contact; beyond it, at the contact point their relative motion moves least.
+    joint_min_turn: float = 0.1
     #: Joint repair (core/solver/repair.py): labels within this data cost per sample of a
     #: cluster's best are its ambiguous alternatives; among them the one that keeps its joints
     #: closed and claims nobody else's match wins.
-    repair_ambiguity: float = 0.5
+    repair_ambiguity: float = 2.0
     #: Weight of the joint gap in the repair (per sample, at the cap).
     repair_joint_weight: float = 1.0
+    #: Contact points per pair of touching clusters kept to measure their joint.
+    repair_contact_points: int = 24
     #: Weight (per sample) of the share of a cluster's matches already claimed by another.
-    repair_overlap_weight: float = 10.0
+    repair_overlap_weight: float = 5.0
     #: A cluster claims the other frame's samples within this distance (units).
     repair_claim_radius: float = 2.0
     #: Most clusters re-labelled by the repair per iteration (0 turns it off).

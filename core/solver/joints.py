@@ -17,10 +17,11 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from ..geometry import Array
+from ..geometry import Array, apply, compose, invert, rotation_angle
 
 
-def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: float
+def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: float,
+                transforms: Array | None = None, min_turn: float = 0.0
                 ) -> tuple[NDArray[np.int64], Array]:
     """Parents and pivots of the handles from their reference clusters.
 
@@ -34,6 +35,13 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
         Number of handles ``H``.
     radius : float
         Samples of two clusters closer than this are in contact (same units as ``xy``).
+    transforms : (H, 2, 3) float64, optional
+        The handles' transforms. A child then pivots at the contact point its motion
+        *relative to its parent* moves least — the true joint of a limb, even where it overlaps
+        its parent along its length (an upper arm drawn over the torso's side) — provided the
+        relative rotation exceeds ``min_turn`` radians; otherwise at the contacts' centre.
+    min_turn : float
+        See ``transforms``.
 
     Returns
     -------
@@ -49,6 +57,8 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
     centroid /= np.maximum(sizes, 1.0)[:, None]
     contact = np.zeros((n_handles, n_handles))
     middle = np.zeros((n_handles, n_handles, 2))
+    la = lb = np.zeros(0, np.int64)
+    mid = np.zeros((0, 2))
     if xy.shape[0] > 1 and n_handles > 1:
         pairs = cKDTree(xy).query_pairs(radius, output_type="ndarray")
         if pairs.size:
@@ -79,8 +89,25 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
             parent, child = np.unravel_index(int(np.argmax(links)), links.shape)
             parents[child] = parent
             pivots[child] = middle[child, parent] / contact[child, parent]
+            if transforms is not None:
+                pivots[child] = _joint(transforms, int(parent), int(child), la, lb, mid,
+                                       pivots[child], min_turn)
             placed[child] = True
     return parents, pivots
+
+
+def _joint(transforms: Array, parent: int, child: int, la: NDArray[np.int64],
+           lb: NDArray[np.int64], mid: Array, centre: Array, min_turn: float) -> Array:
+    """The contact point between two handles that their relative motion moves least."""
+    relative = compose(invert(transforms[parent]), transforms[child])
+    if abs(float(rotation_angle(relative))) < min_turn:
+        return centre
+    pick = ((la == parent) & (lb == child)) | ((la == child) & (lb == parent))
+    points = mid[pick]
+    if points.shape[0] == 0:
+        return centre
+    moved = np.linalg.norm(apply(relative, points) - points, axis=1)
+    return points[int(np.argmin(moved))]
 
 
 def depth_order(parents: NDArray[np.int64]) -> NDArray[np.int64]:

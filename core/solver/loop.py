@@ -20,7 +20,7 @@ from scipy.sparse.csgraph import connected_components
 from ..config import DEFAULT_CONFIG, Config
 from ..drawing import Drawing
 from ..errors import LimitError, ToonrigError
-from ..geometry import Array
+from ..geometry import Array, compose, rigid
 from ..sampling import sample_curves
 from . import candidates as cand
 from .distance import NearestField, build_field
@@ -54,6 +54,21 @@ def cross_pairs(
         rows = [x for x in a.tolist() if tuple(x) in b_set]
         return np.asarray(rows, dtype=np.int64).reshape(-1, 2)
     return np.unique(np.concatenate([a, b]), axis=0).astype(np.int64)
+
+
+def flipped(handles: Array, points: Array, labels: NDArray[np.int64]) -> Array:
+    """Each handle turned half a circle about its cluster's centre, ``(H, 2, 3)``.
+
+    A limb outline is nearly symmetric end to end, so a handle and its half-turn fit the limb
+    almost equally well; offering both lets the joints decide (``repair.py``) instead of the
+    first match, which would swing the limb the wrong way round in every in-between.
+    """
+    counts = np.bincount(labels, minlength=len(handles)).astype(np.float64)
+    centre = np.zeros((len(handles), 2))
+    np.add.at(centre, labels, points)
+    centre /= np.maximum(counts, 1.0)[:, None]
+    half_turn = rigid(np.full(len(handles), np.pi), np.zeros((len(handles), 2)), pivot=centre)
+    return compose(handles, half_turn)
 
 
 def strokes(edges: NDArray[np.int64], n: int) -> NDArray[np.int64]:
@@ -295,14 +310,18 @@ def iter_solve(
         # (the pruned pool: the unpruned one is mostly transforms that explain nothing).
         k = min(config.random_labels, len(initial))
         extra = initial.take(rng.choice(len(initial), size=k, replace=False))
-        pool = cand.concat([refit_pool, extra])
+        pools = [refit_pool, extra]
+        if config.flip_alternatives:
+            pools.append(cand.from_matrices(flipped(handles_units, p, ref_ids)))
+        pool = cand.concat(pools)
 
     handles = norm.transforms_to_root(handles_units)
     mats = handles_units
     moved = np.einsum("nij,nj->ni", mats[ref_ids, :, :2], p) + mats[ref_ids, :, 2]
     correspondence = def_field.sample[def_field.nearest(moved)[0]]
     radius = config.joint_radius / norm.scale if config.handle_tree else 0.0
-    parents, pivots = handle_tree(ref_s.xy, ref_ids, len(handles), radius)
+    parents, pivots = handle_tree(ref_s.xy, ref_ids, len(handles), radius, handles,
+                                  config.joint_min_turn)
     tick("final")
     return SolveResult(
         ref_samples=ref_s, def_samples=def_s, handles=handles, pivots=pivots,

@@ -5,12 +5,12 @@ two round hands, fit each other's places equally well, and nothing in that energ
 forearm must stay at the end of *its own* upper arm — the thesis's chapter 5 reports exactly
 such wrong matches of ambiguous shapes and suggests "logic that adjusts the incorrect choices
 based on global parameters" (chapter 6). This stage is that logic. Clusters that touch in the
-reference (samples of two clusters within ``joint_radius``) have a joint, the mean of their
-contacts. For each cluster, the labels whose data cost is within ``repair_ambiguity`` per
+reference (samples of two clusters within ``joint_radius``) have a joint somewhere among
+their contacts. For each cluster, the labels whose data cost is within ``repair_ambiguity`` per
 sample of the best are its *ambiguous alternatives*; among them it takes the one that best keeps
-its joints together — the gap ``|T_a(J) - T_b(J)|`` between its own and its neighbours'
-transforms — by iterated conditional modes over the clusters. A cluster whose shape is
-unambiguous is never moved: only the gating alternatives compete.
+its joints together — the gap ``min_c |T_a(c) - T_b(c)|`` over the contacts ``c`` between its
+own and its neighbours' transforms — by iterated conditional modes over the clusters. A
+cluster whose shape is unambiguous is never moved: only the gating alternatives compete.
 """
 
 from __future__ import annotations
@@ -40,9 +40,15 @@ def contact_pairs(xy: Array, curve: NDArray[np.int64], radius: float
     return pairs, 0.5 * (xy[pairs[:, 0]] + xy[pairs[:, 1]])
 
 
-def cluster_joints(labels: NDArray[np.int64], pairs: NDArray[np.int64], middle: Array
-                   ) -> dict[int, list[tuple[int, Array]]]:
-    """For each label, its touching labels and the joint (mean contact point) with each."""
+def cluster_joints(labels: NDArray[np.int64], pairs: NDArray[np.int64], middle: Array,
+                   most: int) -> dict[int, list[tuple[int, Array]]]:
+    """For each label, its touching labels and their contact points (at most ``most`` each).
+
+    Returns
+    -------
+    dict
+        ``{a: [(b, points (k, 2)), ...]}`` for every pair of touching labels, both ways.
+    """
     la, lb = labels[pairs[:, 0]], labels[pairs[:, 1]]
     cross = la != lb
     la, lb, mid = la[cross], lb[cross], middle[cross]
@@ -52,14 +58,37 @@ def cluster_joints(labels: NDArray[np.int64], pairs: NDArray[np.int64], middle: 
     key = np.stack([np.minimum(la, lb), np.maximum(la, lb)], 1)
     uniq, inverse = np.unique(key, axis=0, return_inverse=True)
     inverse = inverse.ravel()
-    sums = np.zeros((len(uniq), 2))
-    np.add.at(sums, inverse, mid)
-    counts = np.bincount(inverse, minlength=len(uniq))
-    for (a, b), s, c in zip(uniq.tolist(), sums, counts, strict=True):
-        joint = s / c
-        out.setdefault(a, []).append((b, joint))
-        out.setdefault(b, []).append((a, joint))
+    order = np.argsort(inverse, kind="stable")
+    starts = np.searchsorted(inverse[order], np.arange(len(uniq)))
+    ends = np.append(starts[1:], order.size)
+    for (a, b), lo, hi in zip(uniq.tolist(), starts, ends, strict=True):
+        members = order[lo:hi]
+        if members.size > most:
+            members = members[np.linspace(0, members.size - 1, most).astype(np.int64)]
+        points = mid[members]
+        out.setdefault(a, []).append((b, points))
+        out.setdefault(b, []).append((a, points))
     return out
+
+
+def joint_gaps(matrices: Array, neighbours: list[tuple[int, Array]], cap: float) -> Array:
+    """Mean over a cluster's neighbours of how far each label opens its joint with them.
+
+    A joint with neighbour ``b`` is measured where it holds best: the smallest
+    ``|T_l(c) - T_b(c)|`` over their contact points ``c`` (a long overlap, such as an upper arm
+    along the torso, has one point — the shoulder — that stays put under the right motion).
+
+    Returns
+    -------
+    (L,) float64
+        Capped at ``cap``.
+    """
+    total = np.zeros(matrices.shape[0])
+    for b, points in neighbours:
+        theirs = points @ matrices[b, :, :2].T + matrices[b, :, 2]
+        mine = np.einsum("lij,kj->lki", matrices[:, :, :2], points) + matrices[:, None, :, 2]
+        total += np.minimum(np.linalg.norm(mine - theirs[None], axis=-1).min(1), cap)
+    return total / max(1, len(neighbours))
 
 
 def claims(labels: NDArray[np.int64], points: Array, matrices: Array, field: NearestField,
@@ -130,7 +159,7 @@ def repair_joints(
     cap = config.data_cost_cap
     for _ in range(config.repair_sweeps):
         changed = False
-        joints = cluster_joints(labels, pairs, middle)
+        joints = cluster_joints(labels, pairs, middle, config.repair_contact_points)
         owner = None
         if points is not None and field is not None:
             owner = claims(labels, points, matrices, field, config.repair_claim_radius)
@@ -144,11 +173,7 @@ def repair_joints(
                 continue
             total = data.copy()
             if a in joints:
-                jp = np.stack([j for _, j in joints[a]])  # (B, 2) joints with the neighbours
-                theirs = np.stack([matrices[b] for b, _ in joints[a]])  # their transforms
-                target = np.einsum("bij,bj->bi", theirs[:, :, :2], jp) + theirs[:, :, 2]
-                mine = np.einsum("lij,bj->lbi", matrices[:, :, :2], jp) + matrices[:, None, :, 2]
-                gap = np.minimum(np.linalg.norm(mine - target[None], axis=-1), cap).mean(1)
+                gap = joint_gaps(matrices, joints[a], cap)
                 total += config.repair_joint_weight * size * gap / cap
             if owner is not None and points is not None and field is not None:
                 total += config.repair_overlap_weight * size * _taken(
