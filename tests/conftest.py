@@ -25,3 +25,22 @@ def examples() -> Path:
     from toonrig.resources import examples_dir
 
     return examples_dir()
+
+
+@pytest.fixture
+def settings(tmp_path: Path):
+    """Private QSettings for one app test (an INI file in the test's folder)."""
+    from PySide6.QtCore import QSettings
+
+    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+
+
+@pytest.fixture
+def errors(monkeypatch) -> list:
+    """Dialogs the main window would show, recorded as ``(title, message)`` instead."""
+    from toonrig.app.window import MainWindow
+
+    seen: list = []
+    monkeypatch.setattr(MainWindow, "show_error",
+                        lambda self, title, message, details="": seen.append((title, message)))
+    return seen

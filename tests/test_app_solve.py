@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,19 +15,6 @@ from toonrig.app.palette import PALETTE
 from toonrig.app.window import MainWindow
 from toonrig.core.solver.result import STAGES
 from toonrig.resources import example_pairs
-
-
-@pytest.fixture
-def settings(tmp_path: Path) -> QSettings:
-    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-
-
-@pytest.fixture
-def errors(monkeypatch) -> list:
-    seen: list = []
-    monkeypatch.setattr(MainWindow, "show_error",
-                        lambda self, title, message, details="": seen.append((title, message)))
-    return seen
 
 
 def small_window(qtbot, settings) -> MainWindow:

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QSettings
 
 from toonrig.app.files import order_pair
 from toonrig.app.window import MainWindow
@@ -92,19 +91,6 @@ def make_fake_solver(delay: float = 0.0, fail_at: int | None = None, log: list |
                            (1.0, 0.5), {"refit": 0.01})
 
     return solver
-
-
-@pytest.fixture
-def settings(tmp_path: Path) -> QSettings:
-    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-
-
-@pytest.fixture
-def errors(monkeypatch) -> list:
-    seen: list = []
-    monkeypatch.setattr(MainWindow, "show_error",
-                        lambda self, title, message, details="": seen.append((title, message)))
-    return seen
 
 
 def make_window(qtbot, settings, solver=None, **kw) -> MainWindow:
