@@ -134,6 +134,9 @@ class Config:
     #: A child turning less than this (radians) relative to its parent pivots at the centre of
     #: their contact; beyond it, at the contact point their relative motion moves least.
     joint_min_turn: float = 0.1
+    #: Contacts between two handles count exp(-|relative rotation| / this) when building the
+    #: tree (radians; 0: contacts alone), so a handle hangs from the one it moves with.
+    tree_angle_scale: float = 1.0
     #: Joint repair (core/solver/repair.py): labels within this data cost per sample of a
     #: cluster's best are its ambiguous alternatives; among them the one that keeps its joints
     #: closed and claims nobody else's match wins.

@@ -21,8 +21,8 @@ from ..geometry import Array, apply, compose, invert, rotation_angle
 
 
 def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: float,
-                transforms: Array | None = None, min_turn: float = 0.0
-                ) -> tuple[NDArray[np.int64], Array]:
+                transforms: Array | None = None, min_turn: float = 0.0,
+                angle_scale: float = 0.0) -> tuple[NDArray[np.int64], Array]:
     """Parents and pivots of the handles from their reference clusters.
 
     Parameters
@@ -42,6 +42,9 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
         relative rotation exceeds ``min_turn`` radians; otherwise at the contacts' centre.
     min_turn : float
         See ``transforms``.
+    angle_scale : float
+        With ``transforms``, a contact between two handles counts ``exp(-|Δθ| / angle_scale)``
+        times, ``Δθ`` their relative rotation: handles hang from the neighbour they move with.
 
     Returns
     -------
@@ -70,6 +73,11 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
             np.add.at(contact, (lb, la), 1.0)
             np.add.at(middle, (la, lb), mid)
             np.add.at(middle, (lb, la), mid)
+    if transforms is not None and angle_scale > 0.0:
+        # Prefer to hang a handle from the neighbour it moves with (a head from the torso it
+        # barely turns against, not from the arm drawn over its chin).
+        turn = np.abs(rotation_angle(compose(invert(transforms)[:, None], transforms[None, :])))
+        contact = contact * np.exp(-turn / angle_scale)
     parents = np.full(n_handles, -1, dtype=np.int64)
     pivots = centroid.copy()
     placed = np.zeros(n_handles, dtype=bool)

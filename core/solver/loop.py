@@ -321,7 +321,7 @@ def iter_solve(
     correspondence = def_field.sample[def_field.nearest(moved)[0]]
     radius = config.joint_radius / norm.scale if config.handle_tree else 0.0
     parents, pivots = handle_tree(ref_s.xy, ref_ids, len(handles), radius, handles,
-                                  config.joint_min_turn)
+                                  config.joint_min_turn, config.tree_angle_scale)
     tick("final")
     return SolveResult(
         ref_samples=ref_s, def_samples=def_s, handles=handles, pivots=pivots,
