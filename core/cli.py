@@ -189,6 +189,9 @@ def _cmd_rig(args: argparse.Namespace) -> int:
                  f"{snap.stage}: {len(snap.handles)} handles{energy} ({snap.elapsed:.2f} s)")
     if result is None:  # pragma: no cover - no cancel here
         raise ToonrigError("the solve was cancelled")
+    if result.samples_per_curve and result.samples_per_curve < config.samples_per_curve:
+        _say(f"warning: sampled {result.samples_per_curve} points per curve instead of "
+             f"{config.samples_per_curve} to stay within {config.max_samples} samples")
     if not args.quiet:
         _say(f"computing skinning weights for {result.n_handles} handles")
     rig = build_rig(reference, deformed, result, config)

@@ -171,6 +171,9 @@ class Config:
     #: Samples per frame the solver accepts. Measured (benchmarks/limits.py, 2 shared cores):
     #: 5000 samples 49 s / 0.5 GB peak RSS; 10000 took 181 s / 1.4 GB, so 20000 was lowered.
     max_samples: int = 5000
+    #: A drawing over ``max_samples`` is sampled more coarsely, down to this many per curve,
+    #: before it is refused.
+    budget_min_samples_per_curve: int = 2
     #: Deepest element nesting in an SVG.
     max_nesting_depth: int = 200
     #: Elements an SVG walk may visit, <use> copies included (bounds <use> bombs).

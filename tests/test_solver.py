@@ -183,3 +183,16 @@ def test_sampling_is_uniform_in_arc_length():
     gaps = np.diff(s.xy[:, 0])
     np.testing.assert_allclose(gaps, 10.0, rtol=0.02)
     np.testing.assert_allclose(s.tangent, [[1.0, 0.0]] * 9, atol=1e-9)
+
+
+def test_a_drawing_over_the_sample_budget_is_sampled_more_coarsely():
+    curves, part = figure(8, parts=4, curves_per_part=10)  # 40 curves
+    config = Config(samples_per_curve=8, iterations=1, adaptive_samples=False, max_samples=200)
+    result = solve(drawing_from_curves(curves), drawing_from_curves(curves), config)
+    assert result.samples_per_curve == 5
+    assert len(result.ref_samples) == 200
+    from toonrig.core.errors import LimitError
+
+    with pytest.raises(LimitError, match="even at 2 per curve"):
+        solve(drawing_from_curves(curves), drawing_from_curves(curves),
+              config.replace(max_samples=70))

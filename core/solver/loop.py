@@ -71,6 +71,38 @@ def flipped(handles: Array, points: Array, labels: NDArray[np.int64]) -> Array:
     return compose(handles, half_turn)
 
 
+def sample_within_budget(reference: Drawing, deformed: Drawing, config: Config):
+    """Sample both frames, lowering the samples per curve until both fit ``max_samples``.
+
+    A big drawing (a 700-curve illustration at 8 per curve) is then solved a little coarser
+    instead of refused; only when even ``budget_min_samples_per_curve`` does not fit is it a
+    :class:`LimitError`.
+
+    Returns
+    -------
+    ref_samples, def_samples : Samples
+    per_curve : int
+        The samples per curve used.
+    """
+    per_curve = config.samples_per_curve
+    while True:
+        used = config.replace(samples_per_curve=per_curve,
+                              min_samples_per_curve=min(config.min_samples_per_curve, per_curve))
+        ref_s = sample_curves(reference.curves, used)
+        def_s = sample_curves(deformed.curves, used)
+        fits = max(len(ref_s), len(def_s)) <= config.max_samples
+        if fits or per_curve <= config.budget_min_samples_per_curve:
+            break
+        per_curve -= 1
+    for drawing, s in ((reference, ref_s), (deformed, def_s)):
+        if len(s) > config.max_samples:
+            raise LimitError(
+                f"{drawing.name}: {len(s)} samples exceed the limit of {config.max_samples} even "
+                f"at {per_curve} per curve; the drawing has too many curves ({drawing.n_curves})"
+            )
+    return ref_s, def_s, per_curve
+
+
 def strokes(edges: NDArray[np.int64], n: int) -> NDArray[np.int64]:
     """Connected component of each of ``n`` samples in the neighbour graph (its stroke)."""
     graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
@@ -164,14 +196,7 @@ def iter_solve(
     for drawing in (reference, deformed):
         if drawing.n_curves == 0:
             raise ToonrigError(f"{drawing.name}: no curves to solve with")
-    ref_s = sample_curves(reference.curves, config)
-    def_s = sample_curves(deformed.curves, config)
-    for drawing, s in ((reference, ref_s), (deformed, def_s)):
-        if len(s) > config.max_samples:
-            raise LimitError(
-                f"{drawing.name}: {len(s)} samples exceed the limit of {config.max_samples}; "
-                "lower the samples per curve"
-            )
+    ref_s, def_s, per_curve = sample_within_budget(reference, deformed, config)
     norm = shared_normalization(ref_s.xy, config.scale_size)
     p, v = norm.to_units(ref_s.xy), ref_s.tangent
     q, u = norm.to_units(def_s.xy), def_s.tangent
@@ -327,6 +352,7 @@ def iter_solve(
         ref_samples=ref_s, def_samples=def_s, handles=handles, pivots=pivots,
         ref_labels=ref_ids, def_labels=def_ids, correspondence=correspondence,
         energies=tuple(energies), timings=timings, parents=parents,
+        samples_per_curve=per_curve,
     )
 
 

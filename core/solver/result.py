@@ -84,6 +84,9 @@ class SolveResult:
     parents : (H,) int64 or None
         Parent handle of each handle (``-1`` for roots); ``None`` means every handle is a root
         (each interpolated on its own about its pivot).
+    samples_per_curve : int
+        Samples per curve actually used (lower than asked when the drawing had to fit
+        ``max_samples``; 0 when unknown, e.g. loaded from a rig file).
     """
 
     ref_samples: Samples
@@ -96,6 +99,7 @@ class SolveResult:
     energies: tuple[float, ...]
     timings: dict[str, float]
     parents: NDArray[np.int64] | None = None
+    samples_per_curve: int = 0
 
     @property
     def n_handles(self) -> int:

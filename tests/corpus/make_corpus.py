@@ -236,8 +236,9 @@ def write_generated(folder: Path, config=None) -> list[Case]:
     cases.append(Case(big.name, big, "larger than"))
     add("too_many_curves.svg", _many_curves(config.max_curves + 1),
         f"more than {config.max_curves} curves")
-    per_curve = config.samples_per_curve
-    n_curves = min(config.max_curves, config.max_samples // per_curve + 1)
+    # Even the coarsest sampling the solver falls back to must not fit.
+    coarsest = config.budget_min_samples_per_curve
+    n_curves = min(config.max_curves, config.max_samples // coarsest + 1)
     add("too_many_samples.svg", _many_curves(n_curves), "samples exceed", "solve")
     add("gzip_bomb.svgz", gzip.compress(SVG[:-6] + b" " * (config.max_file_bytes + 10)
                                         + b"</svg>", compresslevel=9, mtime=0),
