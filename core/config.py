@@ -126,6 +126,9 @@ class Config:
     #: Also offer each handle turned half a circle about its cluster (symmetric limbs fit both
     #: ways; the joint repair picks the one that keeps the joints closed).
     flip_alternatives: bool = True
+    #: Joint-keeping alternatives per child handle each iteration: its parent's motion turned
+    #: about their joint, at this many angles over the full circle (0: off).
+    joint_angles: int = 36
     #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
     joint_radius: float = 2.0
     #: Find the handle tree (children pivot at their joints and are interpolated relative to

@@ -56,6 +56,31 @@ def cross_pairs(
     return np.unique(np.concatenate([a, b]), axis=0).astype(np.int64)
 
 
+def kinematic(handles: Array, points: Array, labels: NDArray[np.int64], radius: float,
+              config: Config) -> Array:
+    """Joint-keeping alternatives: each child handle turned about its joint with its parent.
+
+    For every handle with a parent in the current tree, ``joint_angles`` transforms ``T_p ∘
+    R(φ, J)`` (the parent's motion, then a turn by φ about their joint ``J``) over the full
+    circle. A limb whose best local match lies elsewhere (a mirrored arm matching the other arm)
+    then still has candidates that keep it on its own shoulder; the joint repair weighs them.
+
+    Returns
+    -------
+    (K, 2, 3) float64
+    """
+    parents, pivots = handle_tree(points, labels, len(handles), radius, handles,
+                                  config.joint_min_turn, config.tree_angle_scale)
+    child = np.flatnonzero(parents >= 0)
+    if child.size == 0:
+        return np.zeros((0, 2, 3))
+    angles = np.linspace(-np.pi, np.pi, config.joint_angles, endpoint=False)
+    turn = rigid(np.tile(angles, child.size), np.zeros((child.size * angles.size, 2)),
+                 pivot=np.repeat(pivots[child], angles.size, axis=0))
+    base = np.repeat(handles[parents[child]], angles.size, axis=0)
+    return compose(base, turn)
+
+
 def flipped(handles: Array, points: Array, labels: NDArray[np.int64]) -> Array:
     """Each handle turned half a circle about its cluster's centre, ``(H, 2, 3)``.
 
@@ -338,6 +363,9 @@ def iter_solve(
         pools = [refit_pool, extra]
         if config.flip_alternatives:
             pools.append(cand.from_matrices(flipped(handles_units, p, ref_ids)))
+        if config.joint_angles > 0:
+            pools.append(cand.from_matrices(
+                kinematic(handles_units, p, ref_ids, config.joint_radius, config)))
         pool = cand.concat(pools)
 
     handles = norm.transforms_to_root(handles_units)
