@@ -53,7 +53,7 @@ def turn(window, handle: int, angle: float, radius: int = 12) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--example", default="fish")
+    parser.add_argument("--example", default="person")
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "images")
     args = parser.parse_args(argv)
     app = QApplication.instance() or QApplication(sys.argv[:1])
