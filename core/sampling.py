@@ -8,6 +8,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .config import Config
+from .drawing import Drawing
+from .errors import LimitError
 from .geometry import Array, bezier_derivative, bezier_points
 
 
@@ -149,3 +151,36 @@ def sample_curves(curves: Array, config: Config) -> Samples:
     xy = bezier_points(curves[curve], t[:, None])[:, 0]
     tangent = _unit_tangents(curves, curve, t, 1e-12)
     return Samples(xy=xy, tangent=tangent, curve=curve, t=t)
+
+
+def sample_within_budget(reference: Drawing, deformed: Drawing, config: Config
+                         ) -> tuple[Samples, Samples, int]:
+    """Sample both frames, lowering the samples per curve until both fit ``max_samples``.
+
+    A big drawing (a 700-curve illustration at 8 per curve) is then solved a little coarser
+    instead of refused; only when even ``budget_min_samples_per_curve`` does not fit is it a
+    :class:`LimitError`.
+
+    Returns
+    -------
+    ref_samples, def_samples : Samples
+    per_curve : int
+        The samples per curve used.
+    """
+    per_curve = config.samples_per_curve
+    while True:
+        used = config.replace(samples_per_curve=per_curve,
+                              min_samples_per_curve=min(config.min_samples_per_curve, per_curve))
+        ref_s = sample_curves(reference.curves, used)
+        def_s = sample_curves(deformed.curves, used)
+        fits = max(len(ref_s), len(def_s)) <= config.max_samples
+        if fits or per_curve <= config.budget_min_samples_per_curve:
+            break
+        per_curve -= 1
+    for drawing, s in ((reference, ref_s), (deformed, def_s)):
+        if len(s) > config.max_samples:
+            raise LimitError(
+                f"{drawing.name}: {len(s)} samples exceed the limit of {config.max_samples} even "
+                f"at {per_curve} per curve; the drawing has too many curves ({drawing.n_curves})"
+            )
+    return ref_s, def_s, per_curve

@@ -14,19 +14,18 @@ from time import perf_counter
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from ..config import DEFAULT_CONFIG, Config
 from ..drawing import Drawing
-from ..errors import LimitError, ToonrigError
-from ..geometry import Array, compose, rigid
-from ..sampling import sample_curves
+from ..errors import ToonrigError
+from ..geometry import Array
+from ..sampling import sample_within_budget
 from . import candidates as cand
+from .alternatives import flipped, kinematic
 from .distance import NearestField, build_field
 from .graphcut import expand
 from .joints import handle_tree
-from .neighbors import neighbor_edges
+from .neighbors import curve_strokes, neighbor_edges, strokes
 from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
 from .repair import contact_pairs, repair_joints
 from .result import Snapshot, SolveResult
@@ -54,92 +53,6 @@ def cross_pairs(
         rows = [x for x in a.tolist() if tuple(x) in b_set]
         return np.asarray(rows, dtype=np.int64).reshape(-1, 2)
     return np.unique(np.concatenate([a, b]), axis=0).astype(np.int64)
-
-
-def kinematic(handles: Array, points: Array, labels: NDArray[np.int64], radius: float,
-              config: Config) -> Array:
-    """Joint-keeping alternatives: each child handle turned about its joint with its parent.
-
-    For every handle with a parent in the current tree, ``joint_angles`` transforms ``T_p ∘
-    R(φ, J)`` (the parent's motion, then a turn by φ about their joint ``J``) over the full
-    circle. A limb whose best local match lies elsewhere (a mirrored arm matching the other arm)
-    then still has candidates that keep it on its own shoulder; the joint repair weighs them.
-
-    Returns
-    -------
-    (K, 2, 3) float64
-    """
-    parents, pivots = handle_tree(points, labels, len(handles), radius, handles,
-                                  config.joint_min_turn, config.tree_angle_scale)
-    child = np.flatnonzero(parents >= 0)
-    if child.size == 0:
-        return np.zeros((0, 2, 3))
-    angles = np.linspace(-np.pi, np.pi, config.joint_angles, endpoint=False)
-    turn = rigid(np.tile(angles, child.size), np.zeros((child.size * angles.size, 2)),
-                 pivot=np.repeat(pivots[child], angles.size, axis=0))
-    base = np.repeat(handles[parents[child]], angles.size, axis=0)
-    return compose(base, turn)
-
-
-def flipped(handles: Array, points: Array, labels: NDArray[np.int64]) -> Array:
-    """Each handle turned half a circle about its cluster's centre, ``(H, 2, 3)``.
-
-    A limb outline is nearly symmetric end to end, so a handle and its half-turn fit the limb
-    almost equally well; offering both lets the joints decide (``repair.py``) instead of the
-    first match, which would swing the limb the wrong way round in every in-between.
-    """
-    counts = np.bincount(labels, minlength=len(handles)).astype(np.float64)
-    centre = np.zeros((len(handles), 2))
-    np.add.at(centre, labels, points)
-    centre /= np.maximum(counts, 1.0)[:, None]
-    half_turn = rigid(np.full(len(handles), np.pi), np.zeros((len(handles), 2)), pivot=centre)
-    return compose(handles, half_turn)
-
-
-def sample_within_budget(reference: Drawing, deformed: Drawing, config: Config):
-    """Sample both frames, lowering the samples per curve until both fit ``max_samples``.
-
-    A big drawing (a 700-curve illustration at 8 per curve) is then solved a little coarser
-    instead of refused; only when even ``budget_min_samples_per_curve`` does not fit is it a
-    :class:`LimitError`.
-
-    Returns
-    -------
-    ref_samples, def_samples : Samples
-    per_curve : int
-        The samples per curve used.
-    """
-    per_curve = config.samples_per_curve
-    while True:
-        used = config.replace(samples_per_curve=per_curve,
-                              min_samples_per_curve=min(config.min_samples_per_curve, per_curve))
-        ref_s = sample_curves(reference.curves, used)
-        def_s = sample_curves(deformed.curves, used)
-        fits = max(len(ref_s), len(def_s)) <= config.max_samples
-        if fits or per_curve <= config.budget_min_samples_per_curve:
-            break
-        per_curve -= 1
-    for drawing, s in ((reference, ref_s), (deformed, def_s)):
-        if len(s) > config.max_samples:
-            raise LimitError(
-                f"{drawing.name}: {len(s)} samples exceed the limit of {config.max_samples} even "
-                f"at {per_curve} per curve; the drawing has too many curves ({drawing.n_curves})"
-            )
-    return ref_s, def_s, per_curve
-
-
-def strokes(edges: NDArray[np.int64], n: int) -> NDArray[np.int64]:
-    """Connected component of each of ``n`` samples in the neighbour graph (its stroke)."""
-    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    return connected_components(graph, directed=False)[1].astype(np.int64)
-
-
-def curve_strokes(sample_stroke: NDArray[np.int64], sample_curve: NDArray[np.int64],
-                  n_curves: int) -> NDArray[np.int64]:
-    """Stroke of each curve (a curve's samples share one); curves without samples get their own."""
-    out = np.arange(n_curves, dtype=np.int64) + int(sample_stroke.max(initial=-1)) + 1
-    out[sample_curve] = sample_stroke
-    return out
 
 
 def follow_repair(

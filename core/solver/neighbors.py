@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..geometry import Array
@@ -81,3 +83,17 @@ def neighbor_edges(samples: Samples, curves: Array, tolerance: float) -> NDArray
         return np.zeros((0, 2), np.int64)
     all_edges.sort(axis=1)
     return np.unique(all_edges, axis=0)
+
+
+def strokes(edges: NDArray[np.int64], n: int) -> NDArray[np.int64]:
+    """Connected component of each of ``n`` samples in the neighbour graph (its stroke)."""
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1].astype(np.int64)
+
+
+def curve_strokes(sample_stroke: NDArray[np.int64], sample_curve: NDArray[np.int64],
+                  n_curves: int) -> NDArray[np.int64]:
+    """Stroke of each curve (a curve's samples share one); curves without samples get their own."""
+    out = np.arange(n_curves, dtype=np.int64) + int(sample_stroke.max(initial=-1)) + 1
+    out[sample_curve] = sample_stroke
+    return out
