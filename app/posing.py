@@ -111,8 +111,10 @@ class PoseEditor(QObject):
         self.colours = list(colours or ["#4e79a7"] * rig.n_handles)
         self._curve_handle = rig.curve_handles()
         self.pane.show_posed(rig.reference)
-        both = np.concatenate([rig.reference.curves.reshape(-1, 2),
-                               rig.frame(1.0, "linear", self.target).reshape(-1, 2)])
+        # Frame the whole motion: both keys and a few in-betweens (a swinging arm reaches
+        # beyond both keys mid-way).
+        both = np.concatenate([rig.reference.curves.reshape(-1, 2)] + [
+            rig.frame(t, "linear", self.target).reshape(-1, 2) for t in (0.25, 0.5, 0.75, 1.0)])
         if both.size:
             self.pane.fit_box(np.r_[both.min(0), both.max(0)])
         for h in range(rig.n_handles):
