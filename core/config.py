@@ -146,6 +146,10 @@ class Config:
     repair_ambiguity: float = 2.0
     #: Weight of the joint gap in the repair (per sample, at the cap).
     repair_joint_weight: float = 1.0
+    #: Weight (per sample, at a half turn) of the repair's preference for smaller turns. Off:
+    #: 0.1 lifts the synthetic cases 0.975 -> 0.983 but breaks the real zombie pair (ARI 0.74 ->
+    #: 0.49), which turns a part more than its look-alike does.
+    repair_turn_weight: float = 0.0
     #: Contact points per pair of touching clusters kept to measure their joint.
     repair_contact_points: int = 24
     #: Weight (per sample) of the share of a cluster's matches already claimed by another.

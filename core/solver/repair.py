@@ -175,6 +175,11 @@ def repair_joints(
             if a in joints:
                 gap = joint_gaps(matrices, joints[a], cap)
                 total += config.repair_joint_weight * size * gap / cap
+            if config.repair_turn_weight > 0.0:
+                # Between fits that are otherwise equal (a point-symmetric S fits itself turned
+                # half a circle), prefer the smaller turn: keys rarely turn a part right round.
+                turn = np.abs(np.arctan2(matrices[:, 1, 0], matrices[:, 0, 0])) / np.pi
+                total += config.repair_turn_weight * size * turn
             if owner is not None and points is not None and field is not None:
                 total += config.repair_overlap_weight * size * _taken(
                     np.flatnonzero(allowed), a, points[members], matrices, field, owner,
