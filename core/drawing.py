@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .geometry import Array, bounding_box
+from .geometry import IDENTITY, Array, bounding_box
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,31 +124,54 @@ class Drawing:
 
 
 def drawing_from_curves(
-    curves: Array, source: Path | None = None, style: Mapping[str, str] | None = None
+    curves: Array,
+    element: NDArray[np.int64] | None = None,
+    start: NDArray[np.bool_] | None = None,
+    closed: NDArray[np.bool_] | None = None,
+    document: bytes = b"",
+    viewbox: Array | None = None,
+    source: Path | None = None,
+    style: Mapping[str, str] | None = None,
 ) -> Drawing:
-    """A minimal in-memory drawing: every curve its own open subpath of one ``path`` element.
+    """A :class:`Drawing` straight from curves (for tests and generated data; no SVG involved).
 
-    For tests and generated data; it has no document, so it cannot be written back as SVG.
+    Without a ``document`` it cannot be written back as SVG.
 
     Parameters
     ----------
     curves : (n, 4, 2) float64
         Control points.
+    element : (n,) int64, optional
+        Groups curves into ``path`` elements (default: one element).
+    start : (n,) bool, optional
+        New subpaths; default: wherever a curve does not begin at the previous one's end.
+    closed : (n,) bool, optional
+        Last curves of closed subpaths (default: none).
+    document, viewbox, source
+        As in :class:`Drawing`; ``viewbox`` defaults to the curves' bounding box.
+    style : mapping, optional
+        Presentation of every element (default: a thin black stroke).
     """
     curves = np.asarray(curves, dtype=np.float64).reshape(-1, 4, 2)
     n = curves.shape[0]
-    box = bounding_box(curves) if n else np.zeros(4)
-    element = DrawnElement(
-        tag="path", id=None, ctm=np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
-        style=dict(style or {"fill": "none", "stroke": "#000000", "stroke-width": "1"}),
-    )
-    return Drawing(
-        curves=curves,
-        curve_element=np.zeros(n, np.int64),
-        curve_segment=np.arange(n, dtype=np.int64),
-        subpath_start=np.ones(n, bool),
-        subpath_closed=np.zeros(n, bool),
-        elements=(element,),
-        viewbox=np.array([box[0], box[1], box[2] - box[0], box[3] - box[1]]),
-        source=source,
-    )
+    element = np.zeros(n, np.int64) if element is None else np.asarray(element, np.int64)
+    if start is None:
+        start = np.ones(n, dtype=bool)
+        start[1:] = (element[1:] != element[:-1]) | ~np.all(
+            np.isclose(curves[1:, 0], curves[:-1, 3], atol=1e-9), axis=1)
+    closed = np.zeros(n, dtype=bool) if closed is None else np.asarray(closed, dtype=bool)
+    segment = np.zeros(n, np.int64)
+    for e in np.unique(element):
+        idx = np.flatnonzero(element == e)
+        segment[idx] = np.arange(idx.size)
+    n_elements = int(element.max()) + 1 if n else 0
+    look = dict(style or {"fill": "none", "stroke": "#000000", "stroke-width": "1"})
+    elements = tuple(DrawnElement("path", f"e{i}", IDENTITY.copy(), look, i)
+                     for i in range(n_elements))
+    if viewbox is None:
+        box = bounding_box(curves) if n else np.array([0.0, 0.0, 1.0, 1.0])
+        viewbox = np.array([box[0], box[1], box[2] - box[0], box[3] - box[1]])
+    return Drawing(curves=curves, curve_element=element, curve_segment=segment,
+                   subpath_start=np.asarray(start, dtype=bool), subpath_closed=closed,
+                   elements=elements, viewbox=np.asarray(viewbox, dtype=np.float64),
+                   source=source, document=document)

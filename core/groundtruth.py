@@ -19,13 +19,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .config import DEFAULT_CONFIG, Config
-from .drawing import Drawing
+from .drawing import Drawing, drawing_from_curves
 from .geometry import Array, apply, bezier_points, compose, diagonal, rigid
 from .groundtruth_build import (
     Skeleton,
     auto_skeleton,
     contact_points,
-    drawing_from_curves,
     parts_from_groups,
     pieces_arrays,
     scramble,

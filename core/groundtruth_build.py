@@ -70,40 +70,6 @@ class Skeleton:
         return out
 
 
-def drawing_from_curves(curves: Array, element: IntArray | None = None,
-                        start: NDArray[np.bool_] | None = None,
-                        closed: NDArray[np.bool_] | None = None, document: bytes = b"",
-                        viewbox: Array | None = None) -> Drawing:
-    """A :class:`Drawing` straight from curves ``(n, 4, 2)`` (for tests; no SVG involved).
-
-    ``element`` (default: one element) groups curves into black-stroked ``path`` elements;
-    ``start`` defaults to a new subpath wherever a curve does not begin at the previous end.
-    """
-    curves = np.asarray(curves, dtype=np.float64).reshape(-1, 4, 2)
-    n = curves.shape[0]
-    element = np.zeros(n, np.int64) if element is None else np.asarray(element, np.int64)
-    if start is None:
-        start = np.ones(n, dtype=bool)
-        start[1:] = (element[1:] != element[:-1]) | ~np.all(
-            np.isclose(curves[1:, 0], curves[:-1, 3], atol=1e-9), axis=1)
-    closed = np.zeros(n, dtype=bool) if closed is None else np.asarray(closed, dtype=bool)
-    segment = np.zeros(n, np.int64)
-    for e in np.unique(element):
-        idx = np.flatnonzero(element == e)
-        segment[idx] = np.arange(idx.size)
-    n_elements = int(element.max()) + 1 if n else 0
-    style = {"fill": "none", "stroke": "#000000", "stroke-width": "1"}
-    elements = tuple(DrawnElement("path", f"e{i}", IDENTITY.copy(), style, i)
-                     for i in range(n_elements))
-    if viewbox is None:
-        lo, hi = curves.reshape(-1, 2).min(0), curves.reshape(-1, 2).max(0)
-        viewbox = np.concatenate([lo, hi - lo]) if n else np.array([0.0, 0.0, 1.0, 1.0])
-    return Drawing(curves=curves, curve_element=element, curve_segment=segment,
-                   subpath_start=np.asarray(start, dtype=bool), subpath_closed=closed,
-                   elements=elements, viewbox=np.asarray(viewbox, dtype=np.float64),
-                   document=document)
-
-
 # ----------------------------------------------------------------------------------------------
 # parts, contacts and the kinematic tree
 

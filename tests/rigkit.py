@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from toonrig.core.drawing import Drawing, DrawnElement
+from toonrig.core.drawing import Drawing
+from toonrig.core.drawing import drawing_from_curves as make_drawing
 from toonrig.core.geometry import IDENTITY, apply, bezier_derivative, bezier_points, rigid
 from toonrig.core.sampling import Samples
 from toonrig.core.solver.result import SolveResult
@@ -22,24 +23,17 @@ def line_curves(points: np.ndarray) -> np.ndarray:
 
 
 def drawing_from_curves(curves: np.ndarray, element_of: np.ndarray | None = None) -> Drawing:
-    """A Drawing of ``curves`` ``(n, 4, 2)``; one path element per distinct ``element_of``."""
+    """A Drawing of ``curves`` ``(n, 4, 2)``; one path element per distinct ``element_of``,
+    each one subpath, in a viewBox 5 units larger than the curves on every side."""
     curves = np.asarray(curves, dtype=np.float64)
     n = curves.shape[0]
     element_of = np.zeros(n, np.int64) if element_of is None else np.asarray(element_of)
-    n_el = int(element_of.max()) + 1 if n else 0
-    segment = np.zeros(n, np.int64)
     start = np.zeros(n, bool)
-    for e in range(n_el):
-        idx = np.flatnonzero(element_of == e)
-        segment[idx] = np.arange(idx.size)
-        start[idx[:1]] = True
-    elements = tuple(
-        DrawnElement("path", f"p{e}", IDENTITY.copy(), {"stroke": "#000", "fill": "none"})
-        for e in range(n_el)
-    )
+    for e in np.unique(element_of):
+        start[np.flatnonzero(element_of == e)[:1]] = True
     lo, hi = curves.reshape(-1, 2).min(0), curves.reshape(-1, 2).max(0)
-    return Drawing(curves, element_of.astype(np.int64), segment, start, np.zeros(n, bool),
-                   elements, np.r_[lo - 5, hi - lo + 10])
+    return make_drawing(curves, element_of, start, viewbox=np.r_[lo - 5, hi - lo + 10],
+                        style={"stroke": "#000", "fill": "none"})
 
 
 def samples_of(curves: np.ndarray, k: int = 5, inset: bool = False) -> Samples:
