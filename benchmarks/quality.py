@@ -24,11 +24,10 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import fields
 
 import numpy as np
 
-from toonrig.core.config import Config
+from toonrig.core.config import Config, parse_setting
 from toonrig.core.geometry import diagonal
 from toonrig.core.groundtruth import cases
 from toonrig.core.interpolate import interpolate_handles, skin
@@ -120,13 +119,10 @@ def evaluate(case, config: Config, with_cpd: bool) -> dict[str, float | str]:
 
 
 def parse_sets(items: list[str]) -> dict[str, object]:
-    """``name=value`` overrides of Config fields, typed like the defaults."""
-    types = {f.name: type(getattr(Config(), f.name)) for f in fields(Config)}
+    """``name=value`` overrides of Config fields (``toonrig rig --set`` syntax)."""
     out: dict[str, object] = {}
     for item in items:
-        name, _, value = item.partition("=")
-        kind = types[name]
-        out[name] = (value.lower() in ("1", "true", "yes")) if kind is bool else kind(value)
+        out.update(parse_setting(item))
     return out
 
 

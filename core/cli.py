@@ -135,26 +135,13 @@ def _config(args: argparse.Namespace) -> Any:
 
 
 def _parse_setting(item: str) -> dict[str, Any]:
-    """``NAME=VALUE`` for a Config field, converted to the field's type."""
-    name, sep, text = item.partition("=")
-    default = getattr(_D, name.strip().replace("-", "_"), _MISSING) if sep else _MISSING
-    if default is _MISSING:
-        raise UsageError(f"--set {item!r}: expected NAME=VALUE with NAME a parameter")
-    name = name.strip().replace("-", "_")
+    """``NAME=VALUE`` for a Config field (see :func:`toonrig.core.config.parse_setting`)."""
+    from .config import parse_setting
+
     try:
-        if isinstance(default, bool):
-            if text.lower() not in ("1", "0", "true", "false", "yes", "no"):
-                raise ValueError(text)
-            return {name: text.lower() in ("1", "true", "yes")}
-        if default is None:
-            return {name: None if text.lower() in ("none", "") else int(text)}
-        kind: Any = type(default)
-        return {name: kind(text)}
-    except ValueError:
-        raise UsageError(f"--set {item!r}: bad value for {name}") from None
-
-
-_MISSING = object()
+        return parse_setting(item)
+    except ValueError as exc:
+        raise UsageError(f"--set {exc}") from None
 
 
 def _cmd_rig(args: argparse.Namespace) -> int:

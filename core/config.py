@@ -230,3 +230,34 @@ class Config:
 
 
 DEFAULT_CONFIG = Config()
+
+
+def parse_setting(item: str) -> dict[str, Any]:
+    """``"NAME=VALUE"`` for a :class:`Config` field, the value typed like the field's default.
+
+    ``-`` in NAME counts as ``_``; booleans take 1/0, true/false, yes/no; an optional integer
+    (default ``None``) also takes ``none``.
+
+    Raises
+    ------
+    ValueError
+        One line naming the problem: not NAME=VALUE, no such parameter, or a bad value.
+    """
+    name, sep, text = item.partition("=")
+    name = name.strip().replace("-", "_")
+    names = {f.name for f in fields(Config)}
+    if not sep or name not in names:
+        raise ValueError(f"{item!r}: expected NAME=VALUE with NAME a parameter")
+    default = getattr(DEFAULT_CONFIG, name)
+    word = text.strip().lower()
+    try:
+        if isinstance(default, bool):
+            if word not in ("1", "0", "true", "false", "yes", "no"):
+                raise ValueError(text)
+            return {name: word in ("1", "true", "yes")}
+        if default is None:
+            return {name: None if word in ("none", "") else int(text)}
+        kind: Any = type(default)
+        return {name: kind(text)}
+    except ValueError:
+        raise ValueError(f"{item!r}: bad value for {name}") from None
