@@ -27,6 +27,18 @@ def _menu(studio: Studio, title: str) -> QMenu | None:
     return None
 
 
+def _new_menu_before(studio: Studio, title: str, before: str) -> QMenu:
+    """A new menu in the menu bar, just before the existing menu ``before`` (else at the end)."""
+    window = studio.window
+    menu = QMenu(title, window)
+    anchor = _menu(studio, before)
+    if anchor is not None:
+        window.menuBar().insertMenu(anchor.menuAction(), menu)
+    else:
+        window.menuBar().addMenu(menu)
+    return menu
+
+
 def build_studio_menus(studio: Studio) -> None:
     """Add the rig, export, edit and timeline actions to the window's menus."""
     window = studio.window
@@ -48,12 +60,7 @@ def build_studio_menus(studio: Studio) -> None:
         _add(studio, file_menu, "&Export In-betweens…", lambda: studio.export_dialog(),
              ["Ctrl+E"], "export", before)
 
-    edit = QMenu("&Edit", window)
-    view_menu = _menu(studio, "View")
-    if view_menu is not None:
-        window.menuBar().insertMenu(view_menu.menuAction(), edit)
-    else:
-        window.menuBar().addMenu(edit)
+    edit = _new_menu_before(studio, "&Edit", "View")
     undo = studio.undo.createUndoAction(window, "&Undo")
     undo.setShortcuts([QKeySequence(QKeySequence.StandardKey.Undo)])
     redo = studio.undo.createRedoAction(window, "&Redo")
@@ -66,12 +73,7 @@ def build_studio_menus(studio: Studio) -> None:
     edit.addSeparator()
     _add(studio, edit, "Reset &Pose", studio.reset_pose, ["Ctrl+Backspace"], "reset_pose")
 
-    timeline = QMenu("&Timeline", window)
-    solve_menu = _menu(studio, "Solve")
-    if solve_menu is not None:
-        window.menuBar().insertMenu(solve_menu.menuAction(), timeline)
-    else:
-        window.menuBar().addMenu(timeline)
+    timeline = _new_menu_before(studio, "&Timeline", "Solve")
     tl = studio.timeline
     _add(studio, timeline, "&Play / Pause", lambda: tl.set_playing(not tl.playing), ["Space"],
          "play")
