@@ -269,6 +269,8 @@ def iter_solve(
         yield snapshot("refit", it, refit_pool, bi.energy)
         if stopped():
             return None
+        if it + 1 == config.iterations:
+            break  # no next iteration to build a pool for
         # Termination criteria (4.8): labels in use plus random labels from the initial pool
         # (the pruned pool: the unpruned one is mostly transforms that explain nothing).
         k = min(config.random_labels, len(initial))
