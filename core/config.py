@@ -131,6 +131,8 @@ class Config:
     joint_angles: int = 36
     #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
     joint_radius: float = 2.0
+    #: ... or this many median sample spacings, if more (sparse samples on long curves).
+    joint_spacing: float = 0.75
     #: Find the handle tree (children pivot at their joints and are interpolated relative to
     #: their parents); off: every handle is a root pivoting at its centroid (DESIGN step 13).
     handle_tree: bool = True

@@ -52,7 +52,8 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
         Parent handle of each handle, ``-1`` for a root (in each group of touching clusters,
         the one touching the most others).
     pivots : (H, 2) float64
-        The joint with the parent for a child handle; the cluster's centroid for a root.
+        The joint with the parent for a child handle; for a root, the cluster's centroid, or
+        with ``transforms`` and a turn over ``min_turn``, its sample that its motion moves least.
     """
     sizes = np.bincount(labels, minlength=n_handles).astype(np.float64)
     centroid = np.zeros((n_handles, 2))
@@ -101,7 +102,19 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
                 pivots[child] = _joint(transforms, int(parent), int(child), la, lb, mid,
                                        pivots[child], min_turn)
             placed[child] = True
+    if transforms is not None:
+        for root in np.flatnonzero(parents < 0):
+            pivots[root] = _anchor(transforms[root], xy[labels == root], pivots[root], min_turn)
     return parents, pivots
+
+
+def _anchor(transform: Array, points: Array, centre: Array, min_turn: float) -> Array:
+    """A root's pivot: its sample that its motion moves least (where a turning part is held,
+    like an arm turning at the shoulder), or its centre when it hardly turns."""
+    if points.shape[0] == 0 or abs(float(rotation_angle(transform))) < min_turn:
+        return centre
+    moved = np.linalg.norm(apply(transform, points) - points, axis=1)
+    return points[int(np.argmin(moved))]
 
 
 def _joint(transforms: Array, parent: int, child: int, la: NDArray[np.int64],

@@ -55,6 +55,18 @@ def cross_pairs(
     return np.unique(np.concatenate([a, b]), axis=0).astype(np.int64)
 
 
+def contact_radius(points: Array, curve: NDArray[np.int64], config: Config) -> float:
+    """How close samples of two clusters must be to touch (units).
+
+    ``joint_radius``, or more where the samples lie farther apart than that along their curves
+    (few samples on long curves): ``joint_spacing`` times the median spacing.
+    """
+    same = curve[1:] == curve[:-1]
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)[same]
+    spacing = float(np.median(steps)) if steps.size else 0.0
+    return max(config.joint_radius, config.joint_spacing * spacing)
+
+
 def follow_repair(
     before: NDArray[np.int64], after: NDArray[np.int64], def_ids: NDArray[np.int64],
     d_rev: Array, def_curve: NDArray[np.int64], n_def_curves: int,
@@ -154,7 +166,8 @@ def iter_solve(
                             ref_s.curve)
     p_desc = ref_field.descriptors[:n]  # each sample's own context, along its tangent
     q_desc = def_field.descriptors[:m]
-    contacts, contact_mid = contact_pairs(p, ref_s.curve, config.joint_radius)
+    touch = contact_radius(p, ref_s.curve, config)
+    contacts, contact_mid = contact_pairs(p, ref_s.curve, touch)
     rng = np.random.default_rng(config.seed)
     tick("sampling")
 
@@ -280,14 +293,14 @@ def iter_solve(
             pools.append(cand.from_matrices(flipped(handles_units, p, ref_ids)))
         if config.joint_angles > 0:
             pools.append(cand.from_matrices(
-                kinematic(handles_units, p, ref_ids, config.joint_radius, config)))
+                kinematic(handles_units, p, ref_ids, touch, config)))
         pool = cand.concat(pools)
 
     handles = norm.transforms_to_root(handles_units)
     mats = handles_units
     moved = np.einsum("nij,nj->ni", mats[ref_ids, :, :2], p) + mats[ref_ids, :, 2]
     correspondence = def_field.sample[def_field.nearest(moved)[0]]
-    radius = config.joint_radius / norm.scale if config.handle_tree else 0.0
+    radius = touch / norm.scale if config.handle_tree else 0.0
     parents, pivots = handle_tree(ref_s.xy, ref_ids, len(handles), radius, handles,
                                   config.joint_min_turn, config.tree_angle_scale)
     tick("final")
