@@ -129,6 +129,9 @@ class Config:
     #: Joint-keeping alternatives per child handle each iteration: its parent's motion turned
     #: about their joint, at this many angles over the full circle (0: off).
     joint_angles: int = 36
+    #: A root handle that fits turned half a circle within this many data units per sample of
+    #: its own fit, and turns less that way, takes the half-turn (no spinning torso).
+    root_flip_tolerance: float = 3.0
     #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
     joint_radius: float = 2.0
     #: ... or this many median sample spacings, if more (sparse samples on long curves).

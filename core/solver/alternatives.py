@@ -14,22 +14,38 @@ from ..geometry import Array, compose, rigid
 from .joints import handle_tree
 
 
-def flipped(handles: Array, points: Array, labels: NDArray[np.int64]) -> Array:
-    """Each handle turned half a circle about its cluster's centre, ``(H, 2, 3)``.
+def flipped(handles: Array, points: Array, labels: NDArray[np.int64],
+            parents: NDArray[np.int64]) -> Array:
+    """Each limb (a handle with a parent) turned half a circle about its cluster's centre.
 
     A limb outline is nearly symmetric end to end, so a handle and its half-turn fit the limb
     almost equally well; offering both lets the joints decide (``repair.py``) instead of the
-    first match, which would swing the limb the wrong way round in every in-between.
+    first match, which would swing the limb the wrong way round in every in-between. Roots
+    (a torso) are left alone: all their children hold them the right way up, and a flipped
+    root would turn the whole character round in the in-betweens.
+
+    Returns
+    -------
+    (K, 2, 3) float64
+        One per handle with a parent.
     """
+    limbs = np.flatnonzero(parents >= 0)
     counts = np.bincount(labels, minlength=len(handles)).astype(np.float64)
     centre = np.zeros((len(handles), 2))
     np.add.at(centre, labels, points)
     centre /= np.maximum(counts, 1.0)[:, None]
-    half_turn = rigid(np.full(len(handles), np.pi), np.zeros((len(handles), 2)), pivot=centre)
-    return compose(handles, half_turn)
+    half_turn = rigid(np.full(limbs.size, np.pi), np.zeros((limbs.size, 2)), pivot=centre[limbs])
+    return compose(handles[limbs], half_turn)
 
 
-def kinematic(handles: Array, points: Array, labels: NDArray[np.int64], radius: float,
+def tree(handles: Array, points: Array, labels: NDArray[np.int64], radius: float,
+         config: Config) -> tuple[NDArray[np.int64], Array]:
+    """The current handle tree (parents, pivots) in solver units (see ``joints.handle_tree``)."""
+    return handle_tree(points, labels, len(handles), radius, handles, config.joint_min_turn,
+                       config.tree_angle_scale)
+
+
+def kinematic(handles: Array, parents: NDArray[np.int64], pivots: Array,
               config: Config) -> Array:
     """Joint-keeping alternatives: each child handle turned about its joint with its parent.
 
@@ -42,8 +58,6 @@ def kinematic(handles: Array, points: Array, labels: NDArray[np.int64], radius: 
     -------
     (K, 2, 3) float64
     """
-    parents, pivots = handle_tree(points, labels, len(handles), radius, handles,
-                                  config.joint_min_turn, config.tree_angle_scale)
     child = np.flatnonzero(parents >= 0)
     if child.size == 0:
         return np.zeros((0, 2, 3))
@@ -52,3 +66,44 @@ def kinematic(handles: Array, points: Array, labels: NDArray[np.int64], radius: 
                  pivot=np.repeat(pivots[child], angles.size, axis=0))
     base = np.repeat(handles[parents[child]], angles.size, axis=0)
     return compose(base, turn)
+
+
+def upright_roots(handles: Array, parents: NDArray[np.int64], points: Array,
+                  labels: NDArray[np.int64], costs_of, tolerance: float) -> Array:
+    """Undo needless half-turns of root handles.
+
+    A root (a torso) often fits its place turned half a circle just as well (a rectangle, an
+    oval), and nothing joins it to a parent to tell which. Both put it in the same place at
+    t = 1, but a half-turned root spins the whole character round in every in-between. Each
+    root whose half-turn about its cluster fits within ``tolerance`` data units per sample of
+    its own fit, and turns less, takes the half-turn. Children keep their transforms (the pose
+    at t = 1 is unchanged; only their motion relative to the root changes).
+
+    Parameters
+    ----------
+    handles : (H, 2, 3) float64
+    parents : (H,) int64
+    points : (n, 2) float64
+        Reference samples; ``labels`` (n,) their handles.
+    costs_of : callable
+        ``costs_of(matrices (k, 2, 3), rows) -> (len(rows), k)`` forward data costs.
+
+    Returns
+    -------
+    (H, 2, 3) float64
+    """
+    out = handles.copy()
+    for root in np.flatnonzero(parents < 0).tolist():
+        rows = np.flatnonzero(labels == root)
+        if rows.size == 0:
+            continue
+        centre = points[rows].mean(0)
+        turned = compose(handles[root], rigid(np.pi, np.zeros(2), pivot=centre))
+        both = np.stack([handles[root], turned])
+        angle = np.abs(np.arctan2(both[:, 1, 0], both[:, 0, 0]))
+        if angle[1] >= angle[0]:
+            continue
+        cost = costs_of(both, rows).sum(0)
+        if cost[1] <= cost[0] + tolerance * rows.size:
+            out[root] = turned
+    return out

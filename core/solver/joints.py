@@ -103,7 +103,7 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
                                        pivots[child], min_turn)
             placed[child] = True
     if transforms is not None:
-        for root in np.flatnonzero(parents < 0):
+        for root in np.flatnonzero(parents < 0).tolist():
             pivots[root] = _anchor(transforms[root], xy[labels == root], pivots[root], min_turn)
     return parents, pivots
 

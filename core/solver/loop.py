@@ -21,7 +21,7 @@ from ..errors import ToonrigError
 from ..geometry import Array
 from ..sampling import sample_within_budget
 from . import candidates as cand
-from .alternatives import flipped, kinematic
+from .alternatives import flipped, kinematic, tree, upright_roots
 from .distance import NearestField, build_field
 from .graphcut import expand
 from .joints import handle_tree
@@ -289,13 +289,25 @@ def iter_solve(
         k = min(config.random_labels, len(initial))
         extra = initial.take(rng.choice(len(initial), size=k, replace=False))
         pools = [refit_pool, extra]
+        parents_now, pivots_now = tree(handles_units, p, ref_ids, touch, config)
         if config.flip_alternatives:
-            pools.append(cand.from_matrices(flipped(handles_units, p, ref_ids)))
+            pools.append(cand.from_matrices(flipped(handles_units, p, ref_ids, parents_now)))
         if config.joint_angles > 0:
             pools.append(cand.from_matrices(
-                kinematic(handles_units, p, ref_ids, touch, config)))
+                kinematic(handles_units, parents_now, pivots_now, config)))
         pool = cand.concat(pools)
 
+    if config.handle_tree:
+        parents_now, _ = tree(handles_units, p, ref_ids, touch, config)
+
+        def costs_of(matrices: Array, rows: NDArray[np.int64]) -> Array:
+            costs = cand.cost_matrix(cand.from_matrices(matrices), p[rows], v[rows], def_field,
+                                     config, None, p_desc[rows])
+            assert costs is not None
+            return costs
+
+        handles_units = upright_roots(handles_units, parents_now, p, ref_ids, costs_of,
+                                      config.root_flip_tolerance)
     handles = norm.transforms_to_root(handles_units)
     mats = handles_units
     moved = np.einsum("nij,nj->ni", mats[ref_ids, :, :2], p) + mats[ref_ids, :, 2]
