@@ -149,6 +149,12 @@ class Config:
     #: cluster's best are its ambiguous alternatives; among them the one that keeps its joints
     #: closed and claims nobody else's match wins.
     repair_ambiguity: float = 2.0
+    #: Labels per cluster weighed by the exact tree repair (dynamic programming over the tree of
+    #: clusters, before the one-by-one repair; 0 turns it off).
+    repair_tree_options: int = 24
+    #: ... no two of which put the cluster's centre in the same cell this many units wide
+    #: (and turn it into the same ``coarse_angle`` cell).
+    repair_tree_spacing: float = 3.0
     #: Weight of the joint gap in the repair (per sample, at the cap).
     repair_joint_weight: float = 1.0
     #: Weight (per sample, at a half turn) of the repair's preference for smaller turns. Off:

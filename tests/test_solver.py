@@ -196,3 +196,22 @@ def test_a_drawing_over_the_sample_budget_is_sampled_more_coarsely():
     with pytest.raises(LimitError, match="even at 2 per curve"):
         solve(drawing_from_curves(curves), drawing_from_curves(curves),
               config.replace(max_samples=70))
+
+
+def test_a_match_is_scored_with_the_shape_context_of_its_own_curve():
+    """Where two curves overlap, the dense points of one keep their own curve's samples."""
+    from toonrig.core.solver.distance import build_field, dense_points
+
+    flat = np.array([[0, 0], [10, 0], [20, 0], [30, 0]], float)  # along y = 0
+    steep = np.array([[15, -15], [15, -5], [15, 5], [15, 15]], float)  # crosses it at x = 15
+    curves = np.stack([flat, steep])
+    xy = np.array([[0, 0], [10, 0], [20, 0], [30, 0], [15, -15], [15, 0.2], [15, 15]], float)
+    tangent = np.array([[1, 0]] * 4 + [[0, 1]] * 3, float)
+    sample_curve = np.array([0, 0, 0, 0, 1, 1, 1])
+    field = build_field(curves, xy, tangent, Config(), None, sample_curve)
+    _, _, dense_curve = dense_points(curves, 0.5 * field.cell)
+    near_crossing = np.linalg.norm(field.points - [15, 0], axis=1) < 0.5
+    mine = near_crossing & (dense_curve == 0)
+    assert mine.any()
+    assert np.all(sample_curve[field.context_sample[mine]] == 0)
+    assert np.any(sample_curve[field.sample[mine]] == 1)  # the nearest sample overall is not

@@ -37,6 +37,9 @@ class NearestField:
         Unit tangents of the dense points.
     sample : (P,) int64
         Nearest *sample* of the frame to each dense point (for correspondences).
+    context_sample : (P,) int64
+        Nearest sample *on the dense point's own curve*, whose shape context scores a match
+        there (where curves overlap, the nearest sample overall may be another curve's).
     distance : (h, w) float32
         Distance from each cell to the nearest occupied cell (units), for quick scoring.
     descriptors : (2 N, D) float32
@@ -50,6 +53,7 @@ class NearestField:
     points: Array
     tangents: Array
     sample: NDArray[np.int64]
+    context_sample: NDArray[np.int64]
     distance: NDArray[np.float32]
     descriptors: NDArray[np.float32]
 
@@ -134,6 +138,32 @@ def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config,
     return np.concatenate([hist, flipped]).reshape(2 * n, rings * sectors).astype(np.float32)
 
 
+def nearest_samples(points: Array, point_curve: NDArray[np.int64], samples_xy: Array,
+                    sample_curve: NDArray[np.int64] | None) -> tuple[Array, NDArray[np.int64]]:
+    """Distance to and index of the nearest sample *on the same curve* as each point.
+
+    Where curves overlap (a hand drawn over its arm), the nearest sample overall may lie on the
+    other curve, and a match would then be scored with that curve's shape context. The curve id
+    is a third coordinate, spaced farther apart than the drawing is wide, so the nearest sample
+    is on the point's own curve whenever that curve has samples. Without ``sample_curve``,
+    the nearest sample overall.
+
+    Returns
+    -------
+    distance : (P,) float64
+    index : (P,) int64
+    """
+    if sample_curve is None:
+        dist, index = cKDTree(samples_xy).query(points)
+        return dist, np.asarray(index, dtype=np.int64)
+    span = np.ptp(np.concatenate([points, samples_xy]), axis=0).max() if len(points) else 1.0
+    spacing = 4.0 * float(span) + 1.0
+    lift = np.column_stack([samples_xy, sample_curve * spacing])
+    query = np.column_stack([points, point_curve * spacing])
+    dist, index = cKDTree(lift).query(query)
+    return dist, np.asarray(index, dtype=np.int64)
+
+
 def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config: Config,
                 curve_stroke: NDArray[np.int64] | None = None,
                 sample_curve: NDArray[np.int64] | None = None) -> NearestField:
@@ -170,11 +200,12 @@ def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config
     owner[cij[:, 1], cij[:, 0]] = np.arange(pts.shape[0])
     dist, (iy, ix) = ndimage.distance_transform_edt(~occupied, return_indices=True)
     index = owner[iy, ix].astype(np.int32)
-    _, sample = cKDTree(samples_xy).query(pts)
+    _, sample = nearest_samples(pts, dense_curve, samples_xy, None)
+    _, context_sample = nearest_samples(pts, dense_curve, samples_xy, sample_curve)
     step = max(1, int(np.ceil(config.descriptor_spacing / (0.5 * cell))))
     return NearestField(
         origin=lo, cell=cell, index=index, points=pts, tangents=der,
-        sample=np.asarray(sample, dtype=np.int64),
+        sample=sample, context_sample=context_sample,
         distance=(dist * cell).astype(np.float32),
         descriptors=shape_contexts(samples_xy, samples_tangent, pts[::step], config,
                                    None if curve_stroke is None or sample_curve is None
@@ -218,7 +249,7 @@ def point_costs(
         # Only where the cap is not reached already (the histogram term is the costly one).
         open_ = np.nonzero(cost < cap)
         n = field.descriptors.shape[0] // 2
-        row = field.sample[idx[open_]] + n * (signed[open_] < 0.0)
+        row = field.context_sample[idx[open_]] + n * (signed[open_] < 0.0)
         query_d = np.broadcast_to(query_descriptor, idx.shape + query_descriptor.shape[-1:])
         diff = np.abs(field.descriptors[row] - query_d[open_]).sum(-1)
         cost[open_] += descriptor_weight * diff

@@ -78,34 +78,59 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
         # Prefer to hang a handle from the neighbour it moves with (a head from the torso it
         # barely turns against, not from the arm drawn over its chin).
         turn = np.abs(rotation_angle(compose(invert(transforms)[:, None], transforms[None, :])))
-        contact = contact * np.exp(-turn / angle_scale)
-    parents = np.full(n_handles, -1, dtype=np.int64)
+        weight = contact * np.exp(-turn / angle_scale)
+    else:
+        weight = contact
+    parents = spanning_tree(weight, sizes)
     pivots = centroid.copy()
-    placed = np.zeros(n_handles, dtype=bool)
+    for child in np.flatnonzero(parents >= 0).tolist():
+        parent = int(parents[child])
+        pivots[child] = middle[child, parent] / contact[child, parent]
+        if transforms is not None:
+            pivots[child] = _joint(transforms, parent, child, la, lb, mid, pivots[child],
+                                   min_turn)
+    if transforms is not None:
+        for root in np.flatnonzero(parents < 0).tolist():
+            pivots[root] = _anchor(transforms[root], xy[labels == root], pivots[root], min_turn)
+    return parents, pivots
+
+
+def spanning_tree(contact: Array, sizes: Array) -> NDArray[np.int64]:
+    """Parents of a maximum spanning forest of the contact weights (Prim's algorithm).
+
+    The root of each group of touching clusters is the one touching the most others (a torso
+    touches head, arms and legs; a long-haired head is bigger but touches fewer), then the one
+    with the most contact, then the biggest.
+
+    Parameters
+    ----------
+    contact : (H, H) float64
+        Symmetric non-negative contact weights between clusters.
+    sizes : (H,) float64
+        Cluster sizes (the last tie-break).
+
+    Returns
+    -------
+    (H,) int64
+        Parent of each cluster, ``-1`` for roots.
+    """
+    n = contact.shape[0]
+    parents = np.full(n, -1, dtype=np.int64)
+    placed = np.zeros(n, dtype=bool)
     degree = (contact > 0).sum(1)
-    # The root of each group of touching clusters is the one touching the most others (a torso
-    # touches head, arms and legs; a long-haired head is bigger but touches fewer), then the
-    # most contacts, then the biggest.
     total = contact.sum(1)
-    rank = sorted(range(n_handles), key=lambda h: (-degree[h], -total[h], -sizes[h], h))
+    rank = sorted(range(n), key=lambda h: (-degree[h], -total[h], -sizes[h], h))
     while not placed.all():
         root = int(next(h for h in rank if not placed[h]))
         placed[root] = True
-        while True:  # Prim's algorithm on the contact counts, from this root
+        while True:
             links = np.where(placed[:, None] & ~placed[None, :], contact, 0.0)
             if links.max(initial=0.0) <= 0.0:
                 break
             parent, child = np.unravel_index(int(np.argmax(links)), links.shape)
             parents[child] = parent
-            pivots[child] = middle[child, parent] / contact[child, parent]
-            if transforms is not None:
-                pivots[child] = _joint(transforms, int(parent), int(child), la, lb, mid,
-                                       pivots[child], min_turn)
             placed[child] = True
-    if transforms is not None:
-        for root in np.flatnonzero(parents < 0).tolist():
-            pivots[root] = _anchor(transforms[root], xy[labels == root], pivots[root], min_turn)
-    return parents, pivots
+    return parents
 
 
 def _anchor(transform: Array, points: Array, centre: Array, min_turn: float) -> Array:

@@ -11,6 +11,8 @@ sample of the best are its *ambiguous alternatives*; among them it takes the one
 its joints together — the gap ``min_c |T_a(c) - T_b(c)|`` over the contacts ``c`` between its
 own and its neighbours' transforms — by iterated conditional modes over the clusters. A
 cluster whose shape is unambiguous is never moved: only the gating alternatives compete.
+Before that one-by-one repair, :func:`tree_repair` solves the same choice exactly over the tree
+of clusters, so that chains of clusters that must change together can.
 """
 
 from __future__ import annotations
@@ -20,8 +22,9 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from ..config import Config
-from ..geometry import Array
+from ..geometry import Array, rotation_angle
 from .distance import NearestField
+from .joints import depth_order, spanning_tree
 
 
 def contact_pairs(xy: Array, curve: NDArray[np.int64], radius: float
@@ -119,6 +122,122 @@ def _taken(labels: NDArray[np.int64], own: int, points: Array, matrices: Array,
     return out
 
 
+def cluster_tree(labels: NDArray[np.int64], clusters: NDArray[np.int64],
+                 pairs: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Parent (an index into ``clusters``, ``-1`` for a root) of every cluster.
+
+    The maximum spanning forest of the numbers of reference contacts between clusters
+    (:func:`toonrig.core.solver.joints.spanning_tree`). Unlike the handle tree, contacts are not
+    weighted by how the clusters' current labels turn against each other: those labels are
+    what the repair may change (weighting by them kept wrong labels in place on the Kenney walk).
+    """
+    k = clusters.size
+    compact = np.searchsorted(clusters, labels)
+    la, lb = compact[pairs[:, 0]], compact[pairs[:, 1]]
+    cross = la != lb
+    contact = np.zeros((k, k))
+    np.add.at(contact, (la[cross], lb[cross]), 1.0)
+    np.add.at(contact, (lb[cross], la[cross]), 1.0)
+    return spanning_tree(contact, np.bincount(compact, minlength=k).astype(np.float64))
+
+
+def _pair_gaps(matrices: Array, child: NDArray[np.int64], parent: NDArray[np.int64],
+               points: Array, cap: float) -> Array:
+    """``(len(child), len(parent))`` joint gaps ``min_c |T_a(c) - T_b(c)|`` over ``points``."""
+    def moved(labels: NDArray[np.int64]) -> Array:
+        return np.einsum("lij,kj->lki", matrices[labels, :, :2], points) + matrices[
+            labels, None, :, 2]
+
+    gap = np.linalg.norm(moved(child)[:, None] - moved(parent)[None], axis=-1).min(-1)
+    return np.minimum(gap, cap)
+
+
+def _distinct(ranked: NDArray[np.int64], matrices: Array, centre: Array, config: Config
+              ) -> NDArray[np.int64]:
+    """The first of the ``ranked`` labels in each cell of (where they put the cluster's
+    ``centre``, their turn), cells ``repair_tree_spacing`` units by ``coarse_angle`` radians:
+    the cheapest labels of a cluster are mostly near-copies of one motion, and the tree repair
+    needs the different ones."""
+    mats = matrices[ranked]
+    landed = mats[:, :, :2] @ centre + mats[:, :, 2]
+    key = np.column_stack([np.rint(landed / config.repair_tree_spacing),
+                           np.rint(rotation_angle(mats) / config.coarse_angle)])
+    _, first = np.unique(key.astype(np.int64), axis=0, return_index=True)
+    return ranked[np.sort(first)]
+
+
+def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
+                pairs: NDArray[np.int64], middle: Array, config: Config, points: Array
+                ) -> NDArray[np.int64]:
+    """Relabel all clusters at once to keep every child joined to its parent (exact on a tree).
+
+    Iterated conditional modes (:func:`repair_joints`) changes one cluster at a time and gets
+    stuck where a chain must change together: a forearm and hand that both took the other
+    arm's place keep their elbow closed, so neither can move back alone — moving the forearm
+    would open the wrist, moving the hand would open it too. Over the cluster tree
+    (:func:`cluster_tree`) the energy ``Σ data + repair_joint_weight · |child| · gap / cap``,
+    summed over the child-parent joints, is minimised exactly by dynamic programming (min-sum
+    from the leaves up, then the choices back down). Each cluster chooses among its
+    ``repair_tree_options`` cheapest *different* ambiguous labels (within ``repair_ambiguity``
+    per sample of its best, see :func:`_distinct`), its own label always included.
+
+    Parameters
+    ----------
+    labels, costs, matrices, pairs, middle, config
+        As :func:`repair_joints`.
+    points : (n, 2) float64
+        The reference samples.
+
+    Returns
+    -------
+    (n,) int64
+        The new labels (the input where nothing lowers the energy).
+    """
+    clusters = np.unique(labels)
+    if clusters.size < 2 or pairs.size == 0:
+        return labels
+    cap = config.data_cost_cap
+    parents = cluster_tree(labels, clusters, pairs)
+    joints = cluster_joints(labels, pairs, middle, config.repair_contact_points)
+    options, unary, sizes = [], [], []
+    for a in clusters.tolist():
+        members = labels == a
+        size = int(members.sum())
+        data = costs[members].sum(0)
+        allowed = np.flatnonzero(data <= data.min() + config.repair_ambiguity * size)
+        allowed = allowed[np.argsort(data[allowed], kind="stable")]
+        allowed = _distinct(allowed, matrices, points[members].mean(0), config)
+        allowed = allowed[: config.repair_tree_options]
+        if a not in allowed:
+            allowed = np.append(allowed, a)
+        options.append(allowed)
+        unary.append(data[allowed])
+        sizes.append(size)
+    order = depth_order(parents)
+    total = [u.copy() for u in unary]  # subtree energy per option, filled from the leaves up
+    choice: dict[int, NDArray[np.int64]] = {}  # child -> its best option per parent option
+    for c in order[::-1].tolist():
+        p = int(parents[c])
+        if p < 0:
+            continue
+        contact = next((pts for b, pts in joints.get(int(clusters[c]), [])
+                        if b == int(clusters[p])), None)
+        if contact is None:
+            pair = np.zeros((options[c].size, options[p].size))
+        else:
+            gap = _pair_gaps(matrices, options[c], options[p], contact, cap)
+            pair = config.repair_joint_weight * sizes[c] * gap / cap
+        below = total[c][:, None] + pair  # (child options, parent options)
+        choice[c] = np.argmin(below, axis=0)
+        total[p] = total[p] + below.min(0)
+    pick = np.zeros(clusters.size, dtype=np.int64)
+    for c in order.tolist():
+        p = int(parents[c])
+        pick[c] = int(np.argmin(total[c])) if p < 0 else int(choice[c][pick[p]])
+    new = np.array([options[c][pick[c]] for c in range(clusters.size)])
+    return new[np.searchsorted(clusters, labels)]
+
+
 def repair_joints(
     labels: NDArray[np.int64],
     costs: Array,
@@ -157,6 +276,8 @@ def repair_joints(
     """
     labels = labels.copy()
     cap = config.data_cost_cap
+    if config.repair_tree_options > 0 and points is not None:
+        labels = tree_repair(labels, costs, matrices, pairs, middle, config, points)
     for _ in range(config.repair_sweeps):
         changed = False
         joints = cluster_joints(labels, pairs, middle, config.repair_contact_points)
