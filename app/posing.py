@@ -139,7 +139,8 @@ class PoseEditor(QObject):
     def frame_transforms(self) -> np.ndarray:
         """Handle transforms ``(H, 2, 3)`` of the displayed frame."""
         assert self.rig is not None
-        return self.target.at(self.t, self.rig.pivots, self.easing, self.rig.parents).transforms
+        return self.target.at(self.t, self.rig.pivots, self.easing, self.rig.parents,
+                              self.rig.axes).transforms
 
     # --- what is shown -------------------------------------------------------------------------
 

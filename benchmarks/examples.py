@@ -86,7 +86,8 @@ def main(argv: list[str] | None = None) -> int:
         h = result.handles[result.ref_labels]
         by_handle = np.einsum("nij,nj->ni", h[:, :, :2], s.xy) + h[:, :, 2]
         mid = skin(s.xy, rig.weights,
-                   interpolate_handles(result.handles, result.pivots, 0.5, result.parents))
+                   interpolate_handles(result.handles, result.pivots, 0.5, result.parents,
+                                       result.axes))
         ok1 = np.mean(np.linalg.norm(by_handle - true1, axis=1) < tol)
         ok_half = np.mean(np.linalg.norm(mid - true_half, axis=1) < tol)
         ari = adjusted_rand_index(result.ref_labels, part_index)

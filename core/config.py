@@ -123,6 +123,11 @@ class Config:
     #: Seed of every random choice: the same seed gives the same rig.
     seed: int = 0
 
+    #: Also propose mirrored motions: a part the artist drew flipped between the keys (Kenney's
+    #: arms) then matches its own place, not its mirror twin's; its handle flips half-way.
+    mirror_candidates: bool = True
+    #: Data cost (units per sample) added to every mirrored candidate: ties go to rigid motions.
+    mirror_penalty: float = 0.5
     #: Also offer each handle turned half a circle about its cluster (symmetric limbs fit both
     #: ways; the joint repair picks the one that keeps the joints closed).
     flip_alternatives: bool = True
@@ -145,6 +150,9 @@ class Config:
     #: Contacts between two handles count exp(-|relative rotation| / this) when building the
     #: tree (radians; 0: contacts alone), so a handle hangs from the one it moves with.
     tree_angle_scale: float = 1.0
+    #: ... and exp(-gap / (this * contact radius)), the gap being how far apart the two motions
+    #: put their closest contact point: a joint holds in both keys (0: contacts alone).
+    tree_gap_scale: float = 4.0
     #: Joint repair (core/solver/repair.py): labels within this data cost per sample of a
     #: cluster's best are its ambiguous alternatives; among them the one that keeps its joints
     #: closed and claims nobody else's match wins.

@@ -109,6 +109,20 @@ def kabsch(source: Array, target: Array, weights: Array | None = None) -> Array:
     return np.concatenate([lin, trans[..., None]], axis=-1)
 
 
+def kabsch_mirrored(source: Array, target: Array, weights: Array | None = None) -> Array:
+    """Best mirrored rigid transform ``x -> R F x + t`` (``F = diag(1, -1)``), like :func:`kabsch`.
+
+    Returns
+    -------
+    (..., 2, 3) float64
+        Linear parts with determinant -1.
+    """
+    flip = np.array([1.0, -1.0])
+    out = kabsch(np.asarray(source, dtype=np.float64) * flip, target, weights)
+    out[..., :, 1] *= -1.0
+    return out
+
+
 def bezier_points(curves: Array, t: Array) -> Array:
     """Points of cubic Béziers ``(n, 4, 2)`` at parameters ``t`` ``(n, k)`` -> ``(n, k, 2)``."""
     curves = np.asarray(curves, dtype=np.float64)

@@ -7,8 +7,12 @@ cluster's centroid in the reference) and the pivot moves by ``t`` of its displac
 
     M_j(t) : x -> R(t θ_j) (x - c_j) + c_j + t (M_j c_j - c_j)
 
-``M_j(0)`` is the identity and ``M_j(1) = M_j``. toonrig goes one step further for
-articulated characters: a handle with a parent (``SolveResult.parents``) pivots at its joint
+``M_j(0)`` is the identity and ``M_j(1) = M_j``. A handle may also be *mirrored* (determinant
+-1): the artist drew the part flipped between the keys. No turn reaches a mirror image, so such
+a handle turns over half-way, as a cut-out part is flipped: ``M = R(β) F_α`` with ``F_α`` the
+reflection across the part's long axis ``α`` through its pivot, and the in-between is
+``R(t β)`` before ``t = 1/2`` and ``R(t β) F_α`` from then on. toonrig goes one step further
+for articulated characters: a handle with a parent (``SolveResult.parents``) pivots at its joint
 and is interpolated relative to its parent, then composed with it (forward kinematics, see
 :mod:`toonrig.core.solver.joints`). Points are then skinned by the per-point linear blend of
 the interpolated transforms (Algorithm 5, lines 12-15).
@@ -62,7 +66,8 @@ def frame_times(inbetweens: int) -> Array:
 
 
 def interpolate_handles(targets: Array, pivots: Array, t: float,
-                        parents: NDArray[np.int64] | None = None) -> Array:
+                        parents: NDArray[np.int64] | None = None,
+                        axes: Array | None = None) -> Array:
     """Handle transforms at time ``t`` from the reference pose (identities) to ``targets``.
 
     Algorithm 5 lines 3-8, corrected as DESIGN step 13: a root handle turns by ``t·θ`` about its
@@ -71,17 +76,23 @@ def interpolate_handles(targets: Array, pivots: Array, t: float,
     kinematics): its motion relative to the parent, ``T_p⁻¹ T_h``, is interpolated the same way
     about the child's pivot (its joint), then composed with the parent's interpolated
     transform, so a limb swings about its joint and stays attached at every in-between.
+    A mirrored motion turns by ``t·β`` and flips across ``axes`` (through the pivot) from
+    ``t = 1/2`` on (see the module docstring).
 
     Parameters
     ----------
     targets : (H, 2, 3) float64
-        Rigid transforms reference -> target pose (the solved handles or a pose).
+        Rigid (or mirrored rigid) transforms reference -> target pose (the solved handles or a
+        pose).
     pivots : (H, 2) float64
         Pivot of each handle in the reference frame (a child's joint with its parent).
     t : float
         Time (already eased); 0 gives identities, 1 gives ``targets`` exactly.
     parents : (H,) int64, optional
         Parent of each handle, ``-1`` for a root; ``None``: every handle is a root.
+    axes : (H,) float64, optional
+        Angle of each handle's flip axis in the reference frame
+        (:attr:`toonrig.core.solver.result.SolveResult.axes`); default 0 (horizontal).
 
     Returns
     -------
@@ -101,12 +112,29 @@ def interpolate_handles(targets: Array, pivots: Array, t: float,
     relative[child] = compose(invert(targets[parents[child]]), targets[child])
     theta = rotation_angle(relative)
     displacement = apply(relative, pivots) - pivots
+    mirrored = np.linalg.det(relative[:, :, :2]) < 0.0
+    alpha = np.zeros(targets.shape[0]) if axes is None else np.asarray(axes, dtype=np.float64)
+    # R(θ) F = R(θ - 2α) F_α: the turn that is left once the part is flipped across its axis.
+    theta = np.where(mirrored, np.angle(np.exp(1j * (theta - 2.0 * alpha))), theta)
     local = rigid(t * theta, t * displacement, pivot=pivots)
+    flip = mirrored & (t >= 0.5)
+    if flip.any():
+        local[flip] = compose(local[flip], reflection(alpha[flip], pivots[flip]))
     out = local.copy()
     for h in depth_order(parents):
         if parents[h] >= 0:
             out[h] = compose(out[parents[h]], local[h])
     return out
+
+
+def reflection(angle: Array, pivot: Array) -> Array:
+    """Reflections ``(..., 2, 3)`` across the lines through ``pivot`` at ``angle`` (radians)."""
+    angle = np.asarray(angle, dtype=np.float64)
+    pivot = np.asarray(pivot, dtype=np.float64)
+    cos, sin = np.cos(2.0 * angle), np.sin(2.0 * angle)
+    lin = np.stack([np.stack([cos, sin], -1), np.stack([sin, -cos], -1)], -2)
+    trans = pivot - (lin @ pivot[..., None])[..., 0]
+    return np.concatenate([lin, trans[..., None]], axis=-1)
 
 
 def blend(weights: Array, transforms: Array) -> Array:
@@ -142,7 +170,7 @@ def skin(points: Array, weights: Array, transforms: Array) -> Array:
 
 
 def inbetween(curves: Array, weights: Array, targets: Array, pivots: Array, t: float,
-              easing: str = "linear") -> Array:
+              easing: str = "linear", axes: Array | None = None) -> Array:
     """The in-between drawing at time ``t`` (Algorithm 5, corrected), skinning control points.
 
     Parameters
@@ -168,6 +196,6 @@ def inbetween(curves: Array, weights: Array, targets: Array, pivots: Array, t: f
     s = ease(t, easing)
     if s == 0.0:
         return curves.copy()
-    transforms = interpolate_handles(targets, pivots, s)
+    transforms = interpolate_handles(targets, pivots, s, axes=axes)
     flat_w = np.asarray(weights, dtype=np.float64).reshape(-1, transforms.shape[0])
     return skin(curves.reshape(-1, 2), flat_w, transforms).reshape(curves.shape)

@@ -93,12 +93,14 @@ class Pose:
         return apply(self.transforms, np.asarray(pivots, dtype=np.float64))
 
     def at(self, t: float, pivots: Array, easing: str = "linear",
-           parents: NDArray[np.int64] | None = None) -> Pose:
+           parents: NDArray[np.int64] | None = None, axes: Array | None = None) -> Pose:
         """The pose at time ``t`` on the way from the reference pose to this one (Alg. 5).
 
-        ``parents`` (the rig's handle tree) interpolates children relative to their parents.
+        ``parents`` (the rig's handle tree) interpolates children relative to their parents;
+        ``axes`` are the handles' flip axes (for mirrored handles, see ``interpolate_handles``).
         """
-        return Pose(interpolate_handles(self.transforms, pivots, ease(t, easing), parents))
+        return Pose(interpolate_handles(self.transforms, pivots, ease(t, easing), parents,
+                                        axes))
 
 
 class Skinner:
@@ -141,10 +143,11 @@ class Skinner:
         return self.skin(pose.transforms)
 
     def frame(self, target: Pose | Array, pivots: Array, t: float,
-              easing: str = "linear", parents: NDArray[np.int64] | None = None) -> Array:
+              easing: str = "linear", parents: NDArray[np.int64] | None = None,
+              axes: Array | None = None) -> Array:
         """Control points at time ``t`` from the reference pose to ``target`` (timeline)."""
         transforms = target.transforms if isinstance(target, Pose) else np.asarray(target)
         s = ease(t, easing)
         if s == 0.0:
             return self.curves.copy()
-        return self.skin(interpolate_handles(transforms, pivots, s, parents))
+        return self.skin(interpolate_handles(transforms, pivots, s, parents, axes))

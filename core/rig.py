@@ -59,6 +59,11 @@ class Rig:
         return self.result.parents
 
     @property
+    def axes(self) -> Array:
+        """Flip axis of each handle ``(H,)`` (radians; used by mirrored handles)."""
+        return self.result.axes
+
+    @property
     def solved_pose(self) -> Pose:
         """The solved deformed pose (the handles' transforms)."""
         return Pose(self.result.handles)
@@ -78,7 +83,7 @@ class Rig:
         ``target`` defaults to the solved pose; ``t = 0`` is the reference drawing exactly.
         """
         target = self.solved_pose if target is None else target
-        return self.skinner.frame(target, self.pivots, t, easing, self.parents)
+        return self.skinner.frame(target, self.pivots, t, easing, self.parents, self.axes)
 
     def posed_curves(self, pose: Pose) -> Array:
         """Control points ``(n, 4, 2)`` of the reference drawing skinned by ``pose``."""

@@ -143,7 +143,9 @@ def test_hover_highlights_the_handles_curves(qtbot, tmp_path, monkeypatch) -> No
                             Qt.KeyboardModifier.NoModifier)
         QApplication.sendEvent(vp, event)
 
-    hover_at(pk.handle_point(window, 0))
-    assert editor.highlighted() == 0 and editor.handles[0].hovered
-    hover_at(pk.offset(pk.handle_point(window, 0), 300, 300))
+    # Handles are drawn in order at one depth, so the last is on top where discs overlap.
+    h = len(editor.handles) - 1
+    hover_at(pk.handle_point(window, h))
+    assert editor.highlighted() == h and editor.handles[h].hovered
+    hover_at(pk.offset(pk.handle_point(window, h), 300, 300))
     assert editor.highlighted() is None

@@ -91,3 +91,42 @@ def test_blend_and_inbetween_shapes(rig) -> None:
     out = inbetween(rig.reference.curves, rig.control_weights, rig.result.handles, rig.pivots,
                     0.5, "ease-in")
     np.testing.assert_allclose(out, rig.frame(0.5, "ease-in"))
+
+
+def mirrored_target(turn: float, axis: float, pivot: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """Flip across the line through ``pivot`` at ``axis``, then turn by ``turn`` about the
+    pivot and move by ``shift``: the motion of a part drawn mirrored in the second key."""
+    from toonrig.core.geometry import compose
+    from toonrig.core.interpolate import reflection
+
+    return compose(rigid(turn, shift, pivot=pivot), reflection(np.array(axis), pivot))
+
+
+def test_a_mirrored_handle_turns_then_flips_half_way_about_its_axis() -> None:
+    pivot = np.array([10.0, 5.0])
+    axis, turn = 0.3, 2.0
+    target = mirrored_target(turn, axis, pivot, np.array([4.0, -2.0]))[None]
+    np.testing.assert_allclose(interpolate_handles(target, pivot[None], 1.0, axes=[axis]), target)
+    for t in (0.2, 0.49, 0.5, 0.8):
+        m = interpolate_handles(target, pivot[None], t, axes=[axis])[0]
+        det = np.linalg.det(m[:, :2])
+        assert det == pytest.approx(-1.0 if t >= 0.5 else 1.0)
+        # the pivot travels in a straight line, a t-th of the way
+        np.testing.assert_allclose(apply(m, pivot), pivot + t * np.array([4.0, -2.0]))
+        # the part turns by t of the turn that is left once it is flipped across its axis
+        along = np.array([np.cos(axis), np.sin(axis)])
+        moved = apply(m, pivot + along) - apply(m, pivot)
+        assert np.arctan2(moved[1], moved[0]) == pytest.approx(axis + t * turn)
+
+
+def test_a_mirrored_child_stays_on_its_joint_at_every_in_between() -> None:
+    from toonrig.core.geometry import compose
+
+    joint = np.array([5.0, 0.0])
+    parent = rigid(0.4, np.array([1.0, 2.0]), pivot=np.zeros(2))
+    child = compose(parent, mirrored_target(2.5, 0.0, joint, np.zeros(2)))
+    targets = np.stack([parent, child])
+    pivots = np.stack([np.zeros(2), joint])
+    for t in np.linspace(0.0, 1.0, 11):
+        out = interpolate_handles(targets, pivots, float(t), np.array([-1, 0]), [0.0, 0.0])
+        np.testing.assert_allclose(apply(out[1], joint), apply(out[0], joint), atol=1e-9)

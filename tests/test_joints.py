@@ -80,3 +80,29 @@ def test_posing_a_parent_carries_its_descendants():
     moved = pose.moved(1, 3.0, 4.0, parents)
     np.testing.assert_allclose(moved.transforms[2][:, 2], [3.0, 4.0])
     np.testing.assert_allclose(moved.transforms[0], geo.IDENTITY)
+
+
+def test_no_handle_hangs_from_a_neighbour_it_moves_mirrored_against():
+    """A torso with a leg, a head, and an arm drawn along the head that flips between the keys."""
+    torso = np.stack([np.linspace(0, 10, 21), np.zeros(21)], 1)
+    leg = np.stack([np.linspace(0, 3, 7), np.full(7, -0.5)], 1)
+    head = np.stack([np.full(12, 5.0), np.linspace(0.2, 6, 12)], 1)
+    arm = np.concatenate([np.stack([np.full(12, 5.6), np.linspace(0.2, 6, 12)], 1),
+                          np.stack([np.linspace(6.1, 7.6, 4), np.full(4, 0.3)], 1)])
+    xy = np.concatenate([torso, head, arm, leg])
+    labels = np.repeat([0, 1, 2, 3], [21, 12, 16, 7])
+    flip = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # no turn, but a mirror image
+    transforms = np.stack([geo.IDENTITY, geo.IDENTITY, flip, geo.IDENTITY])
+    plain, _ = handle_tree(xy, labels, 4, 0.8, transforms, 0.1, 1.0)
+    aware, _ = handle_tree(xy, labels, 4, 0.8, transforms, 0.1, 1.0, mirror_turn=np.pi)
+    assert plain[1] == 2  # by its angle alone the flip looks like moving together
+    assert aware.tolist() == [-1, 0, 1, 0]  # the head hangs from the torso it moves with
+
+
+def test_long_axes_follow_each_cluster():
+    from toonrig.core.solver.joints import long_axes
+
+    xy, labels = arm_samples()
+    tilted = xy @ geo.rigid(0.5, np.zeros(2))[:, :2].T
+    axes = long_axes(tilted, labels, 3)
+    assert np.allclose(np.abs(np.angle(np.exp(2j * (axes[:2] - 0.5)))), 0.0, atol=1e-6)

@@ -215,3 +215,63 @@ def test_a_match_is_scored_with_the_shape_context_of_its_own_curve():
     assert mine.any()
     assert np.all(sample_curve[field.context_sample[mine]] == 0)
     assert np.any(sample_curve[field.sample[mine]] == 1)  # the nearest sample overall is not
+
+
+def test_a_part_drawn_mirrored_gets_a_mirrored_handle_on_its_own_place():
+    """Two look-alike wiggles; the artist flipped one of them between the keys."""
+    curves, part = figure(21)
+    centre = curves[part == 1].reshape(-1, 2).mean(0)
+    flip = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 2.0 * centre[1]]])  # across y = centre
+    transforms = [geo.IDENTITY, geo.compose(geo.rigid(0.3, [5.0, 0.0], pivot=centre), flip),
+                  geo.rigid(-0.2, [0.0, 6.0], pivot=curves[part == 2].reshape(-1, 2).mean(0))]
+    deformed = deform(curves, part, transforms, seed=4)
+    result = solve(drawing_from_curves(curves), drawing_from_curves(deformed), FAST)
+    assert within(result, part, transforms, curves) > 0.95
+    dets = np.linalg.det(result.handles[:, :, :2])
+    labels_of_flipped = np.unique(result.ref_labels[part[result.ref_samples.curve] == 1])
+    assert labels_of_flipped.size == 1 and dets[labels_of_flipped[0]] < 0
+    assert np.sum(dets < 0) == 1  # nothing else flips
+
+    unflipped = solve(drawing_from_curves(curves),
+                      drawing_from_curves(deform(curves, part, [transforms[0], transforms[0],
+                                                                transforms[2]], seed=4)), FAST)
+    assert np.all(np.linalg.det(unflipped.handles[:, :, :2]) > 0)
+
+
+def test_mirrored_candidates_invert_and_round_trip():
+    from toonrig.core.solver import candidates as cand
+
+    rng = np.random.default_rng(0)
+    pool = cand.Candidates(rng.uniform(-3, 3, 6), rng.normal(0, 10, (6, 2)),
+                           np.arange(6), np.array([True, False] * 3))
+    mats = pool.matrices()
+    np.testing.assert_allclose(np.linalg.det(mats[:, :, :2]), np.where(pool.mirror, -1, 1))
+    back = pool.inverse().matrices()
+    for m, b in zip(mats, back, strict=True):
+        np.testing.assert_allclose(geo.compose(b, m), geo.IDENTITY, atol=1e-12)
+    again = cand.from_matrices(mats)
+    np.testing.assert_allclose(again.matrices(), mats, atol=1e-12)
+    points, tangents = rng.normal(0, 5, (4, 2)), rng.normal(0, 1, (4, 2))
+    moved, _ = cand.transform(pool, points, tangents)
+    np.testing.assert_allclose(moved, np.stack([geo.apply(m, points) for m in mats]), atol=1e-12)
+
+
+def test_kabsch_mirrored_recovers_a_flip():
+    rng = np.random.default_rng(1)
+    src = rng.normal(0, 10, (20, 2))
+    flip = geo.compose(geo.rigid(0.7, [3.0, -4.0]), np.array([[1.0, 0, 0], [0, -1.0, 0]]))
+    np.testing.assert_allclose(geo.kabsch_mirrored(src, geo.apply(flip, src)), flip, atol=1e-9)
+
+
+def test_mirrored_shape_contexts_are_the_contexts_of_the_mirror_image():
+    from toonrig.core.solver.distance import build_field, mirror_contexts
+
+    curves, _ = figure(5)
+    config = Config()
+    s = sample_curves(curves, config)
+    field = build_field(curves, s.xy, s.tangent, config, None, s.curve)
+    flip = np.array([1.0, -1.0])
+    image = build_field(curves * flip, s.xy * flip, s.tangent * flip, config, None, s.curve)
+    n = len(s.xy)
+    diff = np.abs(mirror_contexts(field.descriptors[:n], config) - image.descriptors[:n]).sum(1)
+    assert np.mean(diff) < 0.1  # only samples on a bin boundary differ

@@ -42,7 +42,7 @@ def tree(handles: Array, points: Array, labels: NDArray[np.int64], radius: float
          config: Config) -> tuple[NDArray[np.int64], Array]:
     """The current handle tree (parents, pivots) in solver units (see ``joints.handle_tree``)."""
     return handle_tree(points, labels, len(handles), radius, handles, config.joint_min_turn,
-                       config.tree_angle_scale)
+                       config.tree_angle_scale, None, config.tree_gap_scale * radius)
 
 
 def kinematic(handles: Array, parents: NDArray[np.int64], pivots: Array,

@@ -20,12 +20,17 @@ from scipy.spatial import cKDTree
 
 from ..config import Config
 from ..geometry import Array
-from .distance import NearestField, point_costs
+from .distance import NearestField, mirror_contexts, point_costs
 
 
 @dataclass(frozen=True, eq=False)
 class Candidates:
-    """A pool of rigid transforms in solver units.
+    """A pool of rigid (or mirrored rigid) transforms in solver units.
+
+    A candidate maps ``x -> R(angle) F x + shift`` with ``F = diag(1, -1)`` where ``mirror``
+    and ``F = I`` elsewhere. Mirrored candidates let a part that the artist drew flipped between
+    the keys (Kenney's arms) match its own place; its handle then flips half-way through the
+    in-betweens (:func:`toonrig.core.interpolate.interpolate_handles`).
 
     Attributes
     ----------
@@ -35,33 +40,46 @@ class Candidates:
         Translations (applied after the rotation).
     source : (L,) int64
         Reference sample the candidate was made from (``-1`` for re-fitted handles).
+    mirror : (L,) bool
+        Reflect ``y`` before the rotation.
     """
 
     angle: Array
     shift: Array
     source: NDArray[np.int64]
+    mirror: NDArray[np.bool_]
 
     def __len__(self) -> int:
         return int(self.angle.shape[0])
 
     def take(self, index: NDArray[np.int64]) -> Candidates:
         """The sub-pool at ``index``."""
-        return Candidates(self.angle[index], self.shift[index], self.source[index])
+        return Candidates(self.angle[index], self.shift[index], self.source[index],
+                          self.mirror[index])
+
+    def signs(self) -> Array:
+        """``(L,)`` factor of the ``y`` coordinate before the rotation: -1 where mirrored."""
+        return np.where(self.mirror, -1.0, 1.0)
 
     def matrices(self) -> Array:
         """The transforms as ``(L, 2, 3)`` matrices."""
         cos, sin = np.cos(self.angle), np.sin(self.angle)
+        sign = self.signs()
         out = np.empty((len(self), 2, 3))
-        out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = cos, -sin, self.shift[:, 0]
-        out[:, 1, 0], out[:, 1, 1], out[:, 1, 2] = sin, cos, self.shift[:, 1]
+        out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = cos, -sin * sign, self.shift[:, 0]
+        out[:, 1, 0], out[:, 1, 1], out[:, 1, 2] = sin, cos * sign, self.shift[:, 1]
         return out
 
     def inverse(self) -> Candidates:
-        """The inverse transforms (for the reverse direction, same label ids)."""
-        cos, sin = np.cos(-self.angle), np.sin(-self.angle)
-        sx, sy = self.shift[:, 0], self.shift[:, 1]
-        shift = -np.stack([cos * sx - sin * sy, sin * sx + cos * sy], 1)
-        return Candidates(-self.angle, shift, self.source)
+        """The inverse transforms (for the reverse direction, same label ids).
+
+        ``(R F)^-1 = F R^T = R F``: a mirrored candidate keeps its angle.
+        """
+        back = np.where(self.mirror, self.angle, -self.angle)
+        lin = self.matrices()[:, :, :2]
+        inv_lin = np.where(self.mirror[:, None, None], lin, np.transpose(lin, (0, 2, 1)))
+        shift = -np.einsum("lij,lj->li", inv_lin, self.shift)
+        return Candidates(back, shift, self.source, self.mirror)
 
 
 def concat(pools: list[Candidates]) -> Candidates:
@@ -70,30 +88,40 @@ def concat(pools: list[Candidates]) -> Candidates:
         np.concatenate([p.angle for p in pools]),
         np.concatenate([p.shift for p in pools]),
         np.concatenate([p.source for p in pools]),
+        np.concatenate([p.mirror for p in pools]),
     )
 
 
 def from_matrices(matrices: Array, source: int = -1) -> Candidates:
-    """Rigid matrices ``(L, 2, 3)`` as a pool."""
+    """Rigid or mirrored rigid matrices ``(L, 2, 3)`` as a pool (mirrored where det < 0)."""
     angle = np.arctan2(matrices[:, 1, 0], matrices[:, 0, 0])
-    return Candidates(angle, matrices[:, :, 2].copy(), np.full(len(angle), source, np.int64))
+    det = matrices[:, 0, 0] * matrices[:, 1, 1] - matrices[:, 0, 1] * matrices[:, 1, 0]
+    return Candidates(angle, matrices[:, :, 2].copy(), np.full(len(angle), source, np.int64),
+                      det < 0.0)
 
 
 def transform(pool: Candidates, points: Array, tangents: Array) -> tuple[Array, Array]:
     """Apply every candidate to every point: ``(L, N, 2)`` points and tangents."""
     cos, sin = np.cos(pool.angle)[:, None], np.sin(pool.angle)[:, None]
-    x, y = points[None, :, 0], points[None, :, 1]
+    sign = pool.signs()[:, None]
+    x, y = points[None, :, 0], sign * points[None, :, 1]
     px = cos * x - sin * y + pool.shift[:, None, 0]
     py = sin * x + cos * y + pool.shift[:, None, 1]
-    tx, ty = tangents[None, :, 0], tangents[None, :, 1]
+    tx, ty = tangents[None, :, 0], sign * tangents[None, :, 1]
     return np.stack([px, py], -1), np.stack([cos * tx - sin * ty, sin * tx + cos * ty], -1)
 
 
 def pair_transforms(
     p: Array, v: Array, q: Array, u: Array, i: NDArray[np.int64], j: NDArray[np.int64],
-    flip: NDArray[np.bool_],
+    flip: NDArray[np.bool_], mirror: bool = False,
 ) -> Candidates:
-    """Closed-form Kabsch of {p_i, p_i + v_i} -> {q_j, q_j + s u_j}, s = -1 where ``flip``."""
+    """Closed-form Kabsch of {p_i, p_i + v_i} -> {q_j, q_j + s u_j}, s = -1 where ``flip``.
+
+    With ``mirror`` the reference pair is reflected (``y -> -y``) first: the candidates are
+    mirrored rigid transforms.
+    """
+    if mirror:
+        p, v = p * [1.0, -1.0], v * [1.0, -1.0]
     sign = np.where(flip, -1.0, 1.0)[:, None]
     uu = u[j] * sign
     angle = np.arctan2(uu[:, 1], uu[:, 0]) - np.arctan2(v[i, 1], v[i, 0])
@@ -104,7 +132,7 @@ def pair_transforms(
     rot = np.stack(
         [cos * mid_p[:, 0] - sin * mid_p[:, 1], sin * mid_p[:, 0] + cos * mid_p[:, 1]], 1
     )
-    return Candidates(angle, mid_q - rot, i.astype(np.int64))
+    return Candidates(angle, mid_q - rot, i.astype(np.int64), np.full(i.size, mirror))
 
 
 def candidate_pairs(
@@ -150,6 +178,7 @@ def deduplicate(pool: Candidates, config: Config) -> Candidates:
             np.rint(pool.angle / config.dedup_angle),
             np.rint(pool.shift[:, 0] / config.dedup_translation),
             np.rint(pool.shift[:, 1] / config.dedup_translation),
+            pool.mirror,
         ],
         1,
     ).astype(np.int64)
@@ -163,14 +192,18 @@ def cost_matrix(
 ) -> Array | None:
     """Data costs ``(N, L)`` of every point under every candidate (eq. 4.3), chunked over labels.
 
-    ``descriptors`` ``(N, D)`` are the points' own shape contexts (see ``point_costs``).
-    Returns ``None`` if ``cancel`` was set meanwhile.
+    ``descriptors`` ``(N, D)`` are the points' own shape contexts (see ``point_costs``); a
+    mirrored candidate compares their mirror images, and costs ``mirror_penalty`` more (an
+    exact tie goes to the rigid motion). Returns ``None`` if ``cancel`` was set meanwhile.
     """
     n = points.shape[0]
     out = np.empty((n, len(pool)))
     width = 1 if descriptors is None else descriptors.shape[1]
     step = max(1, config.chunk_elements // max(1, n * width))
     cap = config.data_cost_cap
+    mirrored = None
+    if descriptors is not None and pool.mirror.any():
+        mirrored = mirror_contexts(descriptors, config)
     for start in range(0, len(pool), step):
         if cancel is not None and cancel.is_set():
             return None
@@ -182,20 +215,27 @@ def cost_matrix(
         block = np.full(near.shape, cap)
         li, si = np.nonzero(near)
         if li.size:
-            block[li, si] = point_costs(
-                field, tp[li, si], tt[li, si], cap, config.tangent_weight,
-                None if descriptors is None else descriptors[si], config.descriptor_weight,
-            )
+            desc = None
+            if descriptors is not None:
+                desc = descriptors[si]
+                if mirrored is not None:
+                    desc = np.where(sub.mirror[li, None], mirrored[si], desc)
+            block[li, si] = point_costs(field, tp[li, si], tt[li, si], cap,
+                                        config.tangent_weight, desc, config.descriptor_weight)
+        if sub.mirror.any():
+            block[sub.mirror] = np.minimum(block[sub.mirror] + config.mirror_penalty, cap)
         out[:, start : start + len(sub)] = block.T
     return out
 
 
-def _support(field: NearestField, angle: Array, shift: Array, x: Array, y: Array, cap: float
-             ) -> Array:
+def _support(field: NearestField, pool: Candidates, x: Array, y: Array, cap: float) -> Array:
     """``Σ (cap - quick distance)`` of points moved by candidates; sums over the last axis.
 
-    ``angle`` and ``shift[..., 0|1]`` broadcast against ``x`` and ``y`` (one lookup per point).
+    The pool's ``(c,)`` parameters broadcast against ``x`` and ``y`` ``(c | 1, k)`` (one lookup
+    per point).
     """
+    angle, shift = pool.angle, pool.shift
+    y = y * pool.signs()[:, None]
     cos, sin = np.cos(angle)[:, None], np.sin(angle)[:, None]
     inv = 1.0 / field.cell
     col = np.floor(((cos * x - sin * y) + (shift[:, 0:1] - field.origin[0])) * inv)
@@ -247,8 +287,8 @@ def local_scores(
             return None
         sl = slice(start, min(start + step, len(pool)))
         pts = p[knn[pool.source[sl]]]  # (c, k, 2)
-        out[sl] = _support(field, pool.angle[sl], pool.shift[sl], pts[..., 0], pts[..., 1],
-                           config.data_cost_cap)
+        out[sl] = _support(field, pool.take(np.arange(sl.start, sl.stop)), pts[..., 0],
+                           pts[..., 1], config.data_cost_cap)
     return out
 
 
@@ -261,6 +301,7 @@ def _coarse_unique(pool: Candidates, index: NDArray[np.int64], score: Array, con
         np.rint(pool.angle[index] / config.coarse_angle),
         np.rint(pool.shift[index, 0] / config.coarse_translation),
         np.rint(pool.shift[index, 1] / config.coarse_translation),
+        pool.mirror[index],
     ], 1).astype(np.int64)
     ranked = np.argsort(-score[index], kind="stable")
     _, first = np.unique(key[ranked], axis=0, return_index=True)
@@ -293,7 +334,7 @@ def prune(
         if cancel is not None and cancel.is_set():
             return None
         sl = slice(start, min(start + step, len(pool)))
-        score[sl] = _support(field, pool.angle[sl], pool.shift[sl], p[subset, 0][None],
+        score[sl] = _support(field, pool.take(np.arange(sl.start, sl.stop)), p[subset, 0][None],
                              p[subset, 1][None], config.data_cost_cap)
     per_sample = max(1, (config.max_candidates // 2) // max(1, n))
     order = np.lexsort((-local, pool.source))

@@ -138,6 +138,22 @@ def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config,
     return np.concatenate([hist, flipped]).reshape(2 * n, rings * sectors).astype(np.float32)
 
 
+def mirror_contexts(descriptors: NDArray[np.float32], config: Config) -> NDArray[np.float32]:
+    """The shape contexts of the mirror images of the points (``y -> -y``).
+
+    Reflection negates every angle measured from the tangent, so sector ``k`` becomes sector
+    ``S - 1 - k`` in every ring; reversing the tangent still turns sectors by half a circle,
+    so the straight/reversed halves of :func:`shape_contexts` stay in place.
+
+    Parameters
+    ----------
+    descriptors : (N, rings * sectors) float32
+    """
+    rings, sectors = config.descriptor_rings, config.descriptor_sectors
+    shaped = descriptors.reshape(-1, rings, sectors)[:, :, ::-1]
+    return np.ascontiguousarray(shaped.reshape(descriptors.shape))
+
+
 def nearest_samples(points: Array, point_curve: NDArray[np.int64], samples_xy: Array,
                     sample_curve: NDArray[np.int64] | None) -> tuple[Array, NDArray[np.int64]]:
     """Distance to and index of the nearest sample *on the same curve* as each point.

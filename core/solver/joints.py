@@ -22,7 +22,8 @@ from ..geometry import Array, apply, compose, invert, rotation_angle
 
 def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: float,
                 transforms: Array | None = None, min_turn: float = 0.0,
-                angle_scale: float = 0.0) -> tuple[NDArray[np.int64], Array]:
+                angle_scale: float = 0.0, mirror_turn: float | None = None,
+                gap_scale: float = 0.0) -> tuple[NDArray[np.int64], Array]:
     """Parents and pivots of the handles from their reference clusters.
 
     Parameters
@@ -45,6 +46,13 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
     angle_scale : float
         With ``transforms``, a contact between two handles counts ``exp(-|Δθ| / angle_scale)``
         times, ``Δθ`` their relative rotation: handles hang from the neighbour they move with.
+    mirror_turn : float, optional
+        ``Δθ`` of two handles whose relative motion is mirrored (default: its rotation angle).
+    gap_scale : float
+        With ``transforms``, a contact between two handles also counts ``exp(-g / gap_scale)``
+        times, ``g`` the least distance their two motions put one of their contact points
+        apart (0: off): a joint is a contact that holds in both keys (a shoulder), not one that
+        opens (a hand that rested on a hip).
 
     Returns
     -------
@@ -77,10 +85,24 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
     if transforms is not None and angle_scale > 0.0:
         # Prefer to hang a handle from the neighbour it moves with (a head from the torso it
         # barely turns against, not from the arm drawn over its chin).
-        turn = np.abs(rotation_angle(compose(invert(transforms)[:, None], transforms[None, :])))
+        relative = compose(invert(transforms)[:, None], transforms[None, :])
+        # With ``mirror_turn``, a mirrored relative motion (one of the two flips between the
+        # keys) counts as that much turn: the interpolation cannot follow a flipping parent.
+        turn = np.abs(rotation_angle(relative))
+        if mirror_turn is not None:
+            turn = np.where(np.linalg.det(relative[..., :2]) < 0.0, mirror_turn, turn)
         weight = contact * np.exp(-turn / angle_scale)
     else:
         weight = contact
+    if transforms is not None and gap_scale > 0.0 and la.size:
+        apart = np.linalg.norm(np.einsum("kij,kj->ki", transforms[la, :, :2], mid)
+                               + transforms[la, :, 2]
+                               - np.einsum("kij,kj->ki", transforms[lb, :, :2], mid)
+                               - transforms[lb, :, 2], axis=1)
+        gap = np.full((n_handles, n_handles), np.inf)
+        np.minimum.at(gap, (la, lb), apart)
+        np.minimum.at(gap, (lb, la), apart)
+        weight = weight * np.exp(-np.where(np.isfinite(gap), gap, 0.0) / gap_scale)
     parents = spanning_tree(weight, sizes)
     pivots = centroid.copy()
     for child in np.flatnonzero(parents >= 0).tolist():
@@ -154,6 +176,33 @@ def _joint(transforms: Array, parent: int, child: int, la: NDArray[np.int64],
         return centre
     moved = np.linalg.norm(apply(relative, points) - points, axis=1)
     return points[int(np.argmin(moved))]
+
+
+def long_axes(xy: Array, labels: NDArray[np.int64], n_handles: int) -> Array:
+    """Angle (radians) of the long axis of each handle's reference cluster.
+
+    A handle that flips between the keys (a mirrored transform) turns over about this axis
+    through its pivot, as an arm turns over about its length (see
+    :func:`toonrig.core.interpolate.interpolate_handles`).
+
+    Parameters
+    ----------
+    xy : (N, 2) float64
+        Reference samples; ``labels`` (N,) their handles.
+
+    Returns
+    -------
+    (H,) float64
+        0 for a handle with fewer than two samples.
+    """
+    out = np.zeros(n_handles)
+    for h in range(n_handles):
+        points = xy[labels == h]
+        if points.shape[0] < 2:
+            continue
+        direction = np.linalg.svd(points - points.mean(0), full_matrices=False)[2][0]
+        out[h] = float(np.arctan2(direction[1], direction[0]))
+    return out
 
 
 def depth_order(parents: NDArray[np.int64]) -> NDArray[np.int64]:

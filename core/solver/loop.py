@@ -22,10 +22,10 @@ from ..geometry import Array
 from ..sampling import sample_within_budget
 from . import candidates as cand
 from .alternatives import flipped, kinematic, tree, upright_roots
-from .distance import NearestField, build_field
+from .distance import NearestField, build_field, mirror_contexts
 from .graphcut import expand
 from .joints import handle_tree
-from .neighbors import curve_strokes, neighbor_edges, strokes
+from .neighbors import context_strokes, neighbor_edges, strokes
 from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
 from .repair import contact_pairs, repair_joints
 from .result import Snapshot, SolveResult
@@ -156,9 +156,10 @@ def iter_solve(
     ref_edges = neighbor_edges(ref_s, ref_curves, config.endpoint_tolerance)
     def_edges = neighbor_edges(def_s, def_curves, config.endpoint_tolerance)
     ref_strokes = strokes(ref_edges, n)
-    def_strokes = strokes(def_edges, m)
-    ref_curve_stroke = curve_strokes(ref_strokes, ref_s.curve, reference.n_curves)
-    def_curve_stroke = curve_strokes(def_strokes, def_s.curve, deformed.n_curves)
+    ref_curve_stroke = context_strokes(ref_curves, reference.subpath_start,
+                                       reference.subpath_closed, config.endpoint_tolerance)
+    def_curve_stroke = context_strokes(def_curves, deformed.subpath_start,
+                                       deformed.subpath_closed, config.endpoint_tolerance)
     by_stroke = config.stroke_contexts
     def_field = build_field(def_curves, q, u, config, def_curve_stroke if by_stroke else None,
                             def_s.curve)
@@ -172,7 +173,13 @@ def iter_solve(
     tick("sampling")
 
     i, j, flip = cand.candidate_pairs(p, v, q, u, config, p_desc, def_field.descriptors)
-    pool_all = cand.deduplicate(cand.pair_transforms(p, v, q, u, i, j, flip), config)
+    proposals = [cand.pair_transforms(p, v, q, u, i, j, flip)]
+    if config.mirror_candidates:
+        # Parts drawn flipped between the keys: partners by the mirrored shape contexts.
+        i, j, flip = cand.candidate_pairs(p, v, q, u, config, mirror_contexts(p_desc, config),
+                                          def_field.descriptors)
+        proposals.append(cand.pair_transforms(p, v, q, u, i, j, flip, mirror=True))
+    pool_all = cand.deduplicate(cand.concat(proposals), config)
     pool = cand.prune(pool_all, p, v, def_field, config, rng, ref_strokes, cancel)
     tick("candidates")
     if pool is None:
@@ -314,7 +321,8 @@ def iter_solve(
     correspondence = def_field.sample[def_field.nearest(moved)[0]]
     radius = touch / norm.scale if config.handle_tree else 0.0
     parents, pivots = handle_tree(ref_s.xy, ref_ids, len(handles), radius, handles,
-                                  config.joint_min_turn, config.tree_angle_scale)
+                                  config.joint_min_turn, config.tree_angle_scale, np.pi,
+                                  config.tree_gap_scale * radius)
     tick("final")
     return SolveResult(
         ref_samples=ref_s, def_samples=def_s, handles=handles, pivots=pivots,

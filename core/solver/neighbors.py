@@ -97,3 +97,43 @@ def curve_strokes(sample_stroke: NDArray[np.int64], sample_curve: NDArray[np.int
     out = np.arange(n_curves, dtype=np.int64) + int(sample_stroke.max(initial=-1)) + 1
     out[sample_curve] = sample_stroke
     return out
+
+
+def context_strokes(curves: Array, subpath_start: NDArray[np.bool_],
+                    subpath_closed: NDArray[np.bool_], tolerance: float) -> NDArray[np.int64]:
+    """Stroke of each curve for the shape contexts: closed outlines stand alone.
+
+    Like the strokes of the neighbour graph (curves chained by shared endpoints), except that a
+    closed subpath (a filled shape's outline) never joins another curve: two outlines that
+    merely touch at a corner in one key and not in the other (a hand against its arm) would
+    otherwise see each other in one key only, and their contexts would differ.
+
+    Parameters
+    ----------
+    curves : (n, 4, 2) float64
+        In the units of ``tolerance``.
+    subpath_start, subpath_closed : (n,) bool
+        From the :class:`~toonrig.core.drawing.Drawing`.
+
+    Returns
+    -------
+    (n,) int64
+    """
+    n = curves.shape[0]
+    if n == 0:
+        return np.zeros(0, np.int64)
+    subpath = np.cumsum(subpath_start | (np.arange(n) == 0)) - 1
+    closed_path = np.zeros(int(subpath.max()) + 1, dtype=bool)
+    closed_path[subpath[subpath_closed]] = True
+    in_loop = closed_path[subpath]
+    follow = np.flatnonzero(subpath[1:] == subpath[:-1])
+    edges = [np.stack([follow, follow + 1], 1)]
+    touch = shared_endpoints(curves, tolerance)
+    if touch.size:
+        open_ = ~in_loop[touch[:, 0]] & ~in_loop[touch[:, 2]]
+        same_loop = in_loop[touch[:, 0]] & (subpath[touch[:, 0]] == subpath[touch[:, 2]])
+        keep = open_ | same_loop
+        edges.append(touch[keep][:, [0, 2]])
+    pairs = np.concatenate(edges).astype(np.int64)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1].astype(np.int64)

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config import Config
-from ..geometry import Array, apply, invert, kabsch
+from ..geometry import Array, apply, invert, kabsch, kabsch_mirrored
 from .distance import NearestField
 
 
@@ -107,10 +107,11 @@ def refit_handle(
     Returns
     -------
     (2, 3) float64
-        The re-fitted transform; the input unchanged when fewer than two matches exist
-        (a degenerate fit is a value, not an error).
+        The re-fitted transform, mirrored if the input was; the input unchanged when fewer
+        than two matches exist (a degenerate fit is a value, not an error).
     """
     current = np.asarray(transform, dtype=np.float64)
+    mirrored = bool(np.linalg.det(current[:, :2]) < 0.0)
     for _ in range(config.refit_rounds):
         src, dst = [], []
         if ref_points.shape[0]:
@@ -131,5 +132,5 @@ def refit_handle(
         d = np.concatenate(dst) if dst else np.zeros((0, 2))
         if s.shape[0] < 2:
             break
-        current = kabsch(s, d)
+        current = kabsch_mirrored(s, d) if mirrored else kabsch(s, d)
     return current

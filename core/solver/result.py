@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import Array
 from ..sampling import Samples
+from .joints import long_axes
 
 #: Stage names, in the order a snapshot reports them within one iteration.
 STAGES = ("candidates", "forward", "reverse", "bidirectional", "refit")
@@ -105,3 +107,9 @@ class SolveResult:
     def n_handles(self) -> int:
         """Number of handles ``H``."""
         return int(self.handles.shape[0])
+
+    @cached_property
+    def axes(self) -> Array:
+        """Long axis (radians) of each handle's reference cluster ``(H,)``: a handle drawn
+        flipped between the keys turns over about it (``joints.long_axes``)."""
+        return long_axes(self.ref_samples.xy, self.ref_labels, self.n_handles)
