@@ -125,6 +125,7 @@ class DrawingPane(QGraphicsView):
         self._overlay = ClusterOverlay()
         self._overlay.setZValue(1.0)
         self._bounds = QRectF()
+        self._follow = QPointF()  # see follow()
         self._fit_scale = 1.0
         self._curve_colours: np.ndarray | None = None
         self._items: list[QGraphicsPathItem] = []
@@ -165,6 +166,7 @@ class DrawingPane(QGraphicsView):
 
     def fit_box(self, box: np.ndarray) -> None:
         """Fit the view to ``box`` ``(x0, y0, x1, y1)`` (e.g. the posed frames' extent)."""
+        self._follow = QPointF()
         x0, y0, x1, y1 = (float(v) for v in box)
         self._bounds = QRectF(x0, y0, max(x1 - x0, 1e-6), max(y1 - y0, 1e-6))
         self.fit()
@@ -252,9 +254,18 @@ class DrawingPane(QGraphicsView):
             self.resetTransform()
             return
         margin = max(self._bounds.width(), self._bounds.height()) * 0.04
-        self.fitInView(self._bounds.adjusted(-margin, -margin, margin, margin),
-                       Qt.AspectRatioMode.KeepAspectRatio)
+        self.fitInView(self._bounds.adjusted(-margin, -margin, margin, margin).translated(
+            self._follow), Qt.AspectRatioMode.KeepAspectRatio)
         self._fit_scale = self.transform().m11()
+
+    def follow(self, dx: float, dy: float) -> None:
+        """Follow a moving camera: the view (and :meth:`fit`) is ``(dx, dy)`` scene units off the
+        fitted box, keeping the zoom (the posed pane, as the keys' viewBoxes move)."""
+        step = QPointF(dx, dy) - self._follow
+        if abs(step.x()) + abs(step.y()) < 1e-9:
+            return  # (scrolling makes Qt re-send the mouse position: never scroll for nothing)
+        self._follow = QPointF(dx, dy)
+        self.centerOn(self.mapToScene(self.viewport().rect().center()) + step)
 
     def zoom_by(self, factor: float, anchor_under_mouse: bool = False) -> None:
         """Zoom by ``factor`` (about the cursor if asked, else the view's centre)."""

@@ -17,6 +17,7 @@ from PySide6.QtCore import QObject, QPointF, Qt, Signal
 from PySide6.QtGui import QColor, QPen
 from PySide6.QtWidgets import QGraphicsPathItem
 
+from toonrig.core.export import frame_viewbox
 from toonrig.core.geometry import apply
 from toonrig.core.pose import Pose
 from toonrig.core.rig import Rig
@@ -111,10 +112,13 @@ class PoseEditor(QObject):
         self.colours = list(colours or ["#4e79a7"] * rig.n_handles)
         self._curve_handle = rig.curve_handles()
         self.pane.show_posed(rig.reference)
-        # Frame the whole motion: both keys and a few in-betweens (a swinging arm reaches
-        # beyond both keys mid-way).
-        both = np.concatenate([rig.reference.curves.reshape(-1, 2)] + [
-            rig.frame(t, "linear", self.target).reshape(-1, 2) for t in (0.25, 0.5, 0.75, 1.0)])
+        # Frame the whole motion as the camera sees it (exports follow the keys' viewBoxes, as
+        # when two keys are cells of one sprite sheet): both keys and a few in-betweens (a
+        # swinging arm reaches beyond both keys mid-way), each relative to its frame's camera.
+        end = self.camera(1.0)
+        both = np.concatenate([rig.reference.curves.reshape(-1, 2) - self.camera(0.0) + end] + [
+            rig.frame(t, "linear", self.target).reshape(-1, 2) - self.camera(t) + end
+            for t in (0.25, 0.5, 0.75, 1.0)])
         if both.size:
             self.pane.fit_box(np.r_[both.min(0), both.max(0)])
         for h in range(rig.n_handles):
@@ -179,6 +183,8 @@ class PoseEditor(QObject):
         target = self.target
         self.curves = rig.frame(self.t, self.easing, target)
         self.pane.set_curves(self.curves)
+        camera = self.camera(self.t)
+        self.pane.follow(*(camera - self.camera(1.0)))  # the view follows the camera
         editable = self.t == 1.0
         if rig.n_handles:
             where = apply(self.frame_transforms(), rig.pivots).tolist()
@@ -187,12 +193,20 @@ class PoseEditor(QObject):
                 item.setVisible(editable)
         self._update_highlight()
         if self.onion:
+            # Both keys as this frame's camera would see them.
             target_curves = self.curves if editable else rig.frame(1.0, self.easing, target)
-            self._onion[0].setPath(curves_path(rig.reference.curves))
-            self._onion[1].setPath(curves_path(target_curves))
+            self._onion[0].setPath(curves_path(rig.reference.curves + camera - self.camera(0.0)))
+            self._onion[1].setPath(curves_path(target_curves + camera - self.camera(1.0)))
         for onion in self._onion:
             onion.setVisible(self.onion)
         self.changed.emit()
+
+    def camera(self, t: float) -> np.ndarray:
+        """Centre ``(2,)`` of the camera (the viewBox moving between the keys') at ``t``."""
+        if self.rig is None:
+            return np.zeros(2)
+        x, y, w, h = frame_viewbox(self.rig, t, self.easing)
+        return np.array([x + 0.5 * w, y + 0.5 * h])
 
     def _update_highlight(self) -> None:
         h = self._hover if self._hover is not None else self.selected

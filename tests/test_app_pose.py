@@ -149,3 +149,31 @@ def test_hover_highlights_the_handles_curves(qtbot, tmp_path, monkeypatch) -> No
     assert editor.highlighted() == h and editor.handles[h].hovered
     hover_at(pk.offset(pk.handle_point(window, h), 300, 300))
     assert editor.highlighted() is None
+
+
+def test_the_posed_view_follows_the_camera_between_keys_drawn_in_different_places(
+        qtbot, tmp_path, monkeypatch) -> None:
+    """Keys cut from a sprite sheet sit in different cells: the view pans with the viewBox."""
+    import dataclasses
+
+    window = pk.make_window(qtbot, tmp_path, monkeypatch)
+    rig = pk.solve_example(qtbot, window)
+    shift = np.array([500.0, 40.0, 0.0, 0.0])
+    moved = dataclasses.replace(rig, deformed=dataclasses.replace(
+        rig.deformed, viewbox=rig.deformed.viewbox + shift))
+    editor = window.studio.editor
+    editor.set_rig(moved)
+    pane = window.def_pane
+
+    def centre() -> np.ndarray:
+        c = pane.mapToScene(pane.viewport().rect().center())
+        return np.array([c.x(), c.y()])
+
+    at_end = centre()
+    pixel = 1.0 / pane.transform().m11()  # scroll positions are whole pixels
+    editor.set_time(0.0)
+    np.testing.assert_allclose(centre(), at_end - shift[:2], atol=3 * pixel)
+    editor.set_time(0.5)
+    np.testing.assert_allclose(centre(), at_end - 0.5 * shift[:2], atol=3 * pixel)
+    pane.fit()  # View > Fit keeps following
+    np.testing.assert_allclose(centre(), at_end - 0.5 * shift[:2], atol=3 * pixel)
