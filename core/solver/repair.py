@@ -74,22 +74,29 @@ def cluster_joints(labels: NDArray[np.int64], pairs: NDArray[np.int64], middle: 
     return out
 
 
-def joint_gaps(matrices: Array, neighbours: list[tuple[int, Array]], cap: float) -> Array:
+def joint_gaps(matrices: Array, neighbours: list[tuple[int, Array]], cap: float,
+               labels: NDArray[np.int64] | None = None) -> Array:
     """Mean over a cluster's neighbours of how far each label opens its joint with them.
 
     A joint with neighbour ``b`` is measured where it holds best: the smallest
     ``|T_l(c) - T_b(c)|`` over their contact points ``c`` (a long overlap, such as an upper arm
     along the torso, has one point — the shoulder — that stays put under the right motion).
 
+    Parameters
+    ----------
+    labels : (K,) int64, optional
+        The labels to measure (default: all ``L``).
+
     Returns
     -------
-    (L,) float64
+    (K,) or (L,) float64
         Capped at ``cap``.
     """
-    total = np.zeros(matrices.shape[0])
+    mats = matrices if labels is None else matrices[labels]
+    total = np.zeros(mats.shape[0])
     for b, points in neighbours:
         theirs = points @ matrices[b, :, :2].T + matrices[b, :, 2]
-        mine = np.einsum("lij,kj->lki", matrices[:, :, :2], points) + matrices[:, None, :, 2]
+        mine = np.einsum("lij,kj->lki", mats[:, :, :2], points) + mats[:, None, :, 2]
         total += np.minimum(np.linalg.norm(mine - theirs[None], axis=-1).min(1), cap)
     return total / max(1, len(neighbours))
 
@@ -294,8 +301,10 @@ def repair_joints(
                 continue
             total = data.copy()
             if a in joints:
-                gap = joint_gaps(matrices, joints[a], cap)
-                total += config.repair_joint_weight * size * gap / cap
+                # Only the labels that may win are measured (most of the pool is not).
+                rows = np.flatnonzero(allowed)
+                gap = joint_gaps(matrices, joints[a], cap, rows)
+                total[rows] += config.repair_joint_weight * size * gap / cap
             if config.repair_turn_weight > 0.0:
                 # Between fits that are otherwise equal (a point-symmetric S fits itself turned
                 # half a circle), prefer the smaller turn: keys rarely turn a part right round.
