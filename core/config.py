@@ -65,7 +65,8 @@ class Config:
     descriptor_radius: float = 20.0
     #: Spacing (units) of the curve points the shape context counts.
     descriptor_spacing: float = 0.5
-    #: Count only the sample's own stroke (connected curves) in its shape context.
+    #: Count only the sample's own stroke (connected curves; a closed outline alone) in its
+    #: shape context.
     stroke_contexts: bool = True
     #: Radial rings of the shape context.
     descriptor_rings: int = 3

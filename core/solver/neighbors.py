@@ -91,14 +91,6 @@ def strokes(edges: NDArray[np.int64], n: int) -> NDArray[np.int64]:
     return connected_components(graph, directed=False)[1].astype(np.int64)
 
 
-def curve_strokes(sample_stroke: NDArray[np.int64], sample_curve: NDArray[np.int64],
-                  n_curves: int) -> NDArray[np.int64]:
-    """Stroke of each curve (a curve's samples share one); curves without samples get their own."""
-    out = np.arange(n_curves, dtype=np.int64) + int(sample_stroke.max(initial=-1)) + 1
-    out[sample_curve] = sample_stroke
-    return out
-
-
 def context_strokes(curves: Array, subpath_start: NDArray[np.bool_],
                     subpath_closed: NDArray[np.bool_], tolerance: float) -> NDArray[np.int64]:
     """Stroke of each curve for the shape contexts: closed outlines stand alone.
