@@ -135,6 +135,8 @@ class Config:
     #: Joint-keeping alternatives per child handle each iteration: its parent's motion turned
     #: about their joint, at this many angles over the full circle (0: off).
     joint_angles: int = 36
+    #: ... at most this many in all (fewer angles per handle when there are many handles).
+    joint_budget: int = 720
     #: A root handle that fits turned half a circle within this many data units per sample of
     #: its own fit, and turns less that way, takes the half-turn (no spinning torso).
     root_flip_tolerance: float = 3.0

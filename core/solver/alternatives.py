@@ -51,7 +51,7 @@ def kinematic(handles: Array, parents: NDArray[np.int64], pivots: Array,
 
     For every handle with a parent in the current tree, ``joint_angles`` transforms ``T_p ∘
     R(φ, J)`` (the parent's motion, then a turn by φ about their joint ``J``) over the full
-    circle. A limb whose best local match lies elsewhere (a mirrored arm matching the other arm)
+    circle (fewer, but at least 8, when more than ``joint_budget`` would be made). A limb whose best local match lies elsewhere (a mirrored arm matching the other arm)
     then still has candidates that keep it on its own shoulder; the joint repair weighs them.
 
     Returns
@@ -61,7 +61,10 @@ def kinematic(handles: Array, parents: NDArray[np.int64], pivots: Array,
     child = np.flatnonzero(parents >= 0)
     if child.size == 0:
         return np.zeros((0, 2, 3))
-    angles = np.linspace(-np.pi, np.pi, config.joint_angles, endpoint=False)
+    # Many handles (a drawing of hundreds of loose strokes) share ``joint_budget`` turns, so the
+    # pool, and the memory of every labelling, stays bounded.
+    count = min(config.joint_angles, max(8, config.joint_budget // child.size))
+    angles = np.linspace(-np.pi, np.pi, count, endpoint=False)
     turn = rigid(np.tile(angles, child.size), np.zeros((child.size * angles.size, 2)),
                  pivot=np.repeat(pivots[child], angles.size, axis=0))
     base = np.repeat(handles[parents[child]], angles.size, axis=0)
