@@ -24,6 +24,7 @@ from toonrig.core.export import (
     Progress,
     frame_document,
     iter_frames,
+    motion_padding,
     write_frames,
 )
 from toonrig.core.pose import Pose
@@ -132,10 +133,11 @@ def export_gif(rig: Rig, path: str | os.PathLike[str], inbetweens: int,
     """
     total = inbetweens + 2
     frames = []
+    pad = motion_padding(rig, easing, target)
     for index, t, curves in iter_frames(rig, inbetweens, easing, target):
         if cancel is not None and cancel():
             return None
-        data = frame_document(rig, curves, t, easing)
+        data = frame_document(rig, curves, t, easing, pad)
         image = render_svg(data, size, rig.reference.name)
         frames.append(to_pil(image))
         if progress is not None:

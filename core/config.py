@@ -28,6 +28,9 @@ class Config:
     #: On writing, a closed subpath whose end lies within this fraction of the drawing's extent
     #: of its start is closed exactly (so ``Z`` adds no segment when read back).
     svg_close_snap: float = 1e-9
+    #: Exported frames are widened (all alike) to hold the motion at this many times between
+    #: the keys, so a limb swinging out of a tight canvas is not cut off (2: the keys only).
+    motion_frames: int = 17
 
     # --- 2. sampling (thesis 4.2) -------------------------------------------------------------
     #: Samples per curve (the thesis used 4-8); the most a curve gets when adaptive.

@@ -66,12 +66,13 @@ def iter_frames(rig: Rig, inbetweens: int, easing: str = "linear",
         yield index, float(t), rig.frame(float(t), easing, target)
 
 
-def frame_viewbox(rig: Rig, t: float, easing: str = "linear") -> Array:
+def frame_viewbox(rig: Rig, t: float, easing: str = "linear",
+                  pad: Array | None = None) -> Array:
     """The camera of the frame at ``t``: the reference viewBox moving to the deformed one.
 
     Two keys are often drawn in different places of their canvases (a sprite sheet's cells,
-    say); following the canvas keeps every in-between framed like its keys, and the last frame
-    is framed exactly as the deformed key.
+    say); following the canvas keeps every in-between framed like its keys. ``pad``
+    (:func:`motion_padding`) widens it on each side.
 
     Returns
     -------
@@ -79,19 +80,62 @@ def frame_viewbox(rig: Rig, t: float, easing: str = "linear") -> Array:
         ``x, y, width, height``.
     """
     s = ease(t, easing)
-    return (1.0 - s) * rig.reference.viewbox + s * rig.deformed.viewbox
+    box = (1.0 - s) * rig.reference.viewbox + s * rig.deformed.viewbox
+    if pad is None:
+        return box
+    left, top, right, bottom = (float(v) for v in pad)
+    return box + np.array([-left, -top, left + right, top + bottom])
 
 
-def frame_document(rig: Rig, curves: Array, t: float, easing: str = "linear") -> bytes:
-    """The reference document with the frame's curves ``(n, 4, 2)`` and the camera at ``t``."""
+def motion_padding(rig: Rig, easing: str = "linear", target: Pose | None = None) -> Array:
+    """How much to widen every frame's camera so that the whole motion stays in the picture.
+
+    A limb swinging between two tightly framed keys (a sprite's arms rising from its sides to
+    above its head) reaches out of the canvas mid-way. The padding ``(left, top, right,
+    bottom)`` is how far any in-between's control points (at ``config.motion_frames`` times)
+    stick out of their camera beyond what the keys themselves do; every frame gets the same,
+    so the frames keep one size. Keys that fit their canvases and in-betweens that stay inside
+    them give zeros: the frames are framed exactly as the keys.
+
+    Returns
+    -------
+    (4,) float64
+    """
+    def overflow(t: float) -> Array:
+        points = rig.frame(t, easing, target).reshape(-1, 2)
+        x, y, w, h = frame_viewbox(rig, t, easing)
+        if points.size == 0:
+            return np.zeros(4)
+        lo, hi = points.min(0), points.max(0)
+        return np.array([x - lo[0], y - lo[1], hi[0] - (x + w), hi[1] - (y + h)])
+
+    keys = np.maximum(np.maximum(overflow(0.0), overflow(1.0)), 0.0)
+    times = np.linspace(0.0, 1.0, max(rig.config.motion_frames, 2))
+    worst = np.max([overflow(float(t)) for t in times], axis=0)
+    return np.maximum(worst - keys, 0.0)
+
+
+def frame_document(rig: Rig, curves: Array, t: float, easing: str = "linear",
+                   pad: Array | None = None) -> bytes:
+    """The reference document with the frame's curves ``(n, 4, 2)`` and the camera at ``t``.
+
+    With ``pad`` the camera is widened (and the document's ``width``/``height`` with it).
+    """
     from .svg import svg_bytes
 
-    return svg_bytes(rig.reference, curves, rig.config, viewbox=frame_viewbox(rig, t, easing))
+    box = frame_viewbox(rig, t, easing, pad)
+    plain = frame_viewbox(rig, t, easing)[2:]
+    grow = None if pad is None else np.divide(box[2:], plain, out=np.ones(2), where=plain > 0)
+    return svg_bytes(rig.reference, curves, rig.config, viewbox=box, grow=grow)
 
 
 def frame_svg(rig: Rig, t: float, easing: str = "linear", target: Pose | None = None) -> bytes:
-    """The reference document with the geometry (and camera) of the frame at time ``t``."""
-    return frame_document(rig, rig.frame(t, easing, target), t, easing)
+    """The reference document with the geometry (and camera) of the frame at time ``t``.
+
+    Framed as every exported frame is: widened to hold the whole motion (:func:`motion_padding`).
+    """
+    pad = motion_padding(rig, easing, target)
+    return frame_document(rig, rig.frame(t, easing, target), t, easing, pad)
 
 
 def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
@@ -135,10 +179,11 @@ def write_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
     folder = prepare_folder(folder)
     total = inbetweens + 2
     written: list[Path] = []
+    pad = motion_padding(rig, easing, target)
     for index, t, curves in iter_frames(rig, inbetweens, easing, target):
         if cancel is not None and cancel():
             break
-        data = encode(frame_document(rig, curves, t, easing))
+        data = encode(frame_document(rig, curves, t, easing, pad))
         written.append(atomic_write_bytes(folder / frame_name(index, ext), data))
         if progress is not None:
             progress(index + 1, total)

@@ -110,3 +110,39 @@ def test_render_png_and_gif(rig, tmp_path) -> None:
     assert not (tmp_path / "b.gif").exists()
     with pytest.raises(OutputError, match="cannot render"):
         render.render_svg(b"not svg at all")
+
+
+def test_frames_are_widened_alike_to_hold_the_whole_motion(tmp_path) -> None:
+    """An arm swinging out of a tight canvas: every frame gets the same, larger canvas."""
+    import dataclasses
+
+    folder = tmp_path / "keys"
+    folder.mkdir()
+    ref_path, _, _, _, res = rigkit.write_arm(folder, angle=np.pi / 2)
+    ref, de = read_svg(ref_path), read_svg(folder / "def.svg")
+    tight = build_rig(ref, de, res, Config())
+    # canvases that just hold each key
+    boxes = []
+    for curves in (tight.frame(0.0), tight.frame(1.0)):
+        lo, hi = curves.reshape(-1, 2).min(0), curves.reshape(-1, 2).max(0)
+        boxes.append(np.r_[lo, hi - lo])
+    tight = dataclasses.replace(
+        tight, reference=dataclasses.replace(tight.reference, viewbox=boxes[0]),
+        deformed=dataclasses.replace(tight.deformed, viewbox=boxes[1]))
+    pad = export.motion_padding(tight)
+    assert pad.max() > 0.0  # the arm swings outside both keys' boxes mid-way
+    written = export.export_svg_frames(tight, tmp_path / "out", 5)
+    sizes = set()
+    for i, path in enumerate(written):
+        box = np.array(ET.parse(path).getroot().get("viewBox").split(), float)
+        sizes.add(tuple(np.round(box[2:] - boxes[0][2:] * (1 - i / 6) - boxes[1][2:] * i / 6,
+                                 6)))
+        points = read_svg(path).curves.reshape(-1, 2)
+        assert np.all(points >= box[:2] - 1e-6) and np.all(points <= box[:2] + box[2:] + 1e-6)
+    assert len(sizes) == 1  # the same widening for every frame
+
+
+def test_a_motion_inside_the_canvas_keeps_the_keys_framing(rig) -> None:
+    np.testing.assert_array_equal(export.motion_padding(rig), np.zeros(4))
+    box = np.array(ET.fromstring(export.frame_svg(rig, 1.0)).get("viewBox").split(), float)
+    np.testing.assert_allclose(box, rig.deformed.viewbox)

@@ -158,3 +158,13 @@ def test_write_svg_atomic_and_errors(tmp_path):
     bad[0, 0, 0] = np.nan
     with pytest.raises(ValueError, match="NaN"):
         svg_bytes(d, bad)
+
+
+def test_a_wider_viewbox_grows_the_page_size_with_its_units():
+    text = ('<svg xmlns="http://www.w3.org/2000/svg" width="80px" height="110" '
+            'viewBox="0 0 80 110"><path d="M 10 10 L 70 100"/></svg>')
+    drawing = parse_svg(text.encode(), "page.svg")
+    out = ET.fromstring(svg_bytes(drawing, drawing.curves, viewbox=[-40, 0, 160, 110],
+                                  grow=[2.0, 1.0]))
+    assert out.get("width") == "160px" and out.get("height") == "110"
+    assert out.get("viewBox") == "-40 0 160 110"

@@ -51,8 +51,9 @@ def kinematic(handles: Array, parents: NDArray[np.int64], pivots: Array,
 
     For every handle with a parent in the current tree, ``joint_angles`` transforms ``T_p ∘
     R(φ, J)`` (the parent's motion, then a turn by φ about their joint ``J``) over the full
-    circle (fewer, but at least 8, when more than ``joint_budget`` would be made). A limb whose best local match lies elsewhere (a mirrored arm matching the other arm)
-    then still has candidates that keep it on its own shoulder; the joint repair weighs them.
+    circle (fewer, but at least 8, when more than ``joint_budget`` would be made). A limb
+    whose best local match lies elsewhere (a mirrored arm matching the other arm) then still
+    has candidates that keep it on its own shoulder; the joint repair weighs them.
 
     Returns
     -------

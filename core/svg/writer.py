@@ -53,7 +53,7 @@ def _serialize(root: ET.Element, namespaces: dict[str, str]) -> bytes:
 
 
 def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG,
-              viewbox: Array | None = None) -> bytes:
+              viewbox: Array | None = None, grow: Array | None = None) -> bytes:
     """The drawing's source document with its geometry replaced by ``curves``.
 
     Parameters
@@ -67,6 +67,9 @@ def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG,
     viewbox : (4,) float64, optional
         A new root ``viewBox`` (``x, y, width, height`` in root user space), e.g. to follow a
         character between two key frames drawn in different places of their canvases.
+    grow : (2,) float64, optional
+        Factors for the root's ``width`` and ``height`` attributes (where they are absolute
+        lengths), so a larger ``viewBox`` keeps the drawing's scale on the page.
 
     Returns
     -------
@@ -117,6 +120,16 @@ def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG,
         if box.shape != (4,) or not np.all(np.isfinite(box)) or box[2] <= 0 or box[3] <= 0:
             raise ValueError(f"bad viewBox {viewbox!r}")
         root.set("viewBox", " ".join(f"{v:.{config.svg_write_digits}g}" for v in box))
+    if grow is not None:
+        for attr, factor in zip(("width", "height"), np.asarray(grow, dtype=np.float64),
+                                strict=True):
+            length = re.fullmatch(r"\s*([0-9.eE+-]+)\s*([a-zA-Z]*)\s*", root.get(attr, ""))
+            if length is not None and factor > 0.0:
+                try:
+                    value = float(length.group(1)) * float(factor)
+                except ValueError:
+                    continue
+                root.set(attr, f"{value:.{config.svg_write_digits}g}{length.group(2)}")
     return _serialize(root, namespaces)
 
 
