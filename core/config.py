@@ -71,6 +71,10 @@ class Config:
     #: Count only the sample's own stroke (connected curves; a closed outline alone) in its
     #: shape context.
     stroke_contexts: bool = True
+    #: ... where a closed outline is a stroke of its own (off: outlines that touch merge, as two
+    #: touching filled shapes may in one key only; Kenney's mirrored arms need it on, and the
+    #: 720-curve boy.svg solves 3x faster without).
+    outline_contexts: bool = True
     #: Radial rings of the shape context.
     descriptor_rings: int = 3
     #: Angular sectors of the shape context (even, so reversing a tangent is a shift).

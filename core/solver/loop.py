@@ -157,9 +157,11 @@ def iter_solve(
     def_edges = neighbor_edges(def_s, def_curves, config.endpoint_tolerance)
     ref_strokes = strokes(ref_edges, n)
     ref_curve_stroke = context_strokes(ref_curves, reference.subpath_start,
-                                       reference.subpath_closed, config.endpoint_tolerance)
+                                       reference.subpath_closed & config.outline_contexts,
+                                       config.endpoint_tolerance)
     def_curve_stroke = context_strokes(def_curves, deformed.subpath_start,
-                                       deformed.subpath_closed, config.endpoint_tolerance)
+                                       deformed.subpath_closed & config.outline_contexts,
+                                       config.endpoint_tolerance)
     by_stroke = config.stroke_contexts
     def_field = build_field(def_curves, q, u, config, def_curve_stroke if by_stroke else None,
                             def_s.curve)
