@@ -171,6 +171,23 @@ def candidate_pairs(
     return i, jj % m, jj >= m
 
 
+def first_rows(key: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Index of the first occurrence of each distinct row of ``key`` ``(N, k)`` int64.
+
+    Like ``np.unique(key, axis=0, return_index=True)[1]``, but rows are packed into one integer
+    first (a 1-D sort is many times faster than the lexicographic one); falls back to the
+    lexicographic sort when the packed range would overflow.
+    """
+    if key.shape[0] == 0:
+        return np.zeros(0, np.int64)
+    lo = key.min(0)
+    span = key.max(0) - lo + 1
+    if float(np.prod(span.astype(np.float64))) < 2.0**62:
+        packed = np.ravel_multi_index(tuple((key - lo).T), tuple(int(x) for x in span))
+        return np.unique(packed, return_index=True)[1].astype(np.int64)
+    return np.unique(key, axis=0, return_index=True)[1].astype(np.int64)
+
+
 def deduplicate(pool: Candidates, config: Config) -> Candidates:
     """Merge candidates closer than the (angle, translation) tolerances (keep the first)."""
     key = np.stack(
@@ -182,8 +199,7 @@ def deduplicate(pool: Candidates, config: Config) -> Candidates:
         ],
         1,
     ).astype(np.int64)
-    _, first = np.unique(key, axis=0, return_index=True)
-    return pool.take(np.sort(first))
+    return pool.take(np.sort(first_rows(key)))
 
 
 def cost_matrix(
@@ -304,7 +320,7 @@ def _coarse_unique(pool: Candidates, index: NDArray[np.int64], score: Array, con
         pool.mirror[index],
     ], 1).astype(np.int64)
     ranked = np.argsort(-score[index], kind="stable")
-    _, first = np.unique(key[ranked], axis=0, return_index=True)
+    first = first_rows(key[ranked])
     return index[ranked[first]]
 
 
