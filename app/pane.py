@@ -126,6 +126,7 @@ class DrawingPane(QGraphicsView):
         self._overlay.setZValue(1.0)
         self._bounds = QRectF()
         self._follow = QPointF()  # see follow()
+        self._centre: tuple[QPointF | None, QPointF | None] = (None, None)
         self._fit_scale = 1.0
         self._curve_colours: np.ndarray | None = None
         self._items: list[QGraphicsPathItem] = []
@@ -265,7 +266,14 @@ class DrawingPane(QGraphicsView):
         if abs(step.x()) + abs(step.y()) < 1e-9:
             return  # (scrolling makes Qt re-send the mouse position: never scroll for nothing)
         self._follow = QPointF(dx, dy)
-        self.centerOn(self.mapToScene(self.viewport().rect().center()) + step)
+        # Scroll positions are whole pixels: carry on from the centre last asked for (unless the
+        # animator moved the view since), so many small steps do not drift.
+        now = self.mapToScene(self.viewport().rect().center())
+        asked, seen = self._centre
+        moved = seen is None or abs(now.x() - seen.x()) + abs(now.y() - seen.y()) > 1e-9
+        centre = (now if moved or asked is None else asked) + step
+        self.centerOn(centre)
+        self._centre = (centre, self.mapToScene(self.viewport().rect().center()))
 
     def zoom_by(self, factor: float, anchor_under_mouse: bool = False) -> None:
         """Zoom by ``factor`` (about the cursor if asked, else the view's centre)."""

@@ -177,3 +177,7 @@ def test_the_posed_view_follows_the_camera_between_keys_drawn_in_different_place
     np.testing.assert_allclose(centre(), at_end - 0.5 * shift[:2], atol=3 * pixel)
     pane.fit()  # View > Fit keeps following
     np.testing.assert_allclose(centre(), at_end - 0.5 * shift[:2], atol=3 * pixel)
+    start = centre()
+    for t in np.linspace(0.5, 0.0, 101).tolist() + np.linspace(0.0, 0.5, 101).tolist():
+        editor.set_time(t)  # many sub-pixel steps, as when playing
+    np.testing.assert_allclose(centre(), start, atol=1.5 * pixel)  # no drift

@@ -106,3 +106,22 @@ def test_long_axes_follow_each_cluster():
     tilted = xy @ geo.rigid(0.5, np.zeros(2))[:, :2].T
     axes = long_axes(tilted, labels, 3)
     assert np.allclose(np.abs(np.angle(np.exp(2j * (axes[:2] - 0.5)))), 0.0, atol=1e-6)
+
+
+def test_a_flipping_handle_pivots_on_its_long_axis():
+    """A bar flipped across its own length must not jump sideways at the flip."""
+    from toonrig.core.interpolate import interpolate_handles
+
+    bar = np.array([[x, y] for y in np.linspace(-2, 2, 9) for x in (-0.5, 0.5)])
+    flip = np.array([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # across x = 0, the bar's axis
+    parents, pivots = handle_tree(bar, np.zeros(len(bar), np.int64), 1, 0.3, flip[None], 0.1,
+                                  1.0, np.pi)
+    assert abs(pivots[0, 0]) < 1e-9
+    from toonrig.core.solver.joints import long_axes
+
+    axes = long_axes(bar, np.zeros(len(bar), np.int64), 1)
+    before = interpolate_handles(flip[None], pivots, 0.49, parents, axes)[0]
+    after = interpolate_handles(flip[None], pivots, 0.51, parents, axes)[0]
+    centre = bar.mean(0)
+    jump = np.linalg.norm(geo.apply(after, centre) - geo.apply(before, centre))
+    assert jump < 0.05

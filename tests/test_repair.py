@@ -62,3 +62,12 @@ def test_spanning_tree_takes_the_strongest_contacts() -> None:
     contact = np.array([[0, 5, 1, 0], [5, 0, 0, 2], [1, 0, 0, 0], [0, 2, 0, 0]], float)
     parents = spanning_tree(contact, np.ones(4))
     assert parents.tolist() == [1, -1, 0, 1]
+
+
+def test_the_tree_pass_weighs_a_mirrored_twin_as_a_different_option():
+    from toonrig.core.solver.repair import _distinct
+
+    flip = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    matrices = np.stack([rigid(0.0, np.zeros(2)), flip])
+    kept = _distinct(np.array([0, 1]), matrices, np.zeros(2), Config())
+    assert kept.tolist() == [0, 1]

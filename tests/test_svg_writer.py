@@ -168,3 +168,12 @@ def test_a_wider_viewbox_grows_the_page_size_with_its_units():
                                   grow=[2.0, 1.0]))
     assert out.get("width") == "160px" and out.get("height") == "110"
     assert out.get("viewBox") == "-40 0 160 110"
+
+
+def test_page_sizes_in_em_grow_too():
+    text = ('<svg xmlns="http://www.w3.org/2000/svg" width="10em" height="50%" '
+            'viewBox="0 0 80 110"><path d="M 10 10 L 70 100"/></svg>')
+    drawing = parse_svg(text.encode(), "page.svg")
+    out = ET.fromstring(svg_bytes(drawing, drawing.curves, viewbox=[0, 0, 160, 220],
+                                  grow=[2.0, 2.0]))
+    assert out.get("width") == "20em" and out.get("height") == "50%"  # relative sizes stay

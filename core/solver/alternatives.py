@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from ..config import Config
 from ..geometry import Array, compose, rigid
-from .joints import handle_tree
+from .joints import handle_tree, long_axes
 
 
 def flipped(handles: Array, points: Array, labels: NDArray[np.int64],
@@ -104,7 +104,12 @@ def upright_roots(handles: Array, parents: NDArray[np.int64], points: Array,
         centre = points[rows].mean(0)
         turned = compose(handles[root], rigid(np.pi, np.zeros(2), pivot=centre))
         both = np.stack([handles[root], turned])
-        angle = np.abs(np.arctan2(both[:, 1, 0], both[:, 0, 0]))
+        angle = np.arctan2(both[:, 1, 0], both[:, 0, 0])
+        if np.linalg.det(handles[root, :, :2]) < 0.0:
+            # A flipping root turns by θ - 2α in the in-betweens (α its long axis).
+            axis = long_axes(points[rows], np.zeros(rows.size, np.int64), 1)[0]
+            angle = angle - 2.0 * axis
+        angle = np.abs(np.angle(np.exp(1j * angle)))
         if angle[1] >= angle[0]:
             continue
         cost = costs_of(both, rows).sum(0)

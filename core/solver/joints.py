@@ -114,6 +114,18 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
     if transforms is not None:
         for root in np.flatnonzero(parents < 0).tolist():
             pivots[root] = _anchor(transforms[root], xy[labels == root], pivots[root], min_turn)
+        # A handle that flips (relative to its parent) turns over about its long axis through
+        # its pivot: keep the pivot on that axis, or the part would jump sideways at the flip.
+        relative = transforms.copy()
+        has_parent = parents >= 0
+        relative[has_parent] = compose(invert(transforms[parents[has_parent]]),
+                                       transforms[has_parent])
+        flips = np.flatnonzero(np.linalg.det(relative[:, :, :2]) < 0.0)
+        if flips.size:
+            axes = long_axes(xy, labels, n_handles)
+            along = np.stack([np.cos(axes[flips]), np.sin(axes[flips])], 1)
+            offset = pivots[flips] - centroid[flips]
+            pivots[flips] = centroid[flips] + (offset * along).sum(1, keepdims=True) * along
     return parents, pivots
 
 

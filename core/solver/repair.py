@@ -162,13 +162,15 @@ def _pair_gaps(matrices: Array, child: NDArray[np.int64], parent: NDArray[np.int
 def _distinct(ranked: NDArray[np.int64], matrices: Array, centre: Array, config: Config
               ) -> NDArray[np.int64]:
     """The first of the ``ranked`` labels in each cell of (where they put the cluster's
-    ``centre``, their turn), cells ``repair_tree_spacing`` units by ``coarse_angle`` radians:
+    ``centre``, their turn, mirrored or not), cells ``repair_tree_spacing`` units by
+    ``coarse_angle`` radians:
     the cheapest labels of a cluster are mostly near-copies of one motion, and the tree repair
     needs the different ones."""
     mats = matrices[ranked]
     landed = mats[:, :, :2] @ centre + mats[:, :, 2]
+    mirrored = np.linalg.det(mats[:, :, :2]) < 0.0
     key = np.column_stack([np.rint(landed / config.repair_tree_spacing),
-                           np.rint(rotation_angle(mats) / config.coarse_angle)])
+                           np.rint(rotation_angle(mats) / config.coarse_angle), mirrored])
     _, first = np.unique(key.astype(np.int64), axis=0, return_index=True)
     return ranked[np.sort(first)]
 

@@ -52,6 +52,10 @@ def _serialize(root: ET.Element, namespaces: dict[str, str]) -> bytes:
     return ('<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n").encode("utf-8")
 
 
+#: An SVG length: a number and an optional unit (``%`` does not match: relative sizes stay).
+LENGTH = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([a-zA-Z]*)\s*")
+
+
 def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG,
               viewbox: Array | None = None, grow: Array | None = None) -> bytes:
     """The drawing's source document with its geometry replaced by ``curves``.
@@ -123,7 +127,7 @@ def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG,
     if grow is not None:
         for attr, factor in zip(("width", "height"), np.asarray(grow, dtype=np.float64),
                                 strict=True):
-            length = re.fullmatch(r"\s*([0-9.eE+-]+)\s*([a-zA-Z]*)\s*", root.get(attr, ""))
+            length = LENGTH.fullmatch(root.get(attr, ""))
             if length is not None and factor > 0.0:
                 try:
                     value = float(length.group(1)) * float(factor)
