@@ -66,6 +66,16 @@ def rigid(angle: float | Array, translation: Array, pivot: Array | None = None) 
     return np.concatenate([lin, trans[..., None]], axis=-1)
 
 
+def reflection(angle: Array, pivot: Array) -> Array:
+    """Reflections ``(..., 2, 3)`` across the lines through ``pivot`` at ``angle`` (radians)."""
+    angle = np.asarray(angle, dtype=np.float64)
+    pivot = np.asarray(pivot, dtype=np.float64)
+    cos, sin = np.cos(2.0 * angle), np.sin(2.0 * angle)
+    lin = np.stack([np.stack([cos, sin], -1), np.stack([sin, -cos], -1)], -2)
+    trans = pivot - (lin @ pivot[..., None])[..., 0]
+    return np.concatenate([lin, trans[..., None]], axis=-1)
+
+
 def rotation_angle(transform: Array) -> Array:
     """Rotation angle (radians) of the linear part of rigid transforms ``(..., 2, 3)``."""
     transform = np.asarray(transform, dtype=np.float64)

@@ -25,8 +25,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from .geometry import IDENTITY, Array, apply, compose, invert, rigid, rotation_angle
-from .solver.joints import depth_order
+from .geometry import IDENTITY, Array, apply, compose, reflection, rigid, rotation_angle
+from .solver.joints import depth_order, relative_motions
 
 #: Easing curves ``t -> s`` with ``s(0) = 0`` and ``s(1) = 1``.
 EASINGS: dict[str, Callable[[float], float]] = {
@@ -107,9 +107,7 @@ def interpolate_handles(targets: Array, pivots: Array, t: float,
     if parents is None:
         parents = np.full(targets.shape[0], -1, dtype=np.int64)
     parents = np.asarray(parents, dtype=np.int64)
-    relative = targets.copy()
-    child = parents >= 0
-    relative[child] = compose(invert(targets[parents[child]]), targets[child])
+    relative = relative_motions(targets, parents)
     theta = rotation_angle(relative)
     displacement = apply(relative, pivots) - pivots
     mirrored = np.linalg.det(relative[:, :, :2]) < 0.0
@@ -125,16 +123,6 @@ def interpolate_handles(targets: Array, pivots: Array, t: float,
         if parents[h] >= 0:
             out[h] = compose(out[parents[h]], local[h])
     return out
-
-
-def reflection(angle: Array, pivot: Array) -> Array:
-    """Reflections ``(..., 2, 3)`` across the lines through ``pivot`` at ``angle`` (radians)."""
-    angle = np.asarray(angle, dtype=np.float64)
-    pivot = np.asarray(pivot, dtype=np.float64)
-    cos, sin = np.cos(2.0 * angle), np.sin(2.0 * angle)
-    lin = np.stack([np.stack([cos, sin], -1), np.stack([sin, -cos], -1)], -2)
-    trans = pivot - (lin @ pivot[..., None])[..., 0]
-    return np.concatenate([lin, trans[..., None]], axis=-1)
 
 
 def blend(weights: Array, transforms: Array) -> Array:

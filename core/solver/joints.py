@@ -116,10 +116,7 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
             pivots[root] = _anchor(transforms[root], xy[labels == root], pivots[root], min_turn)
         # A handle that flips (relative to its parent) turns over about its long axis through
         # its pivot: keep the pivot on that axis, or the part would jump sideways at the flip.
-        relative = transforms.copy()
-        has_parent = parents >= 0
-        relative[has_parent] = compose(invert(transforms[parents[has_parent]]),
-                                       transforms[has_parent])
+        relative = relative_motions(transforms, parents)
         flips = np.flatnonzero(np.linalg.det(relative[:, :, :2]) < 0.0)
         if flips.size:
             axes = long_axes(xy, labels, n_handles)
@@ -188,6 +185,25 @@ def _joint(transforms: Array, parent: int, child: int, la: NDArray[np.int64],
         return centre
     moved = np.linalg.norm(apply(relative, points) - points, axis=1)
     return points[int(np.argmin(moved))]
+
+
+def relative_motions(transforms: Array, parents: NDArray[np.int64]) -> Array:
+    """Each handle's motion relative to its parent, ``T_p⁻¹ T_h`` (a root's own motion).
+
+    Parameters
+    ----------
+    transforms : (H, 2, 3) float64
+    parents : (H,) int64
+        ``-1`` for a root.
+
+    Returns
+    -------
+    (H, 2, 3) float64
+    """
+    relative = np.array(transforms, dtype=np.float64, copy=True)
+    child = parents >= 0
+    relative[child] = compose(invert(relative[parents[child]]), relative[child])
+    return relative
 
 
 def long_axes(xy: Array, labels: NDArray[np.int64], n_handles: int) -> Array:

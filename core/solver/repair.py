@@ -92,13 +92,23 @@ def joint_gaps(matrices: Array, neighbours: list[tuple[int, Array]], cap: float,
     (K,) or (L,) float64
         Capped at ``cap``.
     """
-    mats = matrices if labels is None else matrices[labels]
-    total = np.zeros(mats.shape[0])
+    rows = np.arange(matrices.shape[0]) if labels is None else np.asarray(labels)
+    total = np.zeros(rows.size)
     for b, points in neighbours:
-        theirs = points @ matrices[b, :, :2].T + matrices[b, :, 2]
-        mine = np.einsum("lij,kj->lki", mats[:, :, :2], points) + mats[:, None, :, 2]
-        total += np.minimum(np.linalg.norm(mine - theirs[None], axis=-1).min(1), cap)
+        total += pair_gaps(matrices, rows, np.array([b]), points, cap)[:, 0]
     return total / max(1, len(neighbours))
+
+
+def pair_gaps(matrices: Array, mine: NDArray[np.int64], theirs: NDArray[np.int64],
+              points: Array, cap: float) -> Array:
+    """``(len(mine), len(theirs))`` joint gaps ``min_c |T_a(c) - T_b(c)|`` over ``points``
+    ``(k, 2)``, capped at ``cap``."""
+    def moved(labels: NDArray[np.int64]) -> Array:
+        return np.einsum("lij,kj->lki", matrices[labels, :, :2], points) + matrices[
+            labels, None, :, 2]
+
+    gap = np.linalg.norm(moved(mine)[:, None] - moved(theirs)[None], axis=-1).min(-1)
+    return np.minimum(gap, cap)
 
 
 def claims(labels: NDArray[np.int64], points: Array, matrices: Array, field: NearestField,
@@ -146,17 +156,6 @@ def cluster_tree(labels: NDArray[np.int64], clusters: NDArray[np.int64],
     np.add.at(contact, (la[cross], lb[cross]), 1.0)
     np.add.at(contact, (lb[cross], la[cross]), 1.0)
     return spanning_tree(contact, np.bincount(compact, minlength=k).astype(np.float64))
-
-
-def _pair_gaps(matrices: Array, child: NDArray[np.int64], parent: NDArray[np.int64],
-               points: Array, cap: float) -> Array:
-    """``(len(child), len(parent))`` joint gaps ``min_c |T_a(c) - T_b(c)|`` over ``points``."""
-    def moved(labels: NDArray[np.int64]) -> Array:
-        return np.einsum("lij,kj->lki", matrices[labels, :, :2], points) + matrices[
-            labels, None, :, 2]
-
-    gap = np.linalg.norm(moved(child)[:, None] - moved(parent)[None], axis=-1).min(-1)
-    return np.minimum(gap, cap)
 
 
 def _distinct(ranked: NDArray[np.int64], matrices: Array, centre: Array, config: Config
@@ -234,7 +233,7 @@ def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
         if contact is None:
             pair = np.zeros((options[c].size, options[p].size))
         else:
-            gap = _pair_gaps(matrices, options[c], options[p], contact, cap)
+            gap = pair_gaps(matrices, options[c], options[p], contact, cap)
             pair = config.repair_joint_weight * sizes[c] * gap / cap
         below = total[c][:, None] + pair  # (child options, parent options)
         choice[c] = np.argmin(below, axis=0)
