@@ -3,12 +3,18 @@
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
 
 # GUI tests run offscreen, with no display (set before anything imports Qt).
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+# ... and never read or write the user's own settings, autosave or cache: an autosave the
+# app left in the real data folder would open its recovery question in a test and wait forever.
+_HOME = tempfile.mkdtemp(prefix="toonrig-tests-")
+for _name in ("XDG_DATA_HOME", "XDG_CONFIG_HOME", "XDG_CACHE_HOME"):
+    os.environ[_name] = os.path.join(_HOME, _name.lower())
 
 FIXTURES = Path(__file__).parent / "fixtures"
 
