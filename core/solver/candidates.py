@@ -20,6 +20,7 @@ from scipy.spatial import cKDTree
 
 from ..config import Config
 from ..geometry import Array
+from . import kernels
 from .distance import NearestField, mirror_contexts, point_costs
 from .progress import checkpoint, sub
 
@@ -164,11 +165,16 @@ def candidate_pairs(
         dp, dq2 = p_desc, q_desc
         out_i, out_j = [], []
         chunk = max(1, config.chunk_elements // max(1, dq2.shape[0] * dq2.shape[1]))
+        fast = (dp.dtype == np.float32 and dq2.dtype == np.float32 and dp.shape[1] <= 128
+                and n * dq2.shape[0] >= kernels.MIN_ENTRIES and kernels.available())
         for start in range(0, n, chunk):
             if checkpoint(cancel, start / n):
                 return None
             block = dp[start : start + chunk]
-            dist = np.abs(block[:, None, :] - dq2[None, :, :]).sum(-1)
+            if fast:
+                dist = kernels.l1_table(block, dq2)
+            else:
+                dist = np.abs(block[:, None, :] - dq2[None, :, :]).sum(-1)
             best = np.argpartition(dist, k - 1, axis=1)[:, :k]
             out_i.append(np.repeat(np.arange(start, start + block.shape[0]), k))
             out_j.append(best.ravel())
@@ -240,6 +246,19 @@ def cost_matrix(
     mirrored = None
     if descriptors is not None and pool.mirror.any():
         mirrored = mirror_contexts(descriptors, config)
+    if n * len(pool) >= kernels.MIN_ENTRIES and kernels.available():
+        # The same costs, bit for bit, one entry at a time (no N x L temporaries): issue 16.
+        cos, sin, sign = np.cos(pool.angle), np.sin(pool.angle), pool.signs()
+        step = max(1, config.chunk_elements // max(1, n))
+        for start in range(0, len(pool), step):
+            if checkpoint(cancel, start / max(1, len(pool))):
+                return None
+            sl = slice(start, min(start + step, len(pool)))
+            kernels.cost_block(cos[sl], sin[sl], pool.shift[sl], sign[sl], pool.mirror[sl],
+                               points, tangents, descriptors, mirrored, field, cap,
+                               config.tangent_weight, config.descriptor_weight,
+                               config.mirror_penalty, out, start)
+        return out
     for start in range(0, len(pool), step):
         if checkpoint(cancel, start / max(1, len(pool))):
             return None
@@ -298,6 +317,21 @@ def _support(field: NearestField, pool: Candidates, x: Array, y: Array, cap: flo
     return gain.ravel()[flat].sum(-1)
 
 
+def _fast_support(n_candidates: int, k: int) -> bool:
+    """Whether :func:`_support_kernel` serves ``n_candidates`` sums over ``k`` points."""
+    return 0 < k <= 128 and n_candidates * k >= kernels.MIN_ENTRIES and kernels.available()
+
+
+def _support_kernel(field: NearestField, pool: Candidates, sl: slice, p: Array,
+                    idx: NDArray[np.int64], rowsel: NDArray[np.int64],
+                    gain: NDArray[np.float32]) -> Array:
+    """:func:`_support` of ``pool[sl]`` over the points ``p[idx[rowsel]]``, compiled (the same
+    sums bit for bit, without the ``(c, k)`` temporaries)."""
+    chunk = pool.take(np.arange(sl.start, sl.stop))
+    return kernels.support_block(np.cos(chunk.angle), np.sin(chunk.angle), chunk.shift,
+                                 chunk.signs(), p, idx, rowsel, field.origin, field.cell, gain)
+
+
 def support_sets(p: Array, component: NDArray[np.int64], k: int) -> NDArray[np.int64]:
     """The ``k`` nearest samples to each sample *on the same connected stroke* ``(n, k)``.
 
@@ -333,10 +367,14 @@ def local_scores(
     out = np.empty(len(pool))
     gain = gain_grid(field, config.data_cost_cap)
     step = max(1, config.chunk_elements // max(1, k))
+    fast = _fast_support(len(pool), k)
     for start in range(0, len(pool), step):
         if checkpoint(cancel, start / len(pool)):
             return None
         sl = slice(start, min(start + step, len(pool)))
+        if fast:
+            out[sl] = _support_kernel(field, pool, sl, p, knn, pool.source[sl], gain)
+            continue
         pts = p[knn[pool.source[sl]]]  # (c, k, 2)
         out[sl] = _support(field, pool.take(np.arange(sl.start, sl.stop)), pts[..., 0],
                            pts[..., 1], config.data_cost_cap, gain)
@@ -409,10 +447,15 @@ def prune(
     gain = gain_grid(field, config.data_cost_cap)
     step = max(1, config.chunk_elements // subset.size)
     overall = sub(cancel, 0.25, 1.0)
+    fast = _fast_support(len(pool), subset.size)
     for start in range(0, len(pool), step):
         if checkpoint(overall, start / len(pool)):
             return None
         sl = slice(start, min(start + step, len(pool)))
+        if fast:
+            score[sl] = _support_kernel(field, pool, sl, p, subset[None],
+                                        np.zeros(sl.stop - sl.start, np.int64), gain)
+            continue
         score[sl] = _support(field, pool.take(np.arange(sl.start, sl.stop)), p[subset, 0][None],
                              p[subset, 1][None], config.data_cost_cap, gain)
     per_sample = max(1, (config.max_candidates // 2) // max(1, n))

@@ -25,7 +25,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
 from ..config import Config
@@ -296,6 +295,8 @@ def enforce_labels(ref_ids: NDArray[np.int64], d_fwd: Array, pool: cand.Candidat
         if len(set(majors)) == len(majors):
             continue
         cost = np.stack([d_fwd[g.samples].sum(0) for g in parts])  # (k, L)
+        from scipy.optimize import linear_sum_assignment  # local: scipy.optimize is slow to import
+
         rows, cols = linear_sum_assignment(cost)
         for r, c in zip(rows.tolist(), cols.tolist(), strict=True):
             out[parts[r].samples] = c

@@ -119,7 +119,8 @@ def expand(
     max_cycles : int
         Cap on expansion cycles (each cycle tries every label once).
     cancel : threading.Event, optional
-        Checked between cycles (maxflow: between cuts).
+        Checked between expansion moves (gco: before each label's move; maxflow: between
+        cuts).
     backend : {"auto", "gco", "maxflow"}
         Which implementation (:func:`resolve_backend`).
 
@@ -160,10 +161,17 @@ def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
     previous = np.inf
     cancelled = False
     for _ in range(max_cycles):
-        if cancel is not None and cancel.is_set():
-            cancelled = True
+        # One cycle, label by label (what ``graph.expansion(1)`` does, with the same labels
+        # and energies, tested): a cancel check and a progress heartbeat between expansions,
+        # so a cycle over thousands of labels on a big drawing does not go silent (issue 16).
+        for alpha in range(n_labels):
+            if cancel is not None and cancel.is_set():
+                cancelled = True
+                break
+            graph.alpha_expansion(alpha)
+        if cancelled:
             break
-        current = graph.expansion(1)
+        current = graph.energy
         if current >= previous - 1e-9 * max(1.0, abs(previous)):
             break
         previous = current

@@ -1,0 +1,153 @@
+"""Issue 16: the compiled kernels give the numpy code's numbers bit for bit, the driven gco
+cycle gives ``expansion``'s labels, and every stage checks cancel/progress in bounded work."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+from toonrig.core import geometry as geo
+from toonrig.core.config import Config
+from toonrig.core.drawing import drawing_from_curves
+from toonrig.core.solver import candidates as cand
+from toonrig.core.solver import kernels, stages
+from toonrig.core.solver.graphcut import expand, gco_available
+from toonrig.core.solver.state import prepare
+
+needs_numba = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
+
+
+def strokes(n_curves: int, seed: int = 1) -> np.ndarray:
+    """Short bent strokes on a grid (as benchmarks/limits.py), ``(n, 4, 2)``."""
+    side = int(np.ceil(np.sqrt(n_curves)))
+    idx = np.arange(n_curves)
+    origin = np.stack([idx % side, idx // side], 1) * 10.0
+    bend = np.random.default_rng(seed).uniform(-3, 3, (n_curves, 2))
+    p3 = origin + [6.0, 2.0]
+    return np.stack([origin, origin + [2.0, 0.0] + bend, p3 - [2.0, 0.0] + bend, p3], 1)
+
+
+@pytest.fixture(scope="module")
+def problem():
+    ref = strokes(60)
+    dfm = ref.copy()
+    left = ref[..., 0].mean(1) < 40.0
+    dfm[left] = geo.apply(geo.rigid(0.4, np.array([4.0, -2.0])), ref[left])
+    # reflect a few strokes: mirrored candidates and contexts get used too
+    dfm[:5, :, 1] *= -1.0
+    config = Config()
+    setup = prepare(drawing_from_curves(ref), drawing_from_curves(dfm), config)
+    return setup, config
+
+
+def _numpy_only(monkeypatch):
+    monkeypatch.setattr(kernels, "MIN_ENTRIES", 10**18)
+
+
+@needs_numba
+@pytest.mark.parametrize("with_contexts", [True, False])
+def test_compiled_data_costs_equal_numpys_bit_for_bit(problem, monkeypatch, with_contexts):
+    setup, config = problem
+    pool = stages.initial_pool(setup, config, np.random.default_rng(0), None)
+    assert pool is not None and pool.mirror.any() and (~pool.mirror).any()
+    desc = setup.p_desc if with_contexts else None
+    monkeypatch.setattr(kernels, "MIN_ENTRIES", 1)
+    fast = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config, None, desc)
+    _numpy_only(monkeypatch)
+    slow = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config, None, desc)
+    assert fast is not None and slow is not None
+    assert (fast < config.data_cost_cap).any() and (fast == config.data_cost_cap).any()
+    np.testing.assert_array_equal(fast, slow)
+    # the reverse direction (inverse transforms, deformed points) too
+    inv = pool.inverse()
+    monkeypatch.setattr(kernels, "MIN_ENTRIES", 1)
+    fast = cand.cost_matrix(inv, setup.q, setup.u, setup.ref_field, config, None, setup.q_desc)
+    _numpy_only(monkeypatch)
+    slow = cand.cost_matrix(inv, setup.q, setup.u, setup.ref_field, config, None, setup.q_desc)
+    np.testing.assert_array_equal(fast, slow)
+
+
+@needs_numba
+def test_compiled_candidate_pool_equals_numpys(problem, monkeypatch):
+    """Shape-context table and support scores compiled: the same pool, bit for bit."""
+    setup, config = problem
+    config = config.replace(pair_budget=1000)  # partners by the shape-context table
+    monkeypatch.setattr(kernels, "MIN_ENTRIES", 1)
+    fast = stages.initial_pool(setup, config, np.random.default_rng(3), None)
+    _numpy_only(monkeypatch)
+    slow = stages.initial_pool(setup, config, np.random.default_rng(3), None)
+    assert fast is not None and slow is not None and len(fast) > 10
+    for name in ("angle", "shift", "source", "mirror"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
+
+
+def test_float32_pairwise_sum_follows_numpy():
+    if not kernels.available():
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(0)
+    for width in (1, 5, 8, 9, 16, 23, 24, 64, 100, 128):
+        a = (rng.random((40, width)) * 0.1).astype(np.float32)
+        b = (rng.random((30, width)) * 0.1).astype(np.float32)
+        want = np.abs(a[:, None, :] - b[None, :, :]).sum(-1)
+        np.testing.assert_array_equal(kernels.l1_table(a, b), want)
+
+
+@pytest.mark.skipif(not gco_available(), reason="gco is not installed")
+def test_driven_gco_cycles_give_expansions_labels(problem):
+    """``_expand_gco`` runs each cycle label by label (cancel checks between moves); its
+    labels equal gco's own ``expansion(1)`` cycles on the same problem."""
+    import gco
+
+    setup, config = problem
+    pool = stages.initial_pool(setup, config, np.random.default_rng(0), None)
+    data = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config, None, setup.p_desc)
+    edges = setup.ref_edges
+    weights = np.full(len(edges), config.smooth_weight)
+    ours = expand(data, edges, weights, config.label_cost, config.gco_max_cycles, None,
+                  backend="gco")
+    graph = gco.GCOGeneralGraph(*data.shape)
+    graph.set_data_cost(np.ascontiguousarray(data))
+    for (a, b), w in zip(edges.tolist(), weights.tolist(), strict=True):
+        graph.set_neighbors(a, b, w)
+    graph.set_label_cost(float(config.label_cost))
+    start = int(np.argmin(data.sum(0)))
+    for s in range(data.shape[0]):
+        graph.set_label(s, start)
+    previous = np.inf
+    for _ in range(config.gco_max_cycles):
+        current = graph.expansion(1)
+        if current >= previous - 1e-9 * max(1.0, abs(previous)):
+            break
+        previous = current
+    theirs = np.array([graph.get_label(s) for s in range(data.shape[0])])
+    np.testing.assert_array_equal(ours.labels, theirs)
+
+
+class CountingCancel(threading.Event):
+    """A cancel event that counts its checks and sets itself after ``after`` of them."""
+
+    def __init__(self, after: int) -> None:
+        super().__init__()
+        self.after, self.checks = after, 0
+
+    def is_set(self) -> bool:
+        self.checks += 1
+        if self.checks >= self.after:
+            self.set()
+        return super().is_set()
+
+
+@pytest.mark.skipif(not gco_available(), reason="gco is not installed")
+def test_a_graph_cut_stops_within_one_move_of_a_cancel(problem):
+    """Work, not time: after the cancel is set, at most one more expansion move runs."""
+    setup, config = problem
+    pool = stages.initial_pool(setup, config, np.random.default_rng(0), None)
+    data = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config, None, setup.p_desc)
+    edges = setup.ref_edges
+    weights = np.full(len(edges), config.smooth_weight)
+    cancel = CountingCancel(after=5)
+    run = expand(data, edges, weights, config.label_cost, config.gco_max_cycles, cancel,
+                 backend="gco")
+    assert run.cancelled and cancel.checks == 5
