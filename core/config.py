@@ -298,6 +298,19 @@ class Config:
     #: with ``--max-inbetweens`` (each SVG frame is about the size of the drawing).
     max_inbetweens: int = 1000
 
+    # --- many keys (core/solver/keys.py, core/solver/combine.py; issue 14) ------------------
+    #: A key is refused as unrelated to the reference when its pairwise rig puts fewer than
+    #: this share of the reference samples within ``key_fit_distance`` of its curves.
+    key_min_fit: float = 0.3
+    #: Distance (units) within which a moved reference sample counts as on a key's curves.
+    key_fit_distance: float = 3.0
+    #: Fragments of the intersected labellings smaller than this many samples join the
+    #: touching handle that fits them best.
+    key_min_fragment: int = 3
+    #: Two touching fragments become one handle while one rigid motion per key fits their
+    #: union within this much (RMS, units) of the worse of the two alone, in every key.
+    key_merge_tolerance: float = 0.5
+
     def replace(self, **changes: Any) -> Config:
         """Return a copy with some fields changed (validated)."""
         return replace(self, **changes)
@@ -350,6 +363,12 @@ class Config:
                      "max_touching_ends"):
             if getattr(self, name) < 1:
                 problems.append(f"{name} must be at least 1")
+        if not 0.0 <= self.key_min_fit <= 1.0:
+            problems.append("key_min_fit must be in [0, 1]")
+        for name in ("key_fit_distance", "key_merge_tolerance"):
+            value = getattr(self, name)
+            if not (value >= 0.0) or value == float("inf"):
+                problems.append(f"{name} must be a finite number >= 0")
         if problems:
             raise ValueError("; ".join(problems))
 

@@ -1,7 +1,14 @@
-"""The rig: two key frames, the solved handles, skinning weights and an optional pose."""
+"""The rig: the key frames, the solved handles, skinning weights and an optional pose.
+
+A rig holds ``N >= 2`` keys: the reference (key 0) and keys 1 … N-1 (issue 14). Key 1 is
+``deformed`` / ``result`` (so everything written for two keys reads a many-key rig as its first
+pair); keys 2 … are :attr:`Rig.more_keys`. Time runs from 0 (the reference) to ``N - 1`` (to
+``N`` when the timing loops back): :mod:`toonrig.core.timeline`.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
@@ -12,8 +19,40 @@ from .corrections import EMPTY, Corrections, handle_names
 from .drawing import Drawing
 from .geometry import Array
 from .pose import Pose, Skinner
+from .sampling import Samples
+from .solver.keys import KeysResult
 from .solver.result import SolveResult
+from .timeline import DEFAULT_TIMING, Timing, interpolate_between, locate, t_max
 from .weights import control_weights, solve_weights
+
+
+@dataclass(frozen=True, eq=False)
+class Key:
+    """One key of a rig besides the reference: its drawing and its solved pose.
+
+    Attributes
+    ----------
+    drawing : Drawing
+    samples : Samples
+        The key's samples (``m`` of them).
+    handles : (H, 2, 3) float64
+        Every handle's transform reference -> this key (root user space).
+    correspondence : (n,) int64
+        The key sample matched to each reference sample.
+    labels : (m,) int64
+        Handle of each key sample.
+    """
+
+    drawing: Drawing
+    samples: Samples
+    handles: Array
+    correspondence: np.ndarray
+    labels: np.ndarray
+
+    @property
+    def pose(self) -> Pose:
+        """The key's pose (its handles' transforms)."""
+        return Pose(self.handles)
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +78,10 @@ class Rig:
         weights); the CLI prints them and the app shows them.
     corrections : Corrections
         The corrections the rig was solved with (issue 13; empty by default).
+    more_keys : tuple of Key
+        Keys 2 … N-1 (empty for a two-key rig); key 1 is ``deformed`` / ``result``.
+    timing : Timing
+        Easing and in-betweens per segment, and whether the keys loop back to the reference.
     """
 
     reference: Drawing
@@ -50,6 +93,73 @@ class Rig:
     pose: Pose | None = field(default=None)
     warnings: tuple[str, ...] = ()
     corrections: Corrections = field(default=EMPTY)
+    more_keys: tuple[Key, ...] = ()
+    timing: Timing = field(default=DEFAULT_TIMING)
+
+    @property
+    def n_keys(self) -> int:
+        """Keys ``N``, the reference included (2 for a pair)."""
+        return 2 + len(self.more_keys)
+
+    @property
+    def keys(self) -> tuple[Key, ...]:
+        """Keys 1 … N-1 (key ``k`` is ``keys[k - 1]``)."""
+        res = self.result
+        first = Key(self.deformed, res.def_samples, res.handles, res.correspondence,
+                    res.def_labels)
+        return (first, *self.more_keys)
+
+    @property
+    def drawings(self) -> tuple[Drawing, ...]:
+        """Every key's drawing, the reference first (``N`` of them)."""
+        return (self.reference, self.deformed, *(k.drawing for k in self.more_keys))
+
+    def key_pose(self, k: int) -> Pose:
+        """The pose of key ``k`` (0: the reference, every handle at the identity; ``N`` with a
+        loop is the reference again)."""
+        if k == 0 or k == self.n_keys:
+            return Pose.identity(self.n_handles)
+        if not 0 < k < self.n_keys:
+            raise IndexError(f"key {k} out of range (0 … {self.n_keys - 1})")
+        return self.solved_pose if k == 1 else Pose(self.more_keys[k - 2].handles)
+
+    @property
+    def key_poses(self) -> tuple[Pose, ...]:
+        """The pose of every key, the reference (identity) first."""
+        return tuple(self.key_pose(k) for k in range(self.n_keys))
+
+    @property
+    def loop(self) -> bool:
+        """Whether the timeline goes from the last key back to the reference."""
+        return self.timing.loop
+
+    def t_max(self, loop: bool | None = None) -> float:
+        """The last time of the timeline: ``N - 1``, or ``N`` with a loop."""
+        return t_max(self.n_keys, self.loop if loop is None else loop)
+
+    def segment(self, t: float, loop: bool | None = None) -> tuple[int, float]:
+        """``(k, s)``: time ``t`` lies on segment ``k`` (key ``k`` -> ``k + 1``) at ``s`` in
+        [0, 1] (before easing); see :func:`toonrig.core.timeline.locate`."""
+        return locate(t, self.n_keys, self.loop if loop is None else loop)
+
+    def _eased(self, t: float, easing: str | None, target: Pose | None,
+               loop: bool | None) -> tuple[int, float]:
+        """The segment and the eased time within it (``target``: one segment from 0)."""
+        from .interpolate import ease
+
+        if target is not None:
+            return 0, ease(t, easing or self.timing.easing(0))
+        k, s = self.segment(t, loop)
+        return k, ease(s, self.timing.easing(k) if easing is None else easing)
+
+    def transforms_at(self, t: float, easing: str | None = None, target: Pose | None = None,
+                      loop: bool | None = None) -> Array:
+        """Every handle's transform ``(H, 2, 3)`` at time ``t`` (see :meth:`frame`)."""
+        k, s = self._eased(t, easing, target, loop)
+        start = Pose.identity(self.n_handles) if target is not None else self.key_pose(k)
+        end = target if target is not None else self.key_pose(k + 1)
+        return interpolate_between(start.transforms, end.transforms, self.pivots, s,
+                                   self.parents, self.axes)
 
     @property
     def n_handles(self) -> int:
@@ -85,13 +195,26 @@ class Rig:
         """The timeline's target pose: the animator's pose if ``posed`` and set, else solved."""
         return self.pose if posed and self.pose is not None else self.solved_pose
 
-    def frame(self, t: float, easing: str = "linear", target: Pose | None = None) -> Array:
-        """Control points ``(n, 4, 2)`` at time ``t`` from the reference to ``target``.
+    def frame(self, t: float, easing: str | None = None, target: Pose | None = None,
+              loop: bool | None = None) -> Array:
+        """Control points ``(n, 4, 2)`` at time ``t``.
 
-        ``target`` defaults to the solved pose; ``t = 0`` is the reference drawing exactly.
+        Without ``target``: the timeline over the keys, ``t`` in ``[0, N - 1]`` (``[0, N]``
+        with a loop): ``t = k`` is key ``k``'s solved pose exactly, ``t = 0`` the reference
+        drawing exactly, and in between the interpolation from key ``k`` to key ``k + 1``
+        (:mod:`toonrig.core.timeline`) eased by ``easing`` (default: the segment's own,
+        :attr:`timing`). With ``target`` (a pose made by the animator): ``t`` in [0, 1] from the
+        reference to ``target``, as for two keys. Two keys: exactly the two-key in-betweens.
         """
-        target = self.solved_pose if target is None else target
-        return self.skinner.frame(target, self.pivots, t, easing, self.parents, self.axes)
+        k, s = self._eased(t, easing, target, loop)
+        if k == 0 and s == 0.0:
+            return self.reference.curves.copy()
+        start = Pose.identity(self.n_handles) if target is not None else self.key_pose(k)
+        end = target if target is not None else self.key_pose(k + 1)
+        if s >= 1.0 and target is None and end.is_identity():
+            return self.reference.curves.copy()  # a cycle back at the reference
+        return self.skinner.skin(interpolate_between(start.transforms, end.transforms,
+                                                     self.pivots, s, self.parents, self.axes))
 
     def posed_curves(self, pose: Pose) -> Array:
         """Control points ``(n, 4, 2)`` of the reference drawing skinned by ``pose``."""
@@ -158,3 +281,42 @@ def build_rig(reference: Drawing, deformed: Drawing, result: SolveResult, config
     cweights = control_weights(result.ref_samples, weights, reference.curves, config)
     return Rig(reference, deformed, config, result, weights, cweights, None,
                corrections=corrections, warnings=tuple(notes))
+
+
+def build_key_rig(reference: Drawing, keys: Sequence[Drawing], solved: KeysResult,
+                  config: Config, corrections: Corrections = EMPTY,
+                  timing: Timing = DEFAULT_TIMING) -> Rig:
+    """The rig over ``reference`` and ``keys`` from :func:`toonrig.core.solver.keys.solve_keys`.
+
+    Weights are fitted to every key at once (:func:`~toonrig.core.weights.solve_weights` with
+    ``more_keys``). One key: exactly :func:`build_rig`.
+
+    Parameters
+    ----------
+    reference : Drawing
+    keys : sequence of Drawing
+        Keys 1 … N-1, in the order they were solved.
+    solved : KeysResult
+    config : Config
+    corrections : Corrections
+    timing : Timing
+        Easing and in-betweens per segment, loop.
+
+    Returns
+    -------
+    Rig
+    """
+    results = solved.results
+    if len(results) != len(keys):
+        raise ValueError(f"{len(keys)} keys but {len(results)} solved keys")
+    if len(results) == 1:
+        return replace(build_rig(reference, keys[0], results[0], config, corrections),
+                       timing=timing)
+    notes: list[str] = []
+    first = results[0]
+    weights = solve_weights(first, reference.curves, config, notes, tuple(results[1:]))
+    cweights = control_weights(first.ref_samples, weights, reference.curves, config)
+    more = tuple(Key(drawing, r.def_samples, r.handles, r.correspondence, r.def_labels)
+                 for drawing, r in zip(keys[1:], results[1:], strict=True))
+    return Rig(reference, keys[0], config, first, weights, cweights, None,
+               corrections=corrections, warnings=tuple(notes), more_keys=more, timing=timing)

@@ -1,4 +1,8 @@
-"""The rig file (``*.rig.json``, version 1): save and load a :class:`~toonrig.core.rig.Rig`.
+"""The rig file (``*.rig.json``, versions 1 and 2): save and load a :class:`~toonrig.core.rig.Rig`.
+
+A rig of two keys with the default timing is written as version 1, exactly as before; a rig of
+three or more keys (or with a timing of its own) as version 2, which adds ``more_keys`` (keys
+2 … N-1, each with its SVG, samples, transforms and correspondence) and ``timing``. Both load.
 
 The schema is DESIGN "Rig file"; ``docs/rig-file.md`` documents it. Besides the required keys
 this writer adds ``def_labels``, ``control_weights``, ``energies`` and ``pose`` (``null`` if
@@ -13,6 +17,7 @@ import hashlib
 import json
 import os
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -25,16 +30,18 @@ from .drawing import Drawing
 from .errors import RigFileError, ToonrigError
 from .geometry import bezier_derivative
 from .pose import Pose
-from .rig import Rig
+from .rig import Key, Rig
 from .rigschema import RigDocument, SampleSet, SvgEntry, check_params, validate
 from .safepaths import inside, read_regular
 from .sampling import Samples
 from .solver.result import SolveResult
 from .svg.reader import GZIP_MAGIC, gunzip
+from .timeline import Timing
 from .weights import control_weights as compute_control_weights
 
 FORMAT = "toonrig.rig"
-VERSION = 1
+#: The newest version this toonrig reads and writes (1 is still written for a plain pair).
+VERSION = 2
 
 Reader = Callable[[Path, Config], Drawing]
 
@@ -71,13 +78,33 @@ def _parents(result: SolveResult) -> np.ndarray:
     return result.parents
 
 
+def rig_version(rig: Rig) -> int:
+    """The version a rig is written as: 1 for two keys with the default timing, else 2."""
+    return 1 if rig.n_keys == 2 and rig.timing.is_default else 2
+
+
+def _key_dict(key: Key, folder: Path, index: int) -> dict[str, Any]:
+    return _svg_entry(key.drawing, folder, f"key {index}") | {
+        "samples": _samples_dict(key.samples),
+        "transforms": np.asarray(key.handles).tolist(),
+        "correspondence": np.asarray(key.correspondence).tolist(),
+        "def_labels": np.asarray(key.labels).tolist()}
+
+
 def rig_to_dict(rig: Rig, folder: str | os.PathLike[str]) -> dict[str, Any]:
-    """The rig as the version-1 JSON object, SVG paths relative to ``folder`` where possible."""
+    """The rig as the JSON object (version :func:`rig_version`), SVG paths relative to
+    ``folder`` where possible."""
     folder = Path(folder)
     res = rig.result
+    version = rig_version(rig)
+    more: dict[str, Any] = {}
+    if version >= 2:
+        more = {"more_keys": [_key_dict(key, folder, k)
+                              for k, key in enumerate(rig.more_keys, start=2)],
+                "timing": rig.timing.to_dict()}
     return {
         "format": FORMAT,
-        "version": VERSION,
+        "version": version,
         "reference": _svg_entry(rig.reference, folder, "reference"),
         "deformed": _svg_entry(rig.deformed, folder, "deformed"),
         "params": rig.config.to_dict(),
@@ -96,11 +123,11 @@ def rig_to_dict(rig: Rig, folder: str | os.PathLike[str]) -> dict[str, Any]:
         "pose": None if rig.pose is None else {"transforms": rig.pose.transforms.tolist()},
         "corrections": rig.corrections.to_dict(),
         "unsatisfied": list(res.unsatisfied),
-    }
+    } | more
 
 
 def save_rig(rig: Rig, path: str | os.PathLike[str]) -> Path:
-    """Write ``rig`` to ``path`` atomically (version 1).
+    """Write ``rig`` to ``path`` atomically (version :func:`rig_version`).
 
     Raises
     ------
@@ -114,7 +141,7 @@ def save_rig(rig: Rig, path: str | os.PathLike[str]) -> Path:
     text = json.dumps(rig_to_dict(rig, folder), separators=(",", ":"))
     # Never onto one of the rig's own drawings (the key frames are the user's work).
     return atomic_write_text(path, text + "\n",
-                             inputs=(rig.reference.source, rig.deformed.source))
+                             inputs=tuple(d.source for d in rig.drawings))
 
 
 def load_rig(path: str | os.PathLike[str], reader: Reader | None = None, *,
@@ -226,10 +253,33 @@ def rig_from_dict(data: Any, path: Path, reader: Reader | None = None, *,
     config = check_params(doc, path)
     reference = _open_svg(doc.reference, "reference", path, reader, config, allow_outside)
     deformed = _open_svg(doc.deformed, "deformed", path, reader, config, allow_outside)
+    drawings = [_open_svg(SvgEntry(path=key.path, sha256=key.sha256), f"key {k}", path,
+                          reader, config, allow_outside)
+                for k, key in enumerate(doc.more_keys, start=2)]
     try:
-        return _build(doc, reference, deformed, config)
+        rig = _build(doc, reference, deformed, config)
+        return _with_keys(rig, doc, drawings)
     except RigFileError as exc:
         raise RigFileError(f"{path}: corrupt rig file ({exc})") from None
+
+
+def _with_keys(rig: Rig, doc: RigDocument, drawings: list[Drawing]) -> Rig:
+    """``rig`` with version 2's further keys and timing."""
+    n, n_h = len(rig.result.ref_samples), rig.n_handles
+    keys = []
+    for k, (entry, drawing) in enumerate(zip(doc.more_keys, drawings, strict=True), start=2):
+        samples = _samples(entry.samples, f"more_keys[{k - 2}].samples", drawing)
+        m = len(samples)
+        keys.append(Key(drawing, samples,
+                        _array(entry.transforms, np.float64, (n_h, 2, 3)),
+                        _array(entry.correspondence, np.int64, (n,)),
+                        _array(entry.def_labels if entry.def_labels is not None else [0] * m,
+                               np.int64, (m,))))
+    timing = Timing()
+    if doc.timing is not None:
+        timing = Timing(tuple(doc.timing.easings), tuple(doc.timing.inbetweens),
+                        doc.timing.loop)
+    return replace(rig, more_keys=tuple(keys), timing=timing)
 
 
 def _build(doc: RigDocument, reference: Drawing, deformed: Drawing, config: Config) -> Rig:

@@ -1,4 +1,5 @@
-"""The schema of the rig file (version 1), validated with pydantic: every field typed and bounded.
+"""The schema of the rig file (versions 1 and 2), validated with pydantic: every field typed and
+bounded.
 
 A rig file is untrusted input (it may come from anyone), so :func:`validate` checks the whole
 object before anything is built from it: types are strict (``"3"`` and ``1.5`` are not integers,
@@ -29,6 +30,8 @@ MAX_COORDINATE = 1e15
 #: Weights and per-control-point weights must sum to 1 within this; the linear part of a
 #: handle or pose matrix must be orthonormal within this (``|A^T A - I|``).
 SUM_TOLERANCE, ORTHO_TOLERANCE = 1e-6, 1e-6
+#: Most keys (besides the reference) a rig file may hold, and in-betweens per segment.
+MAX_KEYS, MAX_SEGMENT_INBETWEENS = 1000, 100_000
 #: At most this many problems are listed (then "and N more").
 MAX_PROBLEMS = 12
 #: Upper bounds on integer ``params`` (all must be >= 0); unlisted ones get ``PARAM_INT_MAX``.
@@ -127,6 +130,32 @@ class PoseEntry(BaseModel):
     transforms: Annotated[list[Matrix], Field(max_length=MAX_HANDLES)]
 
 
+class KeyEntry(BaseModel):
+    """A key beyond the first (version 2): its SVG, samples and solved pose."""
+
+    model_config = _STRICT
+    path: Annotated[str, Field(strict=True, min_length=1, max_length=4096, pattern=r"^[^\x00]*$")]
+    sha256: Annotated[str, Field(strict=True, pattern=r"^[0-9a-fA-F]{64}$")]
+    samples: SampleSet
+    transforms: Annotated[list[Matrix], Field(max_length=MAX_HANDLES)]
+    correspondence: Annotated[list[OptIndex], Field(max_length=MAX_SAMPLES)]
+    def_labels: Annotated[list[OptIndex], Field(max_length=MAX_SAMPLES)] | None = None
+
+
+Easing = Literal["linear", "ease-in", "ease-out", "ease-in-out"]
+
+
+class TimingEntry(BaseModel):
+    """Per-segment easing and in-betweens, and the loop (version 2)."""
+
+    model_config = _STRICT
+    easings: Annotated[list[Easing], Field(max_length=MAX_KEYS + 1)] = []
+    inbetweens: Annotated[list[Annotated[int, Field(strict=True, ge=0,
+                                                    le=MAX_SEGMENT_INBETWEENS)]],
+                          Field(max_length=MAX_KEYS + 1)] = []
+    loop: Annotated[bool, Field(strict=True)] = False
+
+
 def _params_model() -> type[BaseModel]:
     """A strict model of :class:`Config` with a bound on every number."""
     spec: dict[str, Any] = {}
@@ -154,11 +183,15 @@ Params: type[BaseModel] = _params_model()
 
 
 class RigDocument(BaseModel):
-    """The whole version-1 rig file (unknown keys are ignored)."""
+    """The whole rig file, version 1 or 2 (unknown keys are ignored).
+
+    Version 2 adds ``more_keys`` (keys 2 … N-1; key 1 is ``deformed`` as in version 1) and
+    ``timing``.
+    """
 
     model_config = _STRICT
     format: Literal["toonrig.rig"]
-    version: Literal[1]
+    version: Literal[1, 2]
     reference: SvgEntry
     deformed: SvgEntry
     params: Params = Field(default_factory=Params)  # type: ignore[valid-type]
@@ -178,6 +211,8 @@ class RigDocument(BaseModel):
     corrections: dict[str, Any] = {}
     unsatisfied: Annotated[list[Annotated[str, Field(strict=True, max_length=1000)]],
                            Field(max_length=10_000)] = []
+    more_keys: Annotated[list[KeyEntry], Field(max_length=MAX_KEYS)] = []
+    timing: TimingEntry | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> RigDocument:
@@ -223,12 +258,42 @@ def cross_problems(doc: RigDocument) -> list[str]:
     parents = [h.parent for h in doc.handles]
     if any(p >= n_h for p in parents) or not _is_forest(parents):
         out.append("handles.parent: does not form a tree")
+    out += _key_problems(doc, n, n_h)
     if doc.pose is not None:
         if len(doc.pose.transforms) != n_h:
             out.append(f"pose.transforms: {len(doc.pose.transforms)} for {n_h} handles")
         bad = _orthonormal(doc.pose.transforms)
         if bad:
             out.append(f"pose.transforms[{bad[0]}]: not a rotation or mirrored rotation")
+    return out
+
+
+def _key_problems(doc: RigDocument, n: int, n_h: int) -> list[str]:
+    """The rules of ``more_keys`` and ``timing`` (version 2)."""
+    out: list[str] = []
+    if doc.version == 1 and (doc.more_keys or doc.timing is not None):
+        out.append("more_keys and timing need rig version 2")
+    for k, key in enumerate(doc.more_keys):
+        where, m = f"more_keys[{k}]", len(key.samples.xy)
+        if len(key.transforms) != n_h:
+            out.append(f"{where}.transforms: {len(key.transforms)} for {n_h} handles")
+        bad = _orthonormal(key.transforms)
+        if bad:
+            out.append(f"{where}.transforms[{bad[0]}]: not a rotation or mirrored rotation")
+        for name, values, count, top in (("correspondence", key.correspondence, n, m),
+                                         ("def_labels", key.def_labels, m, n_h)):
+            if values is None:
+                continue
+            if len(values) != count:
+                out.append(f"{where}.{name}: {len(values)} entries for {count} samples")
+            elif values and max(values) >= top:
+                out.append(f"{where}.{name}: index {max(values)} out of range (0..{top - 1})")
+    if doc.timing is not None:
+        segments = len(doc.more_keys) + 2  # with a loop; one fewer without
+        for name in ("easings", "inbetweens"):
+            if len(getattr(doc.timing, name)) > segments:
+                out.append(f"timing.{name}: {len(getattr(doc.timing, name))} for at most "
+                           f"{segments} segments")
     return out
 
 

@@ -145,7 +145,8 @@ QP_INACCURATE = "the skinning-weights QP solved only inaccurately: weights renor
 
 
 def solve_weights(result: SolveResult, reference_curves: Array, config: Config,
-                  notes: list[str] | None = None) -> Array:
+                  notes: list[str] | None = None,
+                  more_keys: tuple[SolveResult, ...] = ()) -> Array:
     """Per-sample skinning weights (eq. 4.10 + neighbour smoothness), one QP for all samples.
 
     Parameters
@@ -161,6 +162,11 @@ def solve_weights(result: SolveResult, reference_curves: Array, config: Config,
     notes : list of str, optional
         Receives a one-line warning (:data:`QP_FAILED`, :data:`QP_INACCURATE`) when the QP
         fails or is inaccurate, never silently.
+    more_keys : tuple of SolveResult, optional
+        The same handles in further keys (issue 14; same reference samples and labels): the
+        data term is then the *mean* over all keys of eq. 4.10's (so ``weight_smoothness``
+        means the same for any number of keys), and a handle may weigh on a sample only
+        where it is within ``weight_support`` of the sample's match in every key.
 
     Returns
     -------
@@ -175,16 +181,25 @@ def solve_weights(result: SolveResult, reference_curves: Array, config: Config,
         return np.ones((n, n_handles))
     scale = shared_normalization(samples.xy, config.scale_size).scale
     p = samples.xy
-    q = result.def_samples.xy[result.correspondence] * scale
-    # (H, N, 2) -> (N, H, 2): where each handle sends each sample, in normalised units.
-    predicted = np.stack([apply(h, p) for h in result.handles], 1) * scale
+    predictions, targets = [], []
+    for key in (result, *more_keys):
+        targets.append(key.def_samples.xy[key.correspondence] * scale)
+        # (H, N, 2) -> (N, H, 2): where each handle sends each sample, in normalised units.
+        predictions.append(np.stack([apply(h, p) for h in key.handles], 1) * scale)
     edges = neighbor_edges(samples, reference_curves, config)
     allowed = np.zeros((n, n_handles), dtype=bool)
     allowed[np.arange(n), np.clip(result.ref_labels, 0, n_handles - 1)] = True
     if config.weight_support is None:
         allowed[:] = True
     else:
-        allowed |= np.linalg.norm(predicted - q[:, None, :], axis=2) <= config.weight_support
+        near = np.ones((n, n_handles), dtype=bool)
+        for predicted, q in zip(predictions, targets, strict=True):
+            near &= np.linalg.norm(predicted - q[:, None, :], axis=2) <= config.weight_support
+        allowed |= near
+    if more_keys:  # (K, N, H, 2): every key's rows in one data term, averaged over the keys
+        predicted, q = np.stack(predictions), np.stack(targets)
+    else:
+        predicted, q = predictions[0], targets[0]
     own = np.clip(result.ref_labels, 0, n_handles - 1)
     weights, status = _solve_qp(predicted, q, edges, config.weight_smoothness, allowed,
                                 own, config.weight_label_prior)
@@ -203,7 +218,9 @@ def _solve_qp(predicted: Array, target: Array, edges: NDArray[np.int64], smoothn
               prior: float = 0.0) -> tuple[Array | None, str]:
     """The QP of :func:`solve_weights`, assembled here and solved by :func:`qp.simplex_qp`,
     and the solver's status (``"optimal"``, ``"optimal_inaccurate"`` or why it failed);
-    ``None`` weights if it does not solve.
+    ``None`` weights if it does not solve. ``predicted`` is ``(N, H, 2)`` and ``target``
+    ``(N, 2)`` for one key, or ``(K, N, H, 2)`` and ``(K, N, 2)`` for ``K`` keys (their rows
+    stacked, each scaled by ``1/√K``: the mean of the keys' data terms).
 
     Only the ``K`` allowed (sample, handle) pairs are unknowns (the others are 0). The data term
     is the sparse ``||A w - q||²``, ``A`` of shape ``(2N, K)``; the smoothness term is
@@ -216,7 +233,7 @@ def _solve_qp(predicted: Array, target: Array, edges: NDArray[np.int64], smoothn
 
     from .qp import simplex_qp
 
-    n, n_handles = predicted.shape[:2]
+    n, n_handles = allowed.shape
     sample, handle = np.nonzero(allowed)
     k = sample.size
     index = np.full((n, n_handles), -1, dtype=np.int64)
@@ -224,12 +241,19 @@ def _solve_qp(predicted: Array, target: Array, edges: NDArray[np.int64], smoothn
     # Centred on each sample's match: with Σ_j w_ij = 1, Σ_j w_ij (T_j p_i - q_i) equals
     # Σ_j w_ij T_j p_i - q_i exactly, and the matrices no longer carry the drawing's position
     # (at coordinates in the thousands the uncentred form lost accuracy to cancellation).
-    offset = predicted - target[:, None, :]
-    data_matrix = sp.csr_matrix(
-        (np.concatenate([offset[sample, handle, 0], offset[sample, handle, 1]]),
-         (np.concatenate([sample, sample + n]), np.concatenate([np.arange(k)] * 2))),
-        shape=(2 * n, k))
-    rhs = np.zeros(2 * n)
+    blocks = []
+    keys = [(predicted, target)] if predicted.ndim == 3 else list(zip(predicted, target,
+                                                                      strict=True))
+    for key_predicted, key_target in keys:
+        offset = key_predicted - key_target[:, None, :]
+        if len(keys) > 1:  # the mean over the keys (issue 14)
+            offset = offset / np.sqrt(len(keys))
+        blocks.append(sp.csr_matrix(
+            (np.concatenate([offset[sample, handle, 0], offset[sample, handle, 1]]),
+             (np.concatenate([sample, sample + n]), np.concatenate([np.arange(k)] * 2))),
+            shape=(2 * n, k)))
+    data_matrix = blocks[0] if len(blocks) == 1 else sp.vstack(blocks, format="csr")
+    rhs = np.zeros(data_matrix.shape[0])
     hessian = 2.0 * (data_matrix.T @ data_matrix)
     if smoothness > 0 and len(edges):
         a_idx, b_idx = index[edges[:, 0]], index[edges[:, 1]]  # (E, H)

@@ -57,12 +57,17 @@ class Snapshot:
     elapsed: float
     ref_samples: Samples | None = None
     def_samples: Samples | None = None
+    key: int = 1
+    n_keys: int = 2
 
     @property
     def progress(self) -> float:
-        """Fraction of the whole solve done, 0..1."""
+        """Fraction of the whole solve (over every key) done, 0..1."""
         done = self.iteration * len(STAGES) + STAGES.index(self.stage) + 1
-        return done / (self.iterations * len(STAGES))
+        pair = done / (self.iterations * len(STAGES))
+        if self.n_keys <= 2:
+            return pair
+        return (self.key - 1 + pair) / (self.n_keys - 1)
 
 
 @dataclass(frozen=True, eq=False)
