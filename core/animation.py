@@ -28,7 +28,7 @@ from .atomic import atomic_write_bytes
 from .config import Config
 from .drawing import Drawing
 from .geometry import Array, apply, compose, invert
-from .interpolate import ease, frame_times, interpolate_handles
+from .interpolate import ease
 from .pose import Pose
 from .rig import Rig
 
@@ -159,56 +159,60 @@ def rigid_elements(drawing: Drawing, curves: Array, transforms: Array, weights: 
     return out
 
 
-def animation_frames(rig: Rig, inbetweens: int, easing: str = "linear",
+def animation_frames(rig: Rig, inbetweens: int | None, easing: str | None = None,
                      target: Pose | None = None, *, fps: float = 12.0, loop: str = "loop",
-                     size: int | None = None) -> AnimationFrames:
-    """Sample a rig's in-betweens ``t = i / (K + 1)``, ``i = 0 … K + 1``, for an animation.
+                     size: int | None = None, cycle: bool | None = None) -> AnimationFrames:
+    """Sample a rig's frames for an animation: the same frames as ``toonrig export --format
+    svg`` (:func:`toonrig.core.export.export_times`): for two keys ``t = i / (K + 1)``,
+    ``i = 0 … K + 1``; for more, every segment's key and in-betweens in order.
 
     Parameters
     ----------
     rig : Rig
-    inbetweens : int
-        ``K``: frames between the two keys (which are included).
-    easing : str
-        See :data:`toonrig.core.interpolate.EASINGS`.
+    inbetweens : int or None
+        ``K``: frames between two consecutive keys (which are included); ``None``: the rig's
+        timing.
+    easing : str, optional
+        See :data:`toonrig.core.interpolate.EASINGS` (default: each segment's own).
     target : Pose, optional
-        The pose at ``t = 1`` (default: the solved deformed pose).
+        An animator's pose at ``t = 1`` (default: the keys' solved poses).
     fps : float
         Frames per second (> 0).
     loop : str
-        One of :data:`LOOPS`.
+        One of :data:`LOOPS` (how the file plays).
     size : int, optional
         Longer side of the picture in pixels (default: the reference viewBox's own size).
+    cycle : bool, optional
+        Go from the last key back to the reference (default: the rig's timing).
 
     Returns
     -------
     AnimationFrames
     """
-    from .export import frame_viewbox, motion_padding
+    from .export import export_times, frame_viewbox, motion_padding
 
     if loop not in LOOPS:
         raise ValueError(f"unknown loop {loop!r} (choose from {', '.join(LOOPS)})")
     if not fps > 0.0 or fps == float("inf"):
         raise ValueError("the frame rate must be a positive number")
-    ease(0.5, easing)  # validates the easing name
-    target = rig.solved_pose if target is None else target
-    times = frame_times(inbetweens)
+    name = easing if easing is not None else rig.timing.easing(0)
+    ease(0.5, name)  # validates the easing name
+    times = export_times(rig, inbetweens, target, cycle)
     if loop == "bounce":
         times = np.concatenate([times, times[-2::-1]])
-    pad = motion_padding(rig, easing, target)
+    pad = motion_padding(rig, easing, target, cycle)
     parents = (np.full(rig.n_handles, -1, np.int64) if rig.parents is None
                else np.asarray(rig.parents, np.int64))
-    transforms = np.stack([
-        interpolate_handles(target.transforms, rig.pivots, ease(t, easing), parents, rig.axes)
-        for t in times]) if rig.n_handles else np.zeros((times.size, 0, 2, 3))
+    transforms = np.stack([rig.transforms_at(float(t), easing, target, cycle)
+                           for t in times]) if rig.n_handles else np.zeros((times.size, 0, 2, 3))
     local = transforms.copy()
     roots = parents < 0
     if (~roots).any():
         local[:, ~roots] = compose(invert(transforms[:, parents[~roots]]),
                                    transforms[:, ~roots])
-    curves = np.stack([rig.frame(float(t), easing, target) for t in times])
-    boxes = np.stack([frame_viewbox(rig, float(t), easing, pad) for t in times])
-    plain = frame_viewbox(rig, 0.0, easing)[2:]
+    curves = np.stack([rig.frame(float(t), easing, target, cycle) for t in times])
+    boxes = np.stack([frame_viewbox(rig, float(t), easing, pad, cycle) for t in times])
+    plain = frame_viewbox(rig, 0.0, easing, loop=cycle)[2:]
     grow = np.divide(boxes[0, 2:], plain, out=np.ones(2), where=plain > 0)
     diagonal = float(np.hypot(*rig.reference.viewbox[2:])) or 1.0
     handle_of = rigid_elements(rig.reference, curves, transforms, rig.control_weights,
@@ -216,7 +220,7 @@ def animation_frames(rig: Rig, inbetweens: int, easing: str = "linear",
     duration = times.size - 1 if loop == "bounce" else times.size
     return AnimationFrames(rig.reference, rig.config, curves, times, boxes, grow, transforms,
                            local, np.asarray(rig.pivots, np.float64), parents, handle_of,
-                           easing, float(fps), loop, int(duration), _picture_size(boxes[0], size))
+                           name, float(fps), loop, int(duration), _picture_size(boxes[0], size))
 
 
 def animation_bytes(frames: AnimationFrames, fmt: str) -> bytes:

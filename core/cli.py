@@ -1,9 +1,9 @@
 """The ``toonrig`` command line (DESIGN "Command line"); see ``docs/cli.md``.
 
 * ``toonrig`` / ``toonrig REF.svg DEF.svg`` — the app (imported lazily).
-* ``toonrig rig REF.svg DEF.svg -o out.rig.json [--corrections FILE.json] [solver options]``
+* ``toonrig rig REF.svg KEY.svg [KEY.svg ...] -o out.rig.json [--corrections FILE.json] [...]``
 * ``toonrig rig --from RIG -o out.rig.json [--corrections FILE.json]`` — re-solve a rig
-* ``toonrig export RIG -o DIR --inbetweens K [--easing E] [--clusters] [--format svg|png|gif]``
+* ``toonrig export RIG -o DIR [--inbetweens K] [--loop] [--easing E] [--clusters] [--format …]``
 * ``toonrig export RIG -o anim.json --format lottie|animated-svg --inbetweens K [--fps F --loop L]``
 * ``toonrig pose RIG --t T -o out.svg|out.png``
 * ``toonrig batch MANIFEST.csv [--jobs N | --scheduler ADDRESS]`` (``core/batch``, docs/batch.md)
@@ -32,6 +32,8 @@ PROG = "toonrig"
 COMMANDS = ("rig", "export", "pose", "batch")
 EASING_NAMES = ("linear", "ease-in", "ease-out", "ease-in-out")  # = interpolate.EASINGS
 DEFAULT_FPS = 12.0  # = app.render.DEFAULT_FPS
+#: ``toonrig export RIG --loop`` alone: the keys cycle back to the reference.
+CYCLE = "cycle"
 
 
 class UsageError(Exception):
@@ -56,6 +58,26 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _easing_list(text: str) -> tuple[str, ...]:
+    names = tuple(part.strip() for part in text.split(","))
+    for name in names:
+        if name not in EASING_NAMES:
+            raise argparse.ArgumentTypeError(f"unknown easing {name!r} (choose from "
+                                             f"{', '.join(EASING_NAMES)})")
+    return names
+
+
+def _int_list(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected K or K,K,... (whole numbers), got {text!r}"
+                                         ) from None
+    if any(v < 0 for v in values):
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return values
+
+
 def _build_parsers() -> tuple[_Parser, _Parser]:
     main = _Parser(
         prog=PROG,
@@ -69,9 +91,11 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
                               help=f"{', '.join(COMMANDS)} (COMMAND --help for its options)")
 
     rig = sub.add_parser("rig", help="solve correspondence, handles and weights; write a rig",
-                         description="Solve a rig from two key frames and write *.rig.json.")
+                         description="Solve one rig from a reference and one or more key "
+                                     "frames and write *.rig.json.")
     rig.add_argument("reference", metavar="REF.svg", nargs="?", help="reference key frame")
-    rig.add_argument("deformed", metavar="DEF.svg", nargs="?", help="deformed key frame")
+    rig.add_argument("deformed", metavar="KEY.svg", nargs="*",
+                     help="the other key frames, in time order (one or more)")
     rig.add_argument("--corrections", metavar="FILE.json",
                      help="corrections (pins, together, apart, lock, parent, names; see "
                           "docs/rig-file.md) the solve must respect")
@@ -100,26 +124,37 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
     rig.add_argument("--max-handles", type=int, metavar="K", dest="max_handles_per_point",
                      help="at most K handles influence a point (default: no cap)")
     rig.add_argument("--allow-same", action="store_true",
-                     help="rig even when both files are the same drawing (nothing moves)")
+                     help="rig even when a key is the same drawing as the reference")
+    rig.add_argument("--loop", action="store_true",
+                     help="the keys form a cycle: the last key goes back to the reference "
+                          "(saved in the rig; export and pose follow it)")
+    rig.add_argument("--easings", metavar="E[,E...]", type=_easing_list,
+                     help="easing of each segment between keys, saved in the rig: "
+                          + ", ".join(EASING_NAMES) + " (one for all, or one per segment)")
+    rig.add_argument("--segment-inbetweens", metavar="K[,K...]", type=_int_list,
+                     help="in-betweens of each segment, saved in the rig (one for all, or one "
+                          "per segment; export uses them when --inbetweens is not given)")
     rig.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
 
     export = sub.add_parser("export", help="write in-between frames (SVG, PNG, GIF) or one "
                             "animation (Lottie, animated SVG)",
-                            description="Write frames t = i/(K+1), i = 0..K+1, keys included; "
+                            description="Write every key and K in-betweens between consecutive "
+                            "keys as one numbered sequence (two keys: t = i/(K+1), i = 0..K+1); "
                             "lottie and animated-svg write them as one animation file.")
     export.add_argument("rig", metavar="RIG", help="a *.rig.json file")
     export.add_argument("-o", "--output", required=True, metavar="DIR",
                         help="output folder (created if missing); for lottie and animated-svg "
                              "the file to write (or a folder to write animation.json/.svg in)")
-    export.add_argument("--inbetweens", type=_positive_int, required=True, metavar="K",
-                        help="frames between the two keys (at most --max-inbetweens)")
+    export.add_argument("--inbetweens", type=_positive_int, metavar="K",
+                        help="frames between two consecutive keys (at most --max-inbetweens; "
+                             "default: the rig's own, 8 unless set by 'toonrig rig')")
     export.add_argument("--max-inbetweens", type=_positive_int, metavar="K",
                         default=_D.max_inbetweens,
                         help="refuse more in-betweens than this, so a typo cannot fill the disk "
                              f"(default {_D.max_inbetweens})")
-    export.add_argument("--easing", choices=EASING_NAMES, default="linear",
+    export.add_argument("--easing", choices=EASING_NAMES, default=None,
                         help="timing of the in-betweens: " + ", ".join(EASING_NAMES)
-                             + " (default linear)")
+                             + " (default: the rig's, linear unless set by 'toonrig rig')")
     export.add_argument("--clusters", action="store_true",
                         help="also write clusters.svg (each handle's curves in its colour)")
     export.add_argument("--format", choices=("svg", "png", "gif", "lottie", "animated-svg"),
@@ -129,25 +164,33 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
                         help="longer side in pixels for png/gif/lottie (default: the SVG's size)")
     export.add_argument("--fps", type=float, default=None,
                         help=f"frame rate of gif/lottie/animated-svg (default {DEFAULT_FPS:g})")
-    export.add_argument("--loop", choices=("loop", "once", "bounce"), default="loop",
-                        help="lottie/animated-svg: repeat, play once, or forward and back "
-                             "(default loop)")
+    export.add_argument("--loop", nargs="?", const=CYCLE, default=None,
+                        choices=("loop", "once", "bounce", CYCLE), metavar="HOW",
+                        help="--loop alone (after RIG): cycle, the last key goes back to the "
+                             "reference (the frames then loop without a repeated frame); "
+                             "--loop loop|once|bounce: how lottie/animated-svg play (default "
+                             "loop)")
     export.add_argument("--posed", action="store_true",
                         help="animate to the pose saved in the rig instead of the solved pose")
     export.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     _add_allow_outside(export)
 
     pose = sub.add_parser("pose", help="write one frame at time t",
-                          description="Write the frame at time T (0 = reference) as SVG or PNG "
-                                      "(by the output's suffix).")
+                          description="Write the frame at time T (0 = reference, k = key k) as "
+                                      "SVG or PNG (by the output's suffix).")
     pose.add_argument("rig", metavar="RIG", help="a *.rig.json file")
-    pose.add_argument("--t", type=float, required=True, metavar="T", help="time in [0, 1]")
+    pose.add_argument("--t", type=float, required=True, metavar="T",
+                      help="time in [0, N-1] for a rig of N keys ([0, 1] for two; up to N "
+                           "with --loop)")
+    pose.add_argument("--loop", action="store_true",
+                      help="the keys form a cycle: T in (N-1, N] goes back to the reference")
     pose.add_argument("-o", "--output", required=True, metavar="OUT.svg",
                       help="file to write: .svg, or .png for a picture")
     pose.add_argument("--size", type=int, metavar="PX", default=None,
                       help="longer side in pixels for .png (default: the SVG's size)")
-    pose.add_argument("--easing", choices=EASING_NAMES, default="linear",
-                      help="timing: " + ", ".join(EASING_NAMES) + " (default linear)")
+    pose.add_argument("--easing", choices=EASING_NAMES, default=None,
+                      help="timing: " + ", ".join(EASING_NAMES) + " (default: the rig's, "
+                           "linear unless set by 'toonrig rig')")
     pose.add_argument("--posed", action="store_true",
                       help="interpolate to the pose saved in the rig instead of the solved pose")
     pose.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
@@ -194,97 +237,130 @@ def _parse_setting(item: str) -> dict[str, Any]:
         raise UsageError(f"--set {exc}") from None
 
 
-def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
-    """``(config, reference, deformed, corrections)`` from the arguments (or ``--from RIG``)."""
+def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any]:
+    """``(config, reference, keys, corrections, timing)`` from the arguments (or ``--from``)."""
     from .corrections import EMPTY, check_curves, fill_locks, load_corrections
 
     corrections = EMPTY if args.corrections is None else load_corrections(args.corrections)
     if args.from_rig is not None:
         if args.reference is not None:
-            raise UsageError("give either REF.svg DEF.svg or --from RIG, not both")
+            raise UsageError("give either REF.svg KEY.svg ... or --from RIG, not both")
         from .rigfile import load_rig
 
         old = load_rig(args.from_rig, allow_outside=args.allow_outside)
         config = _config(args, old.config)
-        reference, deformed = old.reference, old.deformed
+        reference, keys = old.reference, list(old.drawings[1:])
         if args.corrections is None:
             corrections = old.corrections
         check_curves(corrections, reference)
         corrections = fill_locks(corrections, reference, old.curve_handles(),
                                  old.result.handles)
-        return config, reference, deformed, corrections
-    if args.reference is None or args.deformed is None:
-        raise UsageError("the following arguments are required: REF.svg DEF.svg "
-                         "(or --from RIG)")
+        return config, reference, keys, corrections, _timing(args, old.timing, len(keys))
+    if args.reference is None or not args.deformed:
+        raise UsageError("the following arguments are required: REF.svg KEY.svg "
+                         "(one or more keys; or --from RIG)")
     config = _config(args)
     if not args.allow_same:
-        same = msg.same_drawing(args.reference, args.deformed)
-        if same is not None:
-            raise UsageError(msg.same_drawing_message(args.reference, args.deformed, same))
+        for key in args.deformed:
+            same = msg.same_drawing(args.reference, key)
+            if same is not None:
+                raise UsageError(msg.same_drawing_message(args.reference, key, same))
     from .svg import read_svg
 
     reference = read_svg(args.reference, config)
-    deformed = read_svg(args.deformed, config)
+    keys = [read_svg(key, config) for key in args.deformed]
     check_curves(corrections, reference)
-    return config, reference, deformed, corrections
+    from .timeline import DEFAULT_TIMING
+
+    return config, reference, keys, corrections, _timing(args, DEFAULT_TIMING, len(keys))
+
+
+def _timing(args: argparse.Namespace, base: Any, n_keys: int) -> Any:
+    """The rig's timing: ``base`` with ``--loop``, ``--easings``, ``--segment-inbetweens``."""
+    from dataclasses import replace
+
+    from .timeline import n_segments
+
+    loop = base.loop or args.loop
+    segments = n_segments(n_keys + 1, loop)
+    changes: dict[str, Any] = {"loop": loop}
+    for option, name, values in (("--easings", "easings", args.easings),
+                                 ("--segment-inbetweens", "inbetweens",
+                                  args.segment_inbetweens)):
+        if values is None:
+            continue
+        if len(values) == 1:
+            values = values * segments
+        if len(values) != segments:
+            raise UsageError(f"{option}: {len(values)} values for {segments} segments "
+                             "(give one for all, or one per segment)")
+        changes[name] = tuple(values)
+    return replace(base, **changes)
 
 
 def _rig_input_paths(args: argparse.Namespace) -> tuple[str, ...]:
     """Every file ``toonrig rig`` reads, so its output can never replace one of them."""
-    names = ("reference", "deformed", "from_rig", "corrections")
-    return tuple(str(getattr(args, n)) for n in names if getattr(args, n, None) is not None)
+    names = ("reference", "from_rig", "corrections")
+    single = tuple(str(getattr(args, n)) for n in names if getattr(args, n, None) is not None)
+    return single + tuple(str(k) for k in (getattr(args, "deformed", None) or ()))
 
 
 def _cmd_rig(args: argparse.Namespace) -> int:
     from .atomic import check_writable
 
     # Bad inputs and an unwritable output fail at once, before the solver is even imported.
-    config, reference, deformed, corrections = _rig_inputs(args)
+    config, reference, keys, corrections, timing = _rig_inputs(args)
     check_writable(args.output, inputs=_rig_input_paths(args))
-    from .rig import build_rig
+    from .rig import build_key_rig
     from .rigfile import save_rig
-    from .solver import iter_solve
     from .solver.graphcut import resolve_backend
+    from .solver.keys import iter_solve_keys
 
     backend_note = resolve_backend(config.graphcut_backend)[1]  # gco asked for, missing: error
     with ProgressDisplay(enabled=not args.quiet) as display:
         if backend_note and not args.quiet:
             display.say(f"note: {backend_note}")
         if not args.quiet:
-            for drawing in (reference, deformed):
+            for drawing in (reference, *keys):
                 for warning in drawing.warnings:
                     display.say(f"warning: {warning}")  # the reader's warnings name the file
-            display.say(f"solving {reference.name} ({reference.n_curves} curves) -> "
-                        f"{deformed.name} ({deformed.n_curves} curves)")
+            targets = ", ".join(f"{k.name} ({k.n_curves} curves)" for k in keys)
+            display.say(f"solving {reference.name} ({reference.n_curves} curves) -> {targets}")
             if not corrections.is_empty:
                 display.say(f"with {corrections.count} corrections")
         solving = display.part(0.0, SOLVE_SHARE)
+        many = len(keys) > 1
 
         def inside_stage(event: Any) -> None:  # solver.progress.Progress, between snapshots
             solving(event.overall, event.stage, f"iteration {event.iteration + 1}/"
                     f"{config.iterations}, {event.fraction:.0%} of {event.stage}")
 
-        generator = iter_solve(reference, deformed, config, corrections=corrections,
-                               progress=inside_stage if display.enabled else None)
+        generator = iter_solve_keys(reference, keys, config, corrections=corrections,
+                                    progress=inside_stage if display.enabled else None)
         while True:
             try:
                 snap = next(generator)
             except StopIteration as stop:
-                result = stop.value
+                solved = stop.value
                 break
             energy = "" if snap.energy != snap.energy else f", energy {snap.energy:.6g}"
-            solving(snap.progress, snap.stage, f"iteration {snap.iteration + 1}/"
+            which = f"key {snap.key}/{snap.n_keys - 1}, " if many else ""
+            solving(snap.progress, snap.stage, f"{which}iteration {snap.iteration + 1}/"
                     f"{snap.iterations}, {len(snap.handles)} handles{energy}")
-        if result is None:  # pragma: no cover - no cancel here
+        if solved is None:  # pragma: no cover - no cancel here
             raise ToonrigError("the solve was cancelled")
+        result = solved.results[0]
         if result.samples_per_curve and result.samples_per_curve < config.samples_per_curve:
             display.say(f"warning: sampled {result.samples_per_curve} points per curve instead "
                         f"of {config.samples_per_curve} to stay within {config.max_samples} "
                         "samples (the max_samples setting)")
         for line in result.unsatisfied:  # printed even with -q: the user asked for these
             display.say(f"warning: correction not satisfied: {line}")
+        if many and not args.quiet:
+            display.say(f"{solved.n_handles} handles over {solved.n_keys} keys (the pairs "
+                        f"alone: {', '.join(map(str, solved.pairwise_handles))})")
         display.update(SOLVE_SHARE, "weights", f"skinning weights for {result.n_handles} handles")
-        rig = build_rig(reference, deformed, result, config, corrections)
+        rig = build_key_rig(reference, keys, solved, config, corrections, timing)
         for warning in rig.warnings:  # shown even with -q: the rig is worse than it should be
             display.say(f"warning: {warning}")
         path = save_rig(rig, args.output)
@@ -293,7 +369,8 @@ def _cmd_rig(args: argparse.Namespace) -> int:
         _say(f"wrote {path}")
         from .safepaths import inside
 
-        if not all(inside(Path(svg), path.parent) for svg in (args.reference, args.deformed)):
+        svgs = [d.source for d in rig.drawings if d.source is not None]
+        if not all(inside(Path(svg), path.parent) for svg in svgs):
             _say(f"warning: {path.name} names SVGs outside its folder; 'toonrig export' and "
                  "'toonrig pose' will need --allow-outside (or move the rig beside them)")
     return 0
@@ -321,10 +398,25 @@ def _ignored(args: argparse.Namespace, output: str) -> None:
 
 
 def _target(rig: Any, posed: bool) -> Any:
+    """The animator's pose with ``--posed`` (reference -> pose), else ``None``: the keys."""
     if posed and rig.pose is None:
         raise ToonrigError(f"{Path(str(rig.reference.source)).name}: the rig holds no pose "
                            "(make one in the app), drop --posed")
-    return rig.target(posed)
+    return rig.pose if posed else None
+
+
+def _cycled(rig: Any, cycle: bool) -> Any:
+    """The rig with its timing looping back to the reference when ``cycle``."""
+    if not cycle or rig.timing.loop:
+        return rig
+    from dataclasses import replace
+
+    return replace(rig, timing=replace(rig.timing, loop=True))
+
+
+def _inputs(args: argparse.Namespace, rig: Any) -> tuple[Any, ...]:
+    """The files an export must never replace: the rig file and every key's SVG."""
+    return (args.rig, *(d.source for d in rig.drawings))
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
@@ -332,21 +424,31 @@ def _cmd_export(args: argparse.Namespace) -> int:
         raise UsageError("--size must be at least 1 pixel")
     if args.fps is not None and not args.fps > 0:
         raise UsageError("--fps must be positive")
-    if args.inbetweens > args.max_inbetweens:
+    if args.inbetweens is not None and args.inbetweens > args.max_inbetweens:
         raise UsageError(msg.too_many_frames(args.inbetweens, args.max_inbetweens))
+    cycle = args.loop == CYCLE
+    if cycle and args.posed:
+        raise UsageError("--loop (a cycle through the keys) and --posed (the reference to the "
+                         "saved pose) do not go together")
+    args.loop = "loop" if args.loop in (None, CYCLE) else args.loop
+    if args.loop != "loop" and args.format not in ("lottie", "animated-svg"):
+        raise UsageError(f"--loop {args.loop} is for lottie and animated-svg; for frames give "
+                         "--loop alone (a cycle back to the reference)")
     _ignored(args, args.format)
     args.fps = DEFAULT_FPS if args.fps is None else args.fps
     from .exportset import check_set, export_folder
     from .rigfile import load_rig
 
-    rig = load_rig(args.rig, allow_outside=args.allow_outside)
+    rig = _cycled(load_rig(args.rig, allow_outside=args.allow_outside), cycle)
     target = _target(rig, args.posed)
+    if args.inbetweens is None and max(rig.timing.inbetweens, default=0) > args.max_inbetweens:
+        raise UsageError(msg.too_many_frames(max(rig.timing.inbetweens), args.max_inbetweens))
     if args.format in ("lottie", "animated-svg"):
         return _export_animation(args, rig, target)
     with export_folder(args.output) as folder:  # locked; removed again if the export fails
         # Nothing the export replaces or removes may be one of its inputs.
         check_set(folder, args.format, ["clusters.svg"] if args.clusters else [],
-                  (args.rig, rig.reference.source, rig.deformed.source))
+                  _inputs(args, rig))
         with ProgressDisplay(enabled=not args.quiet) as display:
             summary = _export_into(args, rig, target, folder, display)
     if not args.quiet:
@@ -406,7 +508,7 @@ def _write_animation_file(args: argparse.Namespace, rig: Any, target: Any, path:
     from .animation import animation_frames, write_animation
     from .atomic import check_writable
 
-    inputs = (args.rig, rig.reference.source, rig.deformed.source)
+    inputs = _inputs(args, rig)
     check_writable(path, inputs=inputs)
     if args.clusters:
         _say_wrote(args, export.write_clusters_svg(rig, path.parent / "clusters.svg"))
@@ -433,8 +535,8 @@ def _say_wrote(args: argparse.Namespace, path: Path) -> None:
 
 
 def _cmd_pose(args: argparse.Namespace) -> int:
-    if not 0.0 <= args.t <= 1.0:
-        raise UsageError(f"--t must be in [0, 1], got {args.t}")
+    if not 0.0 <= args.t < float("inf"):
+        raise UsageError(f"--t must be a time >= 0 (0 = the reference), got {args.t}")
     if args.size is not None and args.size < 1:
         raise UsageError("--size must be at least 1 pixel")
     kind = msg.pose_format(args.output)
@@ -446,8 +548,13 @@ def _cmd_pose(args: argparse.Namespace) -> int:
     from .rigfile import load_rig
 
     check_writable(args.output, inputs=(args.rig,))
-    rig = load_rig(args.rig, allow_outside=args.allow_outside)
-    inputs = (args.rig, rig.reference.source, rig.deformed.source)
+    rig = _cycled(load_rig(args.rig, allow_outside=args.allow_outside), args.loop)
+    top = 1.0 if args.posed else rig.t_max()
+    if args.t > top:
+        what = ("the saved pose" if args.posed else
+                f"the rig has {rig.n_keys} keys{', looping' if rig.loop else ''}")
+        raise UsageError(f"--t must be in [0, {top:g}] ({what}), got {args.t:g}")
+    inputs = _inputs(args, rig)
     check_writable(args.output, inputs=inputs)
     data = frame_svg(rig, args.t, args.easing, _target(rig, args.posed))
     if kind == "png":

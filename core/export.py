@@ -16,6 +16,7 @@ from __future__ import annotations
 import colorsys
 import os
 from collections.abc import Callable, Iterator
+from dataclasses import replace
 from pathlib import Path
 from xml.sax.saxutils import escape
 
@@ -29,6 +30,7 @@ from .geometry import Array, apply, bounding_box
 from .interpolate import ease, frame_times
 from .pose import Pose
 from .rig import Rig
+from .timeline import sequence_times
 
 Progress = Callable[[int, int], None]
 Cancel = Callable[[], bool]
@@ -64,103 +66,130 @@ def prepare_folder(folder: str | os.PathLike[str]) -> Path:
     return folder
 
 
-def iter_frames(rig: Rig, inbetweens: int, easing: str = "linear",
-                target: Pose | None = None) -> Iterator[tuple[int, float, Array]]:
-    """``(index, t, curves (n, 4, 2))`` for ``t = i / (K + 1)``, ``i = 0 … K + 1``."""
-    for index, t in enumerate(frame_times(inbetweens)):
-        yield index, float(t), rig.frame(float(t), easing, target)
+def export_times(rig: Rig, inbetweens: int | None = None, target: Pose | None = None,
+                 loop: bool | None = None) -> Array:
+    """Every exported frame's time, in order.
+
+    With ``target`` (an animator's pose): ``t = i / (K + 1)``, ``i = 0 … K + 1``, reference to
+    ``target``. Otherwise the whole timeline over the keys, segment by segment
+    (:func:`toonrig.core.timeline.sequence_times`): ``inbetweens`` per segment (default: the
+    rig's timing), ending on the last key, or with ``loop`` on the last in-between before the
+    reference returns. Two keys: ``i / (K + 1)`` as before.
+    """
+    if target is not None:
+        return frame_times(rig.timing.count(0) if inbetweens is None else inbetweens)
+    timing = rig.timing if loop is None else replace(rig.timing, loop=loop)
+    return sequence_times(rig.n_keys, timing, inbetweens)
 
 
-def frame_viewbox(rig: Rig, t: float, easing: str = "linear",
-                  pad: Array | None = None) -> Array:
-    """The camera of the frame at ``t``: the reference viewBox moving to the deformed one.
+def iter_frames(rig: Rig, inbetweens: int | None, easing: str | None = None,
+                target: Pose | None = None, loop: bool | None = None
+                ) -> Iterator[tuple[int, float, Array]]:
+    """``(index, t, curves (n, 4, 2))`` of every frame (:func:`export_times`)."""
+    for index, t in enumerate(export_times(rig, inbetweens, target, loop)):
+        yield index, float(t), rig.frame(float(t), easing, target, loop)
 
-    Two keys are often drawn in different places of their canvases (a sprite sheet's cells,
+
+def frame_viewbox(rig: Rig, t: float, easing: str | None = None,
+                  pad: Array | None = None, loop: bool | None = None) -> Array:
+    """The camera of the frame at ``t``: key ``k``'s viewBox moving to key ``k + 1``'s.
+
+    Keys are often drawn in different places of their canvases (a sprite sheet's cells,
     say); following the canvas keeps every in-between framed like its keys. ``pad``
-    (:func:`motion_padding`) widens it on each side.
+    (:func:`motion_padding`) widens it on each side. Two keys: the reference viewBox moving to
+    the deformed one over ``t`` in [0, 1].
 
     Returns
     -------
     (4,) float64
         ``x, y, width, height``.
     """
-    s = ease(t, easing)
-    box = (1.0 - s) * rig.reference.viewbox + s * rig.deformed.viewbox
+    k, s = rig.segment(t, loop)
+    s = ease(s, rig.timing.easing(k) if easing is None else easing)
+    boxes = [d.viewbox for d in rig.drawings] + [rig.reference.viewbox]
+    box = (1.0 - s) * boxes[k] + s * boxes[k + 1]
     if pad is None:
         return box
     left, top, right, bottom = (float(v) for v in pad)
     return box + np.array([-left, -top, left + right, top + bottom])
 
 
-def motion_padding(rig: Rig, easing: str = "linear", target: Pose | None = None) -> Array:
+def motion_padding(rig: Rig, easing: str | None = None, target: Pose | None = None,
+                   loop: bool | None = None) -> Array:
     """How much to widen every frame's camera so that the whole motion stays in the picture.
 
     A limb swinging between two tightly framed keys (a sprite's arms rising from its sides to
     above its head) reaches out of the canvas mid-way. The padding ``(left, top, right,
-    bottom)`` is how far any in-between's control points (at ``config.motion_frames`` times)
-    stick out of their camera beyond what the keys themselves do; every frame gets the same,
-    so the frames keep one size. Keys that fit their canvases and in-betweens that stay inside
-    them give zeros: the frames are framed exactly as the keys.
+    bottom)`` is how far any in-between's control points (at ``config.motion_frames`` times
+    per segment) stick out of their camera beyond what the keys themselves do; every frame
+    gets the same, so the frames keep one size. Keys that fit their canvases and in-betweens
+    that stay inside them give zeros: the frames are framed exactly as the keys.
 
     Returns
     -------
     (4,) float64
     """
     def overflow(t: float) -> Array:
-        points = rig.frame(t, easing, target).reshape(-1, 2)
-        x, y, w, h = frame_viewbox(rig, t, easing)
+        points = rig.frame(t, easing, target, loop).reshape(-1, 2)
+        x, y, w, h = frame_viewbox(rig, t, easing, loop=loop)
         if points.size == 0:
             return np.zeros(4)
         lo, hi = points.min(0), points.max(0)
         return np.array([x - lo[0], y - lo[1], hi[0] - (x + w), hi[1] - (y + h)])
 
-    keys = np.maximum(np.maximum(overflow(0.0), overflow(1.0)), 0.0)
-    times = np.linspace(0.0, 1.0, max(rig.config.motion_frames, 2))
+    segments = 1 if target is not None else int(rig.t_max(loop))
+    keys = np.maximum(np.max([overflow(float(k)) for k in range(segments + 1)], axis=0), 0.0)
+    times = np.linspace(0.0, float(segments), (max(rig.config.motion_frames, 2) - 1) * segments
+                        + 1)
     worst = np.max([overflow(float(t)) for t in times], axis=0)
     return np.maximum(worst - keys, 0.0)
 
 
-def frame_document(rig: Rig, curves: Array, t: float, easing: str = "linear",
-                   pad: Array | None = None) -> bytes:
+def frame_document(rig: Rig, curves: Array, t: float, easing: str | None = None,
+                   pad: Array | None = None, loop: bool | None = None) -> bytes:
     """The reference document with the frame's curves ``(n, 4, 2)`` and the camera at ``t``.
 
     With ``pad`` the camera is widened (and the document's ``width``/``height`` with it).
     """
     from .svg import svg_bytes
 
-    box = frame_viewbox(rig, t, easing, pad)
-    plain = frame_viewbox(rig, t, easing)[2:]
+    box = frame_viewbox(rig, t, easing, pad, loop)
+    plain = frame_viewbox(rig, t, easing, loop=loop)[2:]
     grow = None if pad is None else np.divide(box[2:], plain, out=np.ones(2), where=plain > 0)
     return svg_bytes(rig.reference, curves, rig.config, viewbox=box, grow=grow)
 
 
-def frame_svg(rig: Rig, t: float, easing: str = "linear", target: Pose | None = None) -> bytes:
+def frame_svg(rig: Rig, t: float, easing: str | None = None, target: Pose | None = None,
+              loop: bool | None = None) -> bytes:
     """The reference document with the geometry (and camera) of the frame at time ``t``.
 
     Framed as every exported frame is: widened to hold the whole motion (:func:`motion_padding`).
     """
-    pad = motion_padding(rig, easing, target)
-    return frame_document(rig, rig.frame(t, easing, target), t, easing, pad)
+    pad = motion_padding(rig, easing, target, loop)
+    return frame_document(rig, rig.frame(t, easing, target, loop), t, easing, pad, loop)
 
 
-def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
-                      easing: str = "linear", target: Pose | None = None,
+def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int | None,
+                      easing: str | None = None, target: Pose | None = None,
                       progress: Progress | None = None,
-                      cancel: Cancel | None = None) -> list[Path]:
-    """Write ``frame_0000.svg`` … ``frame_{K+1:04d}.svg`` into ``folder``.
+                      cancel: Cancel | None = None, loop: bool | None = None) -> list[Path]:
+    """Write ``frame_0000.svg`` … into ``folder``, every frame of :func:`export_times`.
 
     Parameters
     ----------
     rig : Rig
     folder : path-like
         Created if missing.
-    inbetweens : int
-        ``K``: frames between the two keys (which are included).
-    easing : str
-        See :data:`toonrig.core.interpolate.EASINGS`.
+    inbetweens : int or None
+        ``K``: frames between two consecutive keys (which are included); ``None``: the rig's
+        timing, segment by segment.
+    easing : str, optional
+        See :data:`toonrig.core.interpolate.EASINGS` (default: each segment's own).
     target : Pose, optional
-        The pose at ``t = 1`` (default: the solved deformed pose).
+        An animator's pose at ``t = 1`` (default: the keys' solved poses, all of them).
     progress, cancel : callables, optional
+    loop : bool, optional
+        Go from the last key back to the reference (default: the rig's timing).
 
     Returns
     -------
@@ -168,13 +197,13 @@ def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
         The frames written (fewer if cancelled).
     """
     return write_frames(rig, folder, inbetweens, lambda data: data, "svg", easing, target,
-                        progress, cancel)
+                        progress, cancel, loop)
 
 
-def write_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
-                 encode: Callable[[bytes], bytes], ext: str, easing: str = "linear",
+def write_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int | None,
+                 encode: Callable[[bytes], bytes], ext: str, easing: str | None = None,
                  target: Pose | None = None, progress: Progress | None = None,
-                 cancel: Cancel | None = None) -> list[Path]:
+                 cancel: Cancel | None = None, loop: bool | None = None) -> list[Path]:
     """Write ``frame_NNNN.<ext>``: each frame's SVG document passed through ``encode``.
 
     Shared by the SVG and PNG exports. The folder ends with one whole set
@@ -185,15 +214,15 @@ def write_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
     """
     from .exportset import frame_set
 
-    total = inbetweens + 2
+    total = len(export_times(rig, inbetweens, target, loop))
     written: list[Path] = []
-    pad = motion_padding(rig, easing, target)
-    with frame_set(folder, ext, (rig.reference.source, rig.deformed.source)) as out:
-        for index, t, curves in iter_frames(rig, inbetweens, easing, target):
+    pad = motion_padding(rig, easing, target, loop)
+    with frame_set(folder, ext, tuple(d.source for d in rig.drawings)) as out:
+        for index, t, curves in iter_frames(rig, inbetweens, easing, target, loop):
             if cancel is not None and cancel():
                 out.abandon()
                 return []
-            data = encode(frame_document(rig, curves, t, easing, pad))
+            data = encode(frame_document(rig, curves, t, easing, pad, loop))
             written.append(out.write(frame_name(index, ext, total), data))
             if progress is not None:
                 progress(index + 1, total)
@@ -312,4 +341,4 @@ def clusters_svg(rig: Rig) -> bytes:
 def write_clusters_svg(rig: Rig, path: str | os.PathLike[str]) -> Path:
     """Write :func:`clusters_svg` atomically to ``path`` (never onto the rig's drawings)."""
     return atomic_write_bytes(path, clusters_svg(rig),
-                              inputs=(rig.reference.source, rig.deformed.source))
+                              inputs=tuple(d.source for d in rig.drawings))

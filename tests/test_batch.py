@@ -110,7 +110,11 @@ def test_csv_manifest_rows_become_jobs_and_bad_rows_fail_alone(tmp_path) -> None
     assert good.format == "png" and good.settings == ("seed=4", "label_cost=300")
     assert good.config().seed == 4 and good.config().label_cost == 300.0
     assert good.rig_argv()[-4:] == ["--set", "seed=4", "--set", "label_cost=300"]
-    assert "many-key rigs are not built yet" in many.error and many.row == "m.csv:5"
+    # many keys (issue 14): one rig over the reference and both keys
+    assert many.error is None and many.row == "m.csv:5"
+    assert many.deformed == (tmp_path / "b.svg", tmp_path / "c.svg")
+    assert many.rig_argv()[:4] == ["rig", str(tmp_path / "a.svg"), str(tmp_path / "b.svg"),
+                                   str(tmp_path / "c.svg")]
     assert "inbetweens must be a whole number" in lots.error
     assert "export needs inbetweens" in no_k.error
     assert "nosuch" in unknown.error and "iterations must be at least 1" in invalid.error

@@ -3,7 +3,7 @@
 This is the one place a manifest is read; everything after it trusts :class:`Job`. Problems of
 the whole file (not a manifest, no ``reference``/``deformed``/``rig`` column, two rows writing
 the same rig) raise :class:`ManifestError`; a problem of one row (a bad ``inbetweens``, an
-unknown ``set`` name, several deformed keys) becomes that job's :attr:`Job.error`, so the job
+unknown ``set`` name) becomes that job's :attr:`Job.error`, so the job
 fails alone and the others run. See ``docs/batch.md``.
 """
 
@@ -50,7 +50,7 @@ class Job:
         Display name (the ``name`` column, else the rig file's name without ``.rig.json``).
     reference : Path
     deformed : tuple of Path
-        The deformed key(s); more than one is refused (many-key rigs are not built yet).
+        The deformed key(s): several make one rig over many keys (``toonrig rig REF K1 K2``).
     rig : Path
         The rig file to write.
     export : Path or None
@@ -322,9 +322,6 @@ def _job(index: int, row: str, values: Mapping[str, Any], defaults: Mapping[str,
                                   ("rig", rig_text)) if not v]
         if missing:
             raise _RowError(f"no {' or '.join(missing)} given")
-        if len(deformed) > 1:
-            raise _RowError(f"{len(deformed)} deformed keys: many-key rigs are not built yet "
-                            "in this toonrig; give one deformed key per row")
         export_text = str(get("export") or "").strip()
         export = _resolve(export_text, folder) if export_text else None
         inbetweens = _integer(get("inbetweens"), "inbetweens", 0)

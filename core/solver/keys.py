@@ -56,13 +56,19 @@ class KeysResult:
         its ``def_samples``, ``correspondence`` and ``def_labels`` that key's.
     fits : tuple of float
         Per key: share of reference samples its pairwise rig put on its curves.
-    pairwise_handles : tuple of int
-        Per key: handles of its own pairwise solve (before combining).
+    pairwise : tuple of SolveResult
+        Per key: its own pairwise result before combining (what a re-solve after adding a key
+        can pass back as ``known``). For one key, the result itself.
     """
 
     results: tuple[SolveResult, ...]
     fits: tuple[float, ...] = ()
-    pairwise_handles: tuple[int, ...] = ()
+    pairwise: tuple[SolveResult, ...] = ()
+
+    @property
+    def pairwise_handles(self) -> tuple[int, ...]:
+        """Per key: handles of its own pairwise solve (before combining)."""
+        return tuple(r.n_handles for r in self.pairwise)
 
     @property
     def n_keys(self) -> int:
@@ -119,6 +125,7 @@ def iter_solve_keys(
     cancel: threading.Event | None = None,
     corrections: Corrections | None = None,
     progress: ProgressCallback | None = None,
+    known: Sequence[SolveResult | None] = (),
 ) -> Generator[Snapshot, None, KeysResult | None]:
     """Solve one rig over ``reference`` and ``keys``, yielding every pairwise snapshot.
 
@@ -133,6 +140,10 @@ def iter_solve_keys(
         (``Snapshot.progress`` and ``Progress.overall`` run 0 → 1 once over all keys).
     corrections : Corrections, optional
         Apply to the reference; pins and locks to key 1 only (the others get the rest).
+    known : sequence of SolveResult or None, optional
+        Pairwise results already solved (``KeysResult.pairwise`` of an earlier solve), one per
+        key, ``None`` (or missing) for a key to solve: a key added to a solved set costs one
+        pair and the combine. They must come from the same reference and settings.
 
     Returns
     -------
@@ -153,6 +164,12 @@ def iter_solve_keys(
     results: list[SolveResult] = []
     fits: list[float] = []
     for index, key in enumerate(keys, start=1):
+        reuse = known[index - 1] if index - 1 < len(known) else None
+        if reuse is not None:
+            fits.append(check_plausible(reference, key, reuse, config, index))
+            results.append(reuse)
+            continue
+
         def scaled(event: Progress, index: int = index) -> None:
             if progress is not None:
                 progress(replace(event, overall=(index - 1 + event.overall) / n_pairs))
@@ -172,15 +189,16 @@ def iter_solve_keys(
         fits.append(check_plausible(reference, key, result, config, index))
         results.append(result)
     if n_pairs == 1:
-        return KeysResult(tuple(results), tuple(fits), (results[0].n_handles,))
+        return KeysResult(tuple(results), tuple(fits), tuple(results))
     return combine_results(reference, keys, results, config, tuple(fits))
 
 
 def solve_keys(reference: Drawing, keys: Sequence[Drawing], config: Config = DEFAULT_CONFIG,
                cancel: threading.Event | None = None, corrections: Corrections | None = None,
-               progress: ProgressCallback | None = None) -> KeysResult | None:
+               progress: ProgressCallback | None = None,
+               known: Sequence[SolveResult | None] = ()) -> KeysResult | None:
     """Run :func:`iter_solve_keys` to the end and return its result (``None`` if cancelled)."""
-    generator = iter_solve_keys(reference, keys, config, cancel, corrections, progress)
+    generator = iter_solve_keys(reference, keys, config, cancel, corrections, progress, known)
     while True:
         try:
             next(generator)
@@ -213,7 +231,7 @@ def combine_results(reference: Drawing, keys: Sequence[Drawing],
                                          result.def_samples.xy)
         out.append(replace(result, handles=transforms[k], pivots=pivots, ref_labels=ref_labels,
                            def_labels=def_labels, correspondence=corr, parents=parents))
-    return KeysResult(tuple(out), fits, tuple(r.n_handles for r in results))
+    return KeysResult(tuple(out), fits, tuple(results))
 
 
 def key_tree(xy: Array, labels: IntArray, n_handles: int, transforms: Array, radius: float,
