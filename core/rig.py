@@ -310,8 +310,8 @@ def build_key_rig(reference: Drawing, keys: Sequence[Drawing], solved: KeysResul
     if len(results) != len(keys):
         raise ValueError(f"{len(keys)} keys but {len(results)} solved keys")
     if len(results) == 1:
-        return replace(build_rig(reference, keys[0], results[0], config, corrections),
-                       timing=timing)
+        rig = build_rig(reference, keys[0], results[0], config, corrections)
+        return replace(rig, timing=timing, warnings=(*solved.warnings, *rig.warnings))
     notes: list[str] = []
     first = results[0]
     weights = solve_weights(first, reference.curves, config, notes, tuple(results[1:]))

@@ -57,14 +57,21 @@ def key_cloud(drawing: Drawing, scale: float) -> KeyCloud:
 
 
 def fit_share(result: SolveResult, cloud: KeyCloud, scale: float, distance: float) -> float:
-    """Share of reference samples the pairwise handles put within ``distance`` (units) of the
-    key's curves: how plausible the key is as a pose of the reference (1 = all of it)."""
-    if len(result.ref_samples) == 0 or result.n_handles == 0:
+    """How plausible a key is as a pose of the reference, 0 … 1 (1: a perfect pose).
+
+    The smaller of two shares: of the reference samples that the pairwise handles put within
+    ``distance`` (units) of the key's curves, and of the key's samples that have a moved
+    reference sample within ``distance``. With a handle per cluster the solver can lay parts
+    of any drawing onto some curves of another (a stick figure over a fish covers 74 % of it),
+    but it cannot cover the other drawing too (46 %); a real pose covers both (≈ 100 %).
+    """
+    if len(result.ref_samples) == 0 or result.n_handles == 0 or len(result.def_samples) == 0:
         return 0.0
     labels = np.clip(result.ref_labels, 0, result.n_handles - 1)
     moved = apply(result.handles[labels], result.ref_samples.xy) * scale
     gap, _ = cloud.tree.query(moved)
-    return float(np.mean(gap <= distance))
+    back, _ = cKDTree(moved).query(result.def_samples.xy * scale)
+    return float(min(np.mean(gap <= distance), np.mean(back <= distance)))
 
 
 @dataclass(frozen=True, eq=False)

@@ -6,9 +6,11 @@ is about), then combines the pairwise labellings of the reference samples into o
 handles (:mod:`.combine`), fits one transform per handle per key, and finds one handle tree
 with its pivots. With one key it *is* the pairwise solve: the same snapshots and result.
 
-A key whose pairwise rig lands fewer than ``key_min_fit`` of the reference samples within
-``key_fit_distance`` of its curves shares nothing plausible with the reference: it is refused
-(:class:`UnrelatedKeyError`, naming the file), not forced into the rig.
+A key whose pairwise rig fits it worse than ``key_min_fit`` (:func:`.combine.fit_share`: the
+reference laid onto the key, and the key covered by it, within ``key_fit_distance``) shares
+nothing plausible with the reference. Among three or more keys it is refused
+(:class:`UnrelatedKeyError`, naming the file), not forced into the shared handles; a plain pair
+is solved as before, with a warning naming the file (``KeysResult.warnings``).
 
 Cost: one pairwise solve per key, plus a combine that is small beside one (a few Kabsch fits per
 fragment pair): ``N`` keys cost about ``N - 1`` pairs (``docs/solver.md``, "Many keys").
@@ -59,11 +61,14 @@ class KeysResult:
     pairwise : tuple of SolveResult
         Per key: its own pairwise result before combining (what a re-solve after adding a key
         can pass back as ``known``). For one key, the result itself.
+    warnings : tuple of str
+        One line each (a pair whose key fits implausibly badly).
     """
 
     results: tuple[SolveResult, ...]
     fits: tuple[float, ...] = ()
     pairwise: tuple[SolveResult, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     @property
     def pairwise_handles(self) -> tuple[int, ...]:
@@ -85,20 +90,26 @@ def _name(drawing: Drawing) -> str:
     return str(drawing.source) if drawing.source is not None else drawing.name
 
 
+def unrelated_message(reference: Drawing, key: Drawing, index: int, share: float,
+                      config: Config) -> str:
+    """The one line saying a key shares nothing plausible with the reference."""
+    return (f"{_name(key)}: key {index} shares nothing plausible with the reference "
+            f"{reference.name} (its best rig fits only {share:.0%} of the two drawings onto "
+            f"each other, less than key_min_fit = {config.key_min_fit:g}); leave it out or "
+            "check the file")
+
+
 def check_plausible(reference: Drawing, key: Drawing, result: SolveResult, config: Config,
-                    index: int) -> float:
-    """The key's fit share (:func:`.combine.fit_share`); :class:`UnrelatedKeyError` if below
-    ``key_min_fit``."""
+                    index: int, strict: bool = True) -> float:
+    """The key's fit share (:func:`.combine.fit_share`); below ``key_min_fit``
+    :class:`UnrelatedKeyError` when ``strict`` (else the caller warns)."""
     from .scale import shared_normalization
 
     scale = shared_normalization(result.ref_samples.xy, config.scale_size).scale
     share = combine.fit_share(result, combine.key_cloud(key, scale), scale,
                               config.key_fit_distance)
-    if share < config.key_min_fit:
-        raise UnrelatedKeyError(
-            f"{_name(key)}: key {index} shares nothing plausible with the reference "
-            f"{reference.name} (its best rig puts only {share:.0%} of the reference on it, "
-            f"less than key_min_fit = {config.key_min_fit:g}); leave it out or check the file")
+    if strict and share < config.key_min_fit:
+        raise UnrelatedKeyError(unrelated_message(reference, key, index, share, config))
     return share
 
 
@@ -166,7 +177,7 @@ def iter_solve_keys(
     for index, key in enumerate(keys, start=1):
         reuse = known[index - 1] if index - 1 < len(known) else None
         if reuse is not None:
-            fits.append(check_plausible(reference, key, reuse, config, index))
+            fits.append(check_plausible(reference, key, reuse, config, index, n_pairs > 1))
             results.append(reuse)
             continue
 
@@ -186,10 +197,12 @@ def iter_solve_keys(
             yield snap if n_pairs == 1 else replace(snap, key=index, n_keys=n_pairs + 1)
         if result is None:
             return None
-        fits.append(check_plausible(reference, key, result, config, index))
+        fits.append(check_plausible(reference, key, result, config, index, n_pairs > 1))
         results.append(result)
     if n_pairs == 1:
-        return KeysResult(tuple(results), tuple(fits), tuple(results))
+        warnings = () if fits[0] >= config.key_min_fit else (
+            unrelated_message(reference, keys[0], 1, fits[0], config),)
+        return KeysResult(tuple(results), tuple(fits), tuple(results), warnings)
     return combine_results(reference, keys, results, config, tuple(fits))
 
 
