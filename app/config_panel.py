@@ -71,7 +71,8 @@ class FloatEdit(QLineEdit):
         """Show a number (shortest exact form)."""
         self.setText(repr(float(value)))
 
-#: Default pause after each snapshot so the animator can watch the clusters form (ms).
+#: Default "Show each step" interval: at most one picture of the forming clusters per this many
+#: ms (the solver never waits for the display).
 DEFAULT_STEP_DELAY_MS = 60
 
 
@@ -111,7 +112,8 @@ class ConfigPanel(QWidget):
         self.step_delay.setSingleStep(20)
         self.step_delay.setSuffix(" ms")
         self.step_delay.setValue(DEFAULT_STEP_DELAY_MS)
-        self.step_delay.setToolTip("Pause after each solver step so you can watch clusters form.")
+        self.step_delay.setToolTip("Show the clusters as they form, at most one picture per this "
+                                   "many ms (0: every step). The solver never waits for it.")
         form.addRow("Show each step", self.step_delay)
         layout.addWidget(main)
 

@@ -11,6 +11,7 @@ from typing import Any
 from PySide6.QtCore import QObject, Signal
 
 from toonrig.core.config import Config
+from toonrig.core.corrections import Corrections
 from toonrig.core.drawing import Drawing
 
 from .worker import SolverFn, SolveThread
@@ -57,15 +58,14 @@ class SolveController(QObject):
         return self._active is not None
 
     def start(self, reference: Drawing, deformed: Drawing, config: Config,
-              step_delay: float = 0.0, corrections: Any = None) -> int:
+              corrections: Corrections | None = None) -> int:
         """Start a run (cancelling the current one); returns its id.
 
         ``corrections`` (a :class:`~toonrig.core.corrections.Corrections`) constrain it."""
         self.cancel(emit=False)
         self.run_id += 1
-        thread = SolveThread(self.run_id, reference, deformed, config, self.solver, step_delay,
-                             parent=self,
-                             corrections=corrections)
+        thread = SolveThread(self.run_id, reference, deformed, config, self.solver,
+                             parent=self, corrections=corrections)
         thread.snapshot.connect(self._on_snapshot)
         thread.progressed.connect(self._on_progressed)
         thread.solved.connect(self._on_solved)

@@ -278,9 +278,7 @@ class CorrectionsTool(QObject):
         if editor.rig is not None:
             editor.set_time(1.0)
         w.def_pane.set_drawing(w.deformed)
-        if w.result is not None:
-            res = w.result
-            w._paint_labels(res.ref_samples, res.def_samples, res.ref_labels, res.def_labels)
+        w.clusters.paint()  # the colouring model's picture on the bare deformed key
         for item in editor.handles:
             item.setVisible(False)
 

@@ -24,6 +24,7 @@ from toonrig.core.rig import Rig
 
 from .handles import HandleItem
 from .pane import DrawingPane
+from .session_model import SessionModel
 from .style import curves_path
 
 #: Width in screen pixels of a highlighted cluster's curves.
@@ -67,14 +68,12 @@ class PoseEditor(QObject):
     state_changed = Signal()
     pose_edited = Signal(object, bool, object, str)
 
-    def __init__(self, pane: DrawingPane, parent: QObject | None = None) -> None:
+    def __init__(self, pane: DrawingPane, parent: QObject | None = None,
+                 model: SessionModel | None = None) -> None:
         super().__init__(parent)
         self.pane = pane
-        self.rig: Rig | None = None
-        self.pose: Pose | None = None
-        self.t = 1.0
-        self.easing = "linear"
-        self.target_posed = False
+        #: The state shown (rig, pose, t, easing, target): this editor renders it.
+        self.model = model if model is not None else SessionModel()
         self.onion = False
         self.curves: np.ndarray | None = None
         self.colours: list[str] = []
@@ -93,6 +92,48 @@ class PoseEditor(QObject):
             extra.setVisible(False)
             pane.scene().addItem(extra)
 
+    # --- the model's state (the editor keeps none of its own) --------------------------------
+
+    @property
+    def rig(self) -> Rig | None:
+        return self.model.rig
+
+    @rig.setter
+    def rig(self, rig: Rig | None) -> None:
+        self.model.rig = rig
+
+    @property
+    def pose(self) -> Pose | None:
+        return self.model.pose
+
+    @pose.setter
+    def pose(self, pose: Pose | None) -> None:
+        self.model.pose = pose
+
+    @property
+    def t(self) -> float:
+        return self.model.t
+
+    @t.setter
+    def t(self, t: float) -> None:
+        self.model.t = t
+
+    @property
+    def easing(self) -> str:
+        return self.model.easing
+
+    @easing.setter
+    def easing(self, easing: str) -> None:
+        self.model.easing = easing
+
+    @property
+    def target_posed(self) -> bool:
+        return self.model.target_posed
+
+    @target_posed.setter
+    def target_posed(self, posed: bool) -> None:
+        self.model.target_posed = posed
+
     # --- rig -----------------------------------------------------------------------------------
 
     def set_rig(self, rig: Rig | None, colours: list[str] | None = None) -> None:
@@ -100,15 +141,13 @@ class PoseEditor(QObject):
         for item in self.handles:
             self.pane.scene().removeItem(item)
         self.handles, self._drag, self._hover, self.selected = [], None, None, None
-        self.rig = rig
         for extra in (self._highlight, *self._onion):
             extra.setVisible(False)
         if rig is None:
-            self.pose, self.curves = None, None
+            self.model.drop_rig()
+            self.curves = None
             return
-        self.pose = rig.pose
-        self.target_posed = rig.pose is not None
-        self.t = 1.0
+        self.model.show_rig(rig)
         self.colours = list(colours or ["#4e79a7"] * rig.n_handles)
         self._curve_handle = rig.curve_handles()
         self.pane.show_posed(rig.reference)
@@ -131,14 +170,13 @@ class PoseEditor(QObject):
     @property
     def target(self) -> Pose:
         """The pose at ``t = 1``: the animator's pose if chosen and made, else the solved one."""
-        assert self.rig is not None
-        if self.target_posed and self.pose is not None:
-            return self.pose
-        return self.rig.solved_pose
+        target = self.model.target
+        assert target is not None
+        return target
 
     def current_rig(self) -> Rig | None:
         """The rig holding the animator's pose (what Save writes)."""
-        return None if self.rig is None else self.rig.with_pose(self.pose)
+        return self.model.current_rig()
 
     def frame_transforms(self) -> np.ndarray:
         """Handle transforms ``(H, 2, 3)`` of the displayed frame."""

@@ -45,7 +45,7 @@ class Session(QObject):
         super().__init__(studio)
         self.studio = studio
         self.window = studio.window
-        self.path: Path | None = None
+        self.model = studio.model
         self.autosave_path = autosave_path or default_autosave_path()
         self.timer = QTimer(self)
         self.timer.setInterval(AUTOSAVE_MS)
@@ -54,9 +54,18 @@ class Session(QObject):
         self.last_autosave_s = float("nan")
 
     @property
+    def path(self) -> Path | None:
+        """The rig file of the session (the model's ``path``)."""
+        return self.model.path
+
+    @path.setter
+    def path(self, path: Path | None) -> None:
+        self.model.path = path
+
+    @property
     def dirty(self) -> bool:
-        """Pose edits not yet saved."""
-        return self.studio.rig is not None and not self.studio.undo.isClean()
+        """Pose edits not yet saved (the model's ``dirty``)."""
+        return self.model.dirty
 
     # --- saving --------------------------------------------------------------------------------
 

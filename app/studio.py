@@ -12,21 +12,24 @@ import contextlib
 import threading
 import time
 import traceback
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-import numpy as np
 from PySide6.QtCore import QObject, Qt, QThread, QTimer, Signal
 from PySide6.QtGui import QGuiApplication, QUndoStack
 from PySide6.QtWidgets import QDockWidget, QSizePolicy
 
+from toonrig.core.pose import Pose
 from toonrig.core.rig import Rig, build_rig
+from toonrig.core.solver.result import SolveResult
 
+from .colouring import rig_colours
 from .export_dialog import ExportDialog, ExportSettings
 from .palette import PALETTE
 from .posing import PoseEditor, same_pose
 from .session import Session
+from .session_model import SessionModel
 from .studio_menus import build_studio_menus
 from .timeline import Timeline
 from .undo import PoseCommand
@@ -41,11 +44,12 @@ class RigThread(QThread):
     built = Signal(int, object)
     failed = Signal(int, str, str)
 
-    def __init__(self, run_id: int, window: MainWindow, result: Any) -> None:
+    def __init__(self, run_id: int, model: SessionModel, result: SolveResult) -> None:
         super().__init__()
         self.run_id = run_id
-        self.args = (window.reference, window.deformed, result, window.config,
-                     window._solve_corrections)
+        assert model.reference is not None and model.deformed is not None
+        self.args = (model.reference, model.deformed, result, model.config,
+                     model.solve_corrections)
 
     def run(self) -> None:
         try:
@@ -70,21 +74,6 @@ def warm_up_weights() -> threading.Thread:
     return thread
 
 
-def handle_colours(result: Any, sample_colours: np.ndarray | None) -> list[str]:
-    """Each handle's palette colour as the reference pane shows it (majority of its samples)."""
-    labels = np.asarray(result.ref_labels, dtype=np.int64)
-    out = []
-    for h in range(result.n_handles):
-        colour = h
-        if sample_colours is not None and len(sample_colours) >= len(labels):
-            mine = np.asarray(sample_colours[:len(labels)])[labels == h]
-            mine = mine[mine >= 0]
-            if mine.size:
-                colour = int(np.bincount(mine).argmax())
-        out.append(PALETTE[colour % len(PALETTE)])
-    return out
-
-
 class Studio(QObject):
     """Posing, timeline, undo, export and session for a :class:`MainWindow`.
 
@@ -102,8 +91,9 @@ class Studio(QObject):
     def __init__(self, window: MainWindow, autosave_path: Path | None = None) -> None:
         super().__init__(window)
         self.window = window
+        self.model = window.model
         self.undo = QUndoStack(self)
-        self.editor = PoseEditor(window.def_pane, self)
+        self.editor = PoseEditor(window.def_pane, self, window.model)
         self.timeline = Timeline()
         self.timeline.setEnabled(False)
         self.dock = QDockWidget("Timeline", window)
@@ -130,6 +120,8 @@ class Studio(QObject):
         tl.onion_changed.connect(self.editor.set_onion)
         tl.inbetweens_changed.connect(lambda k: setattr(self.export_settings, "inbetweens", k))
         self.undo.cleanChanged.connect(self._clean_changed)
+        for name in ("path", "dirty"):
+            self.model.events[name].connect(self._on_file_state_changed)
         self._restore_timeline()
         build_studio_menus(self)
 
@@ -151,15 +143,15 @@ class Studio(QObject):
         if corrections is not None:
             corrections.cleared()
         self.undo.clear()
-        self.session.path = None
+        self.model.drop_rig()
         self.timeline.set_playing(False)
         self.timeline.setEnabled(False)
         self.update_titles()
 
-    def solved(self, result: Any) -> None:
+    def solved(self, result: SolveResult) -> None:
         """A solve finished: build its rig in a worker thread."""
         self._build_id += 1
-        thread = RigThread(self._build_id, self.window, result)
+        thread = RigThread(self._build_id, self.model, result)
         thread.built.connect(self._built)
         thread.failed.connect(self._build_failed)
         thread.finished.connect(lambda t=thread: self._threads.remove(t)
@@ -175,6 +167,8 @@ class Studio(QObject):
             return
         self.last_build_s = time.perf_counter() - self._t0
         self._set_busy(False)
+        # the handles keep the colours their clusters had on screen (saved with the rig)
+        rig = replace(rig, colours=self.window.colouring.handle_names(rig.n_handles))
         self.set_rig(rig)
         if rig.warnings:  # e.g. the weights QP failed: say so, the rig still works
             self.window.statusBar().showMessage(f"Rig ready, but {rig.warnings[0]}", 15000)
@@ -203,9 +197,10 @@ class Studio(QObject):
 
     def set_rig(self, rig: Rig) -> None:
         """Show ``rig`` on the posed pane with its handles (and its saved pose)."""
-        colours = handle_colours(rig.result, self.window._prev_colours)
+        colours = [PALETTE[c] for c in rig_colours(rig)]
         self.undo.clear()
         self.editor.set_rig(rig, colours)
+        self._sync_dirty()
         self.timeline.setEnabled(True)
         self.timeline.set_time(1.0, emit=False)
         self.editor.set_easing(self.timeline.easing.currentText())
@@ -218,15 +213,15 @@ class Studio(QObject):
         """Show an opened rig file: both drawings, the clusters, the handles and the pose."""
         w = self.window
         w.cancel_solve(quiet=True)
-        w._reset_solve_state()
-        w.reference, w.deformed = rig.reference, rig.deformed
+        w.solve_view.reset()
+        if not rig.colours:  # a rig made elsewhere: its colours from now on (saved with it)
+            rig = replace(rig, colours=tuple(PALETTE[c] for c in rig_colours(rig)))
+        self.model.load(rig)
         w.ref_pane.set_drawing(rig.reference)
         w.def_pane.set_drawing(rig.deformed)
-        w.result, w.config = rig.result, rig.config
         w.panel.set_values(rig.config.to_dict())
-        res = rig.result
-        w._paint_labels(res.ref_samples, res.def_samples, res.ref_labels, res.def_labels)
-        w._update_title()
+        w.colouring.show_rig(rig)
+        w.update_title()
         w.panel.progress.setFormat(f"Rig — {rig.n_handles} handles")
         self.set_rig(rig)
 
@@ -237,7 +232,8 @@ class Studio(QObject):
 
     # --- posing --------------------------------------------------------------------------------
 
-    def _pose_edited(self, before: Any, before_posed: bool, after: Any, text: str) -> None:
+    def _pose_edited(self, before: Pose | None, before_posed: bool, after: Pose | None,
+                     text: str) -> None:
         self.undo.push(PoseCommand(self.editor, before, before_posed, after, True, text))
         QTimer.singleShot(0, self.session.autosave)
 
@@ -298,15 +294,24 @@ class Studio(QObject):
 
     # --- titles and settings -------------------------------------------------------------------
 
+    def _sync_dirty(self) -> None:
+        """Unsaved changes: pose edits since the last save (the undo stack is not clean)."""
+        self.model.dirty = self.editor.rig is not None and not self.undo.isClean()
+
     def _clean_changed(self, _clean: bool) -> None:
         with contextlib.suppress(RuntimeError):  # the window is being destroyed
+            self._sync_dirty()
+            self.update_titles()
+
+    def _on_file_state_changed(self, _value: object) -> None:
+        with contextlib.suppress(RuntimeError):
             self.update_titles()
 
     def update_titles(self) -> None:
         w = self.window
         rig = self.editor.rig
         if rig is None:  # no rig (yet): no stale "Posed — … N handles" / "unsaved rig"
-            w.def_title.setText(f"Deformed — {w._describe(w.deformed)}")
+            w.def_title.setText(f"Deformed — {w.describe(w.deformed)}")
             w.def_title.setToolTip("")
             ref = w.reference.name if w.reference else "no reference"
             dfm = w.deformed.name if w.deformed else "no deformed frame"
@@ -320,8 +325,8 @@ class Studio(QObject):
             w.def_title.setText(f"Posed — {rig.reference.name}, {rig.n_handles} handles")
             w.def_title.setToolTip("Drag a handle to move it; drag its ring (or Shift-drag) "
                                    "to rotate it")
-        name = self.session.path.name if self.session.path else "unsaved rig"
-        mark = "*" if self.session.dirty else ""
+        name = self.model.path.name if self.model.path else "unsaved rig"
+        mark = "*" if self.model.dirty else ""
         w.setWindowTitle(f"{mark}{name} — {rig.reference.name} ↔ {rig.deformed.name} — toonrig")
 
     def _restore_timeline(self) -> None:

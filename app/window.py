@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
-import numpy as np
-from PySide6.QtCore import QSettings, Qt, QTimer, Signal
+from PySide6.QtCore import QSettings, Qt, Signal
 from PySide6.QtGui import QAction, QCloseEvent
 from PySide6.QtWidgets import (
     QDockWidget,
@@ -23,8 +21,10 @@ from PySide6.QtWidgets import (
 from toonrig.core.config import Config
 from toonrig.core.drawing import Drawing
 from toonrig.core.errors import ToonrigError
+from toonrig.core.solver.result import SolveResult
 
-from .colouring import handles_in_use, paint_labels
+from .cluster_view import ClusterView
+from .colouring import ColouringModel
 from .config_panel import ConfigPanel
 from .controller import SolveController
 from .corrections_tool import CorrectionsTool
@@ -34,13 +34,21 @@ from .help_menu import build_help_menu
 from .latency import LatencyProbe
 from .menus import build_menus, refresh_recent_menu
 from .pane import DrawingPane
+from .session_model import SessionModel
+from .solve_view import SolveView
 from .studio import Studio
 from .window_settings import restore_window_settings, save_window_settings
 from .worker import SolverFn
 
 
 class MainWindow(QMainWindow):
-    """toonrig's main window.
+    """toonrig's main window: lays out the panes and docks and wires them to the models.
+
+    The state lives in Qt-free models: :attr:`model` (a
+    :class:`~toonrig.app.session_model.SessionModel`: drawings, solve, rig, pose, time, file)
+    and :attr:`colouring` (a :class:`~toonrig.app.colouring.ColouringModel`); the widgets
+    render them. :attr:`solve_view` runs solves and shows them, :attr:`studio` poses,
+    plays, exports and saves, :attr:`corrections` edits corrections.
 
     Signals
     -------
@@ -65,19 +73,9 @@ class MainWindow(QMainWindow):
         super().__init__(parent)
         self.settings = settings if settings is not None else QSettings("toonrig", "toonrig")
         self._loader = loader
-        self.reference: Drawing | None = None
-        self.deformed: Drawing | None = None
-        self.result: Any = None  # the last SolveResult
-        self.config = Config()
+        self.model = SessionModel()
+        self.colouring = ColouringModel()
         self.solver = SolveController(solver, self)
-        self.solver.snapshot.connect(self._on_snapshot)
-        self.solver.progressed.connect(self._on_progressed)
-        self.solver.finished.connect(self._on_solved)
-        self.solver.cancelled.connect(self._on_cancelled)
-        self.solver.failed.connect(self._on_failed)
-        self._samples: tuple[Any, Any] | None = None
-        self._prev_colours: np.ndarray | None = None
-        self._pending: Any = None
         self.latency = LatencyProbe(self)
 
         self.ref_pane = DrawingPane("Reference key frame\n\nDrop an SVG here or use File ▸ Open")
@@ -106,8 +104,9 @@ class MainWindow(QMainWindow):
         self.panel.run_button.clicked.connect(self.run_solve)
         self.panel.cancel_button.clicked.connect(self.cancel_solve)
 
-        self.solve_label = QLabel("")
-        self.statusBar().addPermanentWidget(self.solve_label)
+        self.clusters = ClusterView(self.colouring, self.ref_pane, self.def_pane)
+        self.solve_view = SolveView(self)
+        self.solve_label = self.solve_view.label
         self.actions_by_name: dict[str, QAction] = {}
         self.recent_menu: QMenu
         self.examples_menu: QMenu
@@ -119,10 +118,40 @@ class MainWindow(QMainWindow):
             if action.text().replace("&", "") == "Edit" and action.menu() is not None:
                 action.menu().addAction(self.corrections.mode_action)  # type: ignore
         build_help_menu(self)
-        self._solve_corrections = self.corrections.model.corrections
         self._restore_settings()
-        self._update_title()
+        self.update_title()
         self.resize(1280, 720)
+
+    # --- the session model's state, by its old names ------------------------------------------
+
+    @property
+    def reference(self) -> Drawing | None:
+        return self.model.reference
+
+    @reference.setter
+    def reference(self, drawing: Drawing | None) -> None:
+        self.model.reference = drawing
+
+    @property
+    def deformed(self) -> Drawing | None:
+        return self.model.deformed
+
+    @deformed.setter
+    def deformed(self, drawing: Drawing | None) -> None:
+        self.model.deformed = drawing
+
+    @property
+    def result(self) -> SolveResult | None:
+        """The last completed solve (or the opened rig's)."""
+        return self.model.result
+
+    @property
+    def config(self) -> Config:
+        return self.model.config
+
+    @config.setter
+    def config(self, config: Config) -> None:
+        self.model.config = config
 
     # --- dialogs (one place, so tests can replace it) ------------------------------------------
 
@@ -184,19 +213,16 @@ class MainWindow(QMainWindow):
         if not loaded:
             return False
         self.cancel_solve(quiet=True)
-        self._reset_solve_state()
+        self.solve_view.reset()
+        self.model.open_drawings(loaded.get("reference"), loaded.get("deformed"))
         if "reference" in loaded:
-            self.reference = loaded["reference"]
             self.ref_pane.set_drawing(self.reference)
         if "deformed" in loaded:
-            self.deformed = loaded["deformed"]
             self.def_pane.set_drawing(self.deformed)
-        self.ref_pane.clear_clusters()
-        self.def_pane.clear_clusters()
         self.corrections.drawings_changed()
-        self.panel.progress.setFormat("Ready" if self._both_open() else "Idle")
+        self.panel.progress.setFormat("Ready" if self.model.both_open else "Idle")
         self._add_recent()
-        self._update_title()
+        self.update_title()
         for drawing in loaded.values():
             if drawing.warnings:
                 self.statusBar().showMessage(drawing.warnings[0], 8000)  # names the file
@@ -230,16 +256,14 @@ class MainWindow(QMainWindow):
         if chosen:
             self.settings.setValue("last_dir", str(Path(chosen).parent))
 
-    def _both_open(self) -> bool:
-        return self.reference is not None and self.deformed is not None
-
-    def _update_title(self) -> None:
+    def update_title(self) -> None:
+        """Window and pane titles for the open drawings (before a rig is on screen)."""
         ref = self.reference.name if self.reference else "no reference"
         dfm = self.deformed.name if self.deformed else "no deformed frame"
         self.setWindowTitle(f"{ref} ↔ {dfm} — toonrig")
-        self.ref_title.setText(f"Reference — {self._describe(self.reference)}")
-        self.def_title.setText(f"Deformed — {self._describe(self.deformed)}")
-        if self._both_open():
+        self.ref_title.setText(f"Reference — {self.describe(self.reference)}")
+        self.def_title.setText(f"Deformed — {self.describe(self.deformed)}")
+        if self.model.both_open:
             self.statusBar().showMessage(
                 f"Opened {ref} ({self.reference.n_curves} curves) and {dfm} "  # type: ignore
                 f"({self.deformed.n_curves} curves). Press Ctrl+R to solve.")  # type: ignore
@@ -247,7 +271,7 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage("Open a reference and a deformed key frame.")
 
     @staticmethod
-    def _describe(drawing: Drawing | None) -> str:
+    def describe(drawing: Drawing | None) -> str:
         if drawing is None:
             return "(none)"
         return f"{drawing.name}, {drawing.n_curves} curves"
@@ -280,120 +304,15 @@ class MainWindow(QMainWindow):
 
     def run_solve(self) -> bool:
         """Start solving the open pair (superseding any run in progress)."""
-        if not self._both_open():
-            self.show_error("Nothing to solve", "Open a reference and a deformed key frame first.")
-            return False
-        try:
-            self.config = self.panel.config()
-        except ValueError as error:
-            self.show_error("Invalid settings", str(error))
-            return False
-        if not self.studio.session.maybe_discard():
-            return False
-        self.solver.cancel(emit=False)
-        keep = self._prev_colours  # a re-solve of the same pair keeps the clusters' colours
-        self._reset_solve_state()
-        self._prev_colours = keep
-        self.ref_pane.clear_clusters()  # no stale colours until the new solve paints its own
-        self.def_pane.clear_clusters()
-        self.panel.set_running(True)
-        self.panel.progress.setFormat("Sampling and finding candidate transforms…")
-        self.statusBar().showMessage("Solving… (Esc cancels)")
-        self.latency.start()
-        self._solve_corrections = self.corrections.model.corrections
-        self.solver.start(self.reference, self.deformed, self.config,  # type: ignore[arg-type]
-                          self.panel.step_delay.value() / 1000.0,
-                          corrections=self._solve_corrections)
-        return True
+        return self.solve_view.start()
 
     def cancel_solve(self, quiet: bool = False) -> None:
         """Stop the run in progress; whatever it still sends is ignored."""
-        if self.solver.cancel(emit=not quiet):  # emitting calls _on_cancelled
-            self._pending = None
-            self._run_ended("Cancelled")
-
-    def _reset_solve_state(self) -> None:
-        self.result = None
-        self._samples = None
-        self._prev_colours = None
-        self._pending = None
-        self.panel.progress.setValue(0)
-        self.panel.summary.setText("")
-        self.solve_label.setText("")
-        self.studio.clear()
-
-    def _run_ended(self, state: str) -> None:
-        self.latency.stop()
-        self.panel.set_running(False)
-        self.panel.progress.setFormat(state)
+        self.solve_view.cancel(quiet)
 
     def wait_for_threads(self, ms: int = 5000) -> bool:
         """Block until every worker thread has ended (for shutdown and tests)."""
         return self.solver.wait(ms)
-
-    def _on_progressed(self, event: Any) -> None:
-        """Progress from inside a stage: the bar moves and names the stage between snapshots."""
-        self.panel.progress.setValue(max(self.panel.progress.value(),
-                                         int(round(1000 * event.overall))))
-        self.panel.progress.setFormat(
-            f"{event.stage} {event.fraction:.0%} — iteration {event.iteration + 1}  (%p%)")
-
-    def _on_snapshot(self, snap: Any) -> None:
-        if getattr(snap, "ref_samples", None) is not None:
-            # the solver's own samples (first snapshot): the labels of every later one
-            self._samples = (snap.ref_samples, snap.def_samples)
-        self.snapshot_received.emit(snap)
-        self.panel.progress.setValue(int(round(1000 * snap.progress)))
-        self.panel.progress.setFormat(
-            f"{snap.stage} — iteration {snap.iteration + 1}/{snap.iterations}  (%p%)")
-        n_handles = handles_in_use(snap.ref_labels, snap.def_labels)
-        energy = "—" if not np.isfinite(snap.energy) else f"{snap.energy:,.1f}"
-        self.solve_label.setText(f"energy {energy} · {n_handles} handles · "
-                                 f"{snap.elapsed:.2f} s")
-        # Paint at most once per event-loop pass: if snapshots queue up, show the newest.
-        if self._pending is None:
-            QTimer.singleShot(0, self._paint_pending)
-        self._pending = snap
-
-    def _paint_pending(self) -> None:
-        snap, self._pending = self._pending, None
-        if snap is not None and self._samples is not None:
-            self._paint_labels(self._samples[0], self._samples[1], snap.ref_labels,
-                               snap.def_labels)
-
-    def _paint_labels(self, ref_samples: Any, def_samples: Any, ref_labels: np.ndarray,
-                      def_labels: np.ndarray) -> None:
-        """Recolour both panes: one palette colour per handle, shared by the two frames."""
-        paint_labels(self, ref_samples, def_samples, ref_labels, def_labels)
-
-    def _on_solved(self, result: Any) -> None:
-        self.result = result
-        self._pending = None
-        self._run_ended(f"Done — {result.n_handles} handles")
-        self.panel.progress.setValue(1000)
-        self._paint_labels(result.ref_samples, result.def_samples, result.ref_labels,
-                           result.def_labels)
-        total = sum(getattr(result, "timings", {}).values())
-        self.panel.summary.setText(f"{result.n_handles} handles from {len(result.ref_samples)} + "
-                                   f"{len(result.def_samples)} samples in {total:.2f} s.")
-        energy = result.energies[-1] if result.energies else float("nan")
-        self.solve_label.setText(f"energy {energy:,.1f} · {result.n_handles} handles")
-        self.statusBar().showMessage(f"Solved: {result.n_handles} handles in {total:.1f} s.",
-                                     10000)
-        self.solve_finished.emit(result)
-        self.studio.solved(result)
-
-    def _on_cancelled(self) -> None:
-        self._pending = None
-        self._run_ended("Cancelled")
-        self.statusBar().showMessage("Solve cancelled.", 5000)
-        self.solve_cancelled.emit()
-
-    def _on_failed(self, message: str, details: str) -> None:
-        self._run_ended("Failed")
-        self.statusBar().showMessage(f"Solve failed: {message}", 10000)
-        self.solve_failed.emit(message)
-        self.show_error("Solve failed", message, details)
 
     # --- view ------------------------------------------------------------------------------------
 
@@ -411,11 +330,11 @@ class MainWindow(QMainWindow):
     # --- settings --------------------------------------------------------------------------------
 
     def _restore_settings(self) -> None:
-        restore_window_settings(self)
+        restore_window_settings(self.settings, self.panel, self)
 
     def save_settings(self) -> None:
         """Remember the solver settings and window geometry."""
-        save_window_settings(self)
+        save_window_settings(self.settings, self.panel, self)
 
     def closeEvent(self, event: QCloseEvent) -> None:  # noqa: N802 (Qt API)
         if not self.studio.close_requested():

@@ -14,6 +14,7 @@ from typing import Any
 from PySide6.QtCore import QObject, QThread, Signal
 
 from toonrig.core.config import Config
+from toonrig.core.corrections import Corrections
 from toonrig.core.drawing import Drawing
 from toonrig.core.errors import ToonrigError
 
@@ -61,13 +62,12 @@ class SolveThread(QThread):
     failed = Signal(int, str, str)
 
     def __init__(self, run_id: int, reference: Drawing, deformed: Drawing, config: Config,
-                 solver: SolverFn | None, step_delay: float = 0.0,
-                 parent: QObject | None = None, corrections: Any = None) -> None:
+                 solver: SolverFn | None, parent: QObject | None = None,
+                 corrections: Corrections | None = None) -> None:
         super().__init__(parent)
         self.run_id = run_id
         self.reference, self.deformed, self.config = reference, deformed, config
         self.solver = solver
-        self.step_delay = step_delay
         # the animator's corrections (issue 13); passed on only when there are some, so test
         # solvers with the plain (reference, deformed, config, cancel) signature still work
         self.extra = {} if corrections is None or corrections.is_empty else {
@@ -92,11 +92,6 @@ class SolveThread(QThread):
             message = f"{type(error).__name__}: {error}".splitlines()[0]
             self.failed.emit(self.run_id, message, traceback.format_exc())
 
-    def _pause(self) -> None:
-        if self.step_delay > 0.0:
-            # Pause so the animator can watch each step; a cancel ends the pause at once.
-            self.cancel_event.wait(self.step_delay)
-
     def _run_in_thread(self, solver: SolverFn) -> None:
         gen = solver(self.reference, self.deformed, self.config, self.cancel_event,
                      **self.extra)
@@ -107,8 +102,7 @@ class SolveThread(QThread):
             except StopIteration as stop:
                 result = stop.value
                 break
-            self.snapshot.emit(self.run_id, snap)
-            self._pause()
+            self.snapshot.emit(self.run_id, snap)  # never waits: the display throttles itself
         else:
             gen.close()
         self.solved.emit(self.run_id, None if self.cancel_event.is_set() else result)
@@ -149,7 +143,6 @@ class SolveThread(QThread):
                 kind = message[0]
                 if kind == "snapshot":
                     self.snapshot.emit(self.run_id, message[1])
-                    self._pause()
                 elif kind == "progress":
                     self.progressed.emit(self.run_id, message[1])
                 elif kind == "result":

@@ -39,6 +39,10 @@ class Rig:
         weights); the CLI prints them and the app shows them.
     corrections : Corrections
         The corrections the rig was solved with (issue 13; empty by default).
+    colours : tuple of str
+        Display colour (``#rrggbb``) of each handle, as the app showed it, so a saved and
+        reopened rig looks the same (``handles[i].colour`` in the rig file); empty: none
+        chosen yet (the app then derives them from the rig, see ``docs/app.md``).
     """
 
     reference: Drawing
@@ -50,6 +54,7 @@ class Rig:
     pose: Pose | None = field(default=None)
     warnings: tuple[str, ...] = ()
     corrections: Corrections = field(default=EMPTY)
+    colours: tuple[str, ...] = ()
 
     @property
     def n_handles(self) -> int:

@@ -71,6 +71,12 @@ def _parents(result: SolveResult) -> np.ndarray:
     return result.parents
 
 
+def _colours(rig: Rig) -> tuple[str, ...]:
+    """Each handle's display colour (``""`` for none: not written)."""
+    n = rig.n_handles
+    return rig.colours if len(rig.colours) == n else ("",) * n
+
+
 def rig_to_dict(rig: Rig, folder: str | os.PathLike[str]) -> dict[str, Any]:
     """The rig as the version-1 JSON object, SVG paths relative to ``folder`` where possible."""
     folder = Path(folder)
@@ -85,8 +91,10 @@ def rig_to_dict(rig: Rig, folder: str | os.PathLike[str]) -> dict[str, Any]:
                     "deformed": _samples_dict(res.def_samples)},
         "handles": [{"matrix": m.tolist(), "pivot": c.tolist(), "parent": int(parent)}
                     | ({"name": name} if name else {})
-                    for m, c, parent, name in zip(res.handles, res.pivots, _parents(res),
-                                                  rig.names, strict=True)],
+                    | ({"colour": colour} if colour else {})
+                    for m, c, parent, name, colour in zip(res.handles, res.pivots,
+                                                          _parents(res), rig.names,
+                                                          _colours(rig), strict=True)],
         "labels": res.ref_labels.tolist(),
         "correspondence": res.correspondence.tolist(),
         "weights": rig.weights.tolist(),
@@ -260,4 +268,6 @@ def _build(doc: RigDocument, reference: Drawing, deformed: Drawing, config: Conf
     pose = None
     if doc.pose is not None:
         pose = Pose(_array(doc.pose.transforms, np.float64, (n_h, 2, 3)))
-    return Rig(reference, deformed, config, result, weights, cw, pose, corrections=corrections)
+    colours = tuple(h.colour or "" for h in doc.handles)
+    return Rig(reference, deformed, config, result, weights, cw, pose, corrections=corrections,
+               colours=colours if all(colours) else ())

@@ -120,6 +120,8 @@ class Handle(BaseModel):
     matrix: Matrix
     pivot: Point
     parent: OptIndex = -1
+    #: The app's display colour of the handle (``#rrggbb``), optional.
+    colour: Annotated[str, Field(strict=True, pattern=r"^#[0-9a-fA-F]{6}$")] | None = None
 
 
 class PoseEntry(BaseModel):

@@ -54,7 +54,7 @@ def solve_example(qtbot, window: MainWindow, name: str = "arm", samples: int = 4
                                                   iterations=iterations)
     result = solve(window.reference, window.deformed, window.config)
     with qtbot.waitSignal(window.studio.rig_ready, timeout=60000):
-        window._on_solved(result)
+        window.solve_view.show_solved(result)
     return window.studio.rig
 
 

@@ -180,15 +180,13 @@ def test_panes_recolour_during_the_solve(qtbot, settings, errors) -> None:
     window = make_window(qtbot, settings, solver=paced)
     window.open_pair("a_ref.svg", "a_def.svg")
     states: list = []
-    paint = window._paint_labels
 
-    def record(*args) -> None:
-        paint(*args)
+    def record() -> None:  # after the colouring model's each picture (the panes are painted)
         states.append(tuple(window.ref_pane.curve_colours.tolist())
                       if window.ref_pane.curve_colours is not None else None)
         painted.set()
 
-    window._paint_labels = record  # type: ignore[method-assign]
+    window.colouring.redraw.connect(record)
     with qtbot.waitSignal(window.solve_finished, timeout=60000):
         window.run_solve()
     distinct = {s for s in states if s is not None}
