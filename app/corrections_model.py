@@ -9,35 +9,77 @@ here imports Qt, so the editing logic is tested without a display.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import replace
-from typing import Any
 
 import numpy as np
 
 from toonrig.core.corrections import EMPTY, Corrections, CurveRef, Lock, Pin
+from toonrig.core.rig import Rig
+
+from .events import Event
+
+__all__ = ["HISTORY", "LASSO_SHARE", "CorrectionsModel", "Event", "curves_in_lasso", "describe",
+           "preview_rig"]
 
 #: Most undo steps kept.
 HISTORY = 200
+#: A lasso selects a curve when at least this share of its points lies inside the lasso.
+LASSO_SHARE = 0.5
+
+#: One undo step: the corrections and the curve selection before it, and its description.
+Step = tuple[Corrections, tuple[int, ...], str]
 
 
-class Event:
-    """A list of callbacks: ``connect(fn)``, ``disconnect(fn)``, ``emit(*args)``."""
+def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Whether each point lies inside a closed polygon (even-odd rule, ray casting).
 
-    def __init__(self) -> None:
-        self._callbacks: list[Callable[..., Any]] = []
+    Parameters
+    ----------
+    points : (..., 2) float64
+    polygon : (M, 2) float64
+        Its vertices in order; the last joins the first.
 
-    def connect(self, callback: Callable[..., Any]) -> None:
-        if callback not in self._callbacks:
-            self._callbacks.append(callback)
+    Returns
+    -------
+    (...,) bool
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    poly = np.asarray(polygon, dtype=np.float64)
+    flat = pts.reshape(-1, 2)
+    inside = np.zeros(len(flat), dtype=bool)
+    if len(poly) < 3:
+        return inside.reshape(pts.shape[:-1])
+    x, y = flat[:, 0:1], flat[:, 1:2]                     # (P, 1)
+    a, b = poly, np.roll(poly, -1, axis=0)                 # edges a -> b, (M, 2)
+    crosses = (a[:, 1] > y) != (b[:, 1] > y)               # (P, M): the edge spans y
+    dy = np.where(b[:, 1] == a[:, 1], 1.0, b[:, 1] - a[:, 1])
+    x_at = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / dy
+    inside = np.count_nonzero(crosses & (x < x_at), axis=1) % 2 == 1
+    return inside.reshape(pts.shape[:-1])
 
-    def disconnect(self, callback: Callable[..., Any]) -> None:
-        if callback in self._callbacks:
-            self._callbacks.remove(callback)
 
-    def emit(self, *args: Any) -> None:
-        for callback in list(self._callbacks):
-            callback(*args)
+def curves_in_lasso(curve_points: np.ndarray, polygon: np.ndarray,
+                    share: float = LASSO_SHARE) -> np.ndarray:
+    """The curves a freehand lasso takes: those with at least ``share`` of their points inside.
+
+    Parameters
+    ----------
+    curve_points : (n, k, 2) float64
+        ``k`` points along each of ``n`` curves.
+    polygon : (M, 2) float64
+        The lasso's path, closed from its last point back to its first.
+
+    Returns
+    -------
+    (c,) int64
+        Indices of the curves selected, in curve order.
+    """
+    pts = np.asarray(curve_points, dtype=np.float64)
+    if pts.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    inside = points_in_polygon(pts, polygon)                # (n, k)
+    return np.flatnonzero(inside.mean(axis=1) >= share).astype(np.int64)
 
 
 class CorrectionsModel:
@@ -46,7 +88,8 @@ class CorrectionsModel:
     Events
     ------
     changed(str)
-        The corrections changed (the edit's description: "Add pin 3", "Undo Merge"...).
+        The corrections or the undo history changed (the edit's description: "Add pin 3",
+        "Undo Merge", "Select 4 curves"...).
     selection_changed()
         The selected reference curves changed.
     pending_changed()
@@ -58,8 +101,8 @@ class CorrectionsModel:
         self.selection_changed = Event()
         self.pending_changed = Event()
         self._state = corrections
-        self._undo: list[tuple[Corrections, str]] = []
-        self._redo: list[tuple[Corrections, str]] = []
+        self._undo: list[Step] = []
+        self._redo: list[Step] = []
         self.selected: tuple[int, ...] = ()
         self.pending: tuple[float, float] | None = None
 
@@ -80,11 +123,21 @@ class CorrectionsModel:
         """Replace the corrections by ``corrections`` as one undo step called ``text``."""
         if corrections == self._state:
             return
-        self._undo.append((self._state, text))
-        del self._undo[:-HISTORY]
-        self._redo.clear()
+        self._push(text)
         self._state = corrections
         self.changed.emit(text)
+
+    def _push(self, text: str) -> None:
+        self._undo.append((self._state, self.selected, text))
+        del self._undo[:-HISTORY]
+        self._redo.clear()
+
+    def _restore(self, step: Step) -> None:
+        state, selected, _ = step
+        self._state = state
+        if selected != self.selected:
+            self.selected = selected
+            self.selection_changed.emit()
 
     # --- undo ----------------------------------------------------------------------------------
     @property
@@ -96,31 +149,51 @@ class CorrectionsModel:
         return bool(self._redo)
 
     def undo_text(self) -> str:
-        return self._undo[-1][1] if self._undo else ""
+        return self._undo[-1][2] if self._undo else ""
 
     def undo(self) -> bool:
-        """Undo the last edit (``False`` if there is none)."""
+        """Undo the last edit, or region selection (``False`` if there is none)."""
         if not self._undo:
             return False
-        before, text = self._undo.pop()
-        self._redo.append((self._state, text))
-        self._state = before
-        self.changed.emit(f"Undo {text}")
+        before = self._undo.pop()
+        self._redo.append((self._state, self.selected, before[2]))
+        self._restore(before)
+        self.changed.emit(f"Undo {before[2]}")
         return True
 
     def redo(self) -> bool:
         """Redo the last undone edit."""
         if not self._redo:
             return False
-        after, text = self._redo.pop()
-        self._undo.append((self._state, text))
-        self._state = after
-        self.changed.emit(f"Redo {text}")
+        after = self._redo.pop()
+        self._undo.append((self._state, self.selected, after[2]))
+        self._restore(after)
+        self.changed.emit(f"Redo {after[2]}")
         return True
 
     # --- selection and the half-made pin -------------------------------------------------------
     def select(self, curves: Iterable[int], add: bool = False) -> None:
         """Select reference curves (``add``: toggle them into the current selection)."""
+        chosen = self._chosen(curves, add)
+        if chosen != self.selected:
+            self.selected = chosen
+            self.selection_changed.emit()
+
+    def select_region(self, curves: Iterable[int], add: bool = False,
+                      text: str = "") -> bool:
+        """Select the curves a box or lasso took, as an undo step (``add``: toggle them into
+        the selection); ``False`` if the selection stays as it was."""
+        chosen = self._chosen(curves, add)
+        if set(chosen) == set(self.selected):
+            return False
+        text = text or f"Select {len(chosen)} curve{'s' if len(chosen) != 1 else ''}"
+        self._push(text)
+        self.selected = chosen
+        self.selection_changed.emit()
+        self.changed.emit(text)
+        return True
+
+    def _chosen(self, curves: Iterable[int], add: bool) -> tuple[int, ...]:
         curves = [int(c) for c in curves]
         if add:
             now = list(self.selected)
@@ -132,9 +205,7 @@ class CorrectionsModel:
             chosen = tuple(now)
         else:
             chosen = tuple(dict.fromkeys(curves))
-        if chosen != self.selected:
-            self.selected = chosen
-            self.selection_changed.emit()
+        return chosen
 
     def start_pin(self, ref_xy: Sequence[float] | None) -> None:
         """Remember a reference point; the next deformed point completes the pin."""
@@ -229,7 +300,7 @@ def describe(corrections: Corrections) -> list[tuple[str, int, str]]:
     return rows
 
 
-def preview_rig(base: Any, corrections: Corrections) -> Any:
+def preview_rig(base: Rig, corrections: Corrections) -> Rig:
     """The solved rig ``base`` with what corrections change without a solve: locked
     transforms, the handle tree's *parent* edges and the names (re-skinned at once).
 

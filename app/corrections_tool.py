@@ -5,7 +5,9 @@ Widgets here render the model and forward gestures to it; the state lives in the
 * Click a point on the reference pane (it also selects the curve under it; Shift adds), then
   the point it should match on the deformed pane: a **pin**, drawn as a numbered pair of
   markers. Drag a marker to move that end; select one (click it) and press Delete.
-* Drag on empty reference space: a **lasso** rectangle selects the curves inside it.
+* Drag on empty reference space: a box selects the curves inside it; ``Ctrl``-drag (or any
+  drag with the panel's **Lasso** on) draws a freehand **lasso** and selects the curves most of
+  whose points fall inside it (``Shift`` adds to the selection; each is an undo step).
   **Merge** makes the selection one handle; **Split** splits it off its handle.
 * On the deformed pane (the deformed key with each handle's disc at its solved pivot): drag a
   disc onto another to hang it from that one; double-click a disc to **name** it; the disc
@@ -22,10 +24,20 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from PySide6.QtCore import QEvent, QObject, QPointF, QRectF, Qt
-from PySide6.QtGui import QAction, QColor, QFont, QKeySequence, QPainter, QPen
+from PySide6.QtGui import (
+    QAction,
+    QColor,
+    QFont,
+    QKeySequence,
+    QPainter,
+    QPainterPath,
+    QPen,
+    QPolygonF,
+)
 from PySide6.QtWidgets import (
     QDockWidget,
     QGraphicsItem,
+    QGraphicsPathItem,
     QGraphicsRectItem,
     QGridLayout,
     QInputDialog,
@@ -41,7 +53,7 @@ from PySide6.QtWidgets import (
 from toonrig.core.corrections import curve_name
 from toonrig.core.geometry import apply, bezier_points, compose, reflection, rigid
 
-from .corrections_model import CorrectionsModel, describe, preview_rig
+from .corrections_model import CorrectionsModel, curves_in_lasso, describe, preview_rig
 
 if TYPE_CHECKING:
     from .window import MainWindow
@@ -51,6 +63,14 @@ MARKER_PX, DISC_PX, PICK_PX = 8.0, 9.0, 12.0
 #: A press that moves less than this (pixels) is a click, not a drag.
 CLICK_PX = 4.0
 REF_COLOUR, DEF_COLOUR, SELECT_COLOUR = "#1f6fd1", "#d1601f", "#111111"
+
+
+def _polygon_path(points: list[np.ndarray]) -> QPainterPath:
+    """A closed path through ``points`` (the lasso as drawn so far)."""
+    path = QPainterPath()
+    path.addPolygon(QPolygonF([QPointF(float(p[0]), float(p[1])) for p in points]))
+    path.closeSubpath()
+    return path
 
 
 class Marker(QGraphicsItem):
@@ -108,8 +128,12 @@ class CorrectionsPanel(QWidget):
             "Re-solve")
         self.undo, self.redo = QPushButton("Undo"), QPushButton("Redo")
         self.delete = QPushButton("Delete")
+        self.lasso = QPushButton("Lasso")
+        self.lasso.setCheckable(True)
+        self.lasso.setToolTip("Drag a freehand lasso around curves to select them (or Ctrl-drag "
+                              "with this off); Shift adds to the selection.")
         for k, b in enumerate((self.merge, self.split, self.next_alt, self.resolve, self.undo,
-                               self.redo, self.delete)):
+                               self.redo, self.delete, self.lasso)):
             grid.addWidget(b, k // 2, k % 2)
         lay.addLayout(grid)
         self.hint = QLabel("")
@@ -150,16 +174,19 @@ class CorrectionsTool(QObject):
         self._discs: list[Marker] = []
         self._pending_marker: Marker | None = None
         self._selection = QGraphicsRectItem()
-        self._lasso = QGraphicsRectItem()
+        self._lasso = QGraphicsRectItem()  # the box being dragged
+        self._freehand = QGraphicsPathItem()  # the lasso being drawn
         self._press: dict[str, Any] | None = None
         self._curve_points: np.ndarray | None = None
         self._saved_shortcuts: dict[str, list[QKeySequence]] = {}
         pen = QPen(QColor("#333333"), 1.0, Qt.PenStyle.DashLine)
         pen.setCosmetic(True)
-        self._lasso.setPen(pen)
-        self._lasso.setZValue(30.0)
-        self._lasso.setVisible(False)
-        window.ref_pane.scene().addItem(self._lasso)
+        for item in (self._lasso, self._freehand):
+            item.setPen(pen)
+            item.setZValue(30.0)
+            item.setVisible(False)
+            window.ref_pane.scene().addItem(item)
+        self._freehand.setBrush(QColor(40, 40, 40, 25))
         p = self.panel
         p.mode.toggled.connect(self.set_active)
         p.merge.clicked.connect(self.merge)
@@ -425,7 +452,9 @@ class CorrectionsTool(QObject):
         pos = event.position()  # type: ignore[attr-defined]
         scene = pane.mapToScene(pos.toPoint())
         xy = np.array([scene.x(), scene.y()])
-        shift = bool(event.modifiers() & Qt.KeyboardModifier.ShiftModifier)  # type: ignore[attr-defined]
+        mods = event.modifiers()  # type: ignore[attr-defined]
+        shift = bool(mods & Qt.KeyboardModifier.ShiftModifier)
+        lasso = bool(mods & Qt.KeyboardModifier.ControlModifier) or self.panel.lasso.isChecked()
         side = "ref" if pane is w.ref_pane else "deformed"
         if kind == QEvent.Type.MouseButtonDblClick:
             if side == "deformed":
@@ -438,7 +467,8 @@ class CorrectionsTool(QObject):
             pin = self._pick(markers, pane, xy)
             disc = self._pick(self._discs, pane, xy) if side == "deformed" else None
             self._press = {"side": side, "xy": xy, "px": (pos.x(), pos.y()), "pin": pin,
-                           "disc": disc, "moved": False, "shift": shift}
+                           "disc": disc, "moved": False, "shift": shift,
+                           "lasso": [xy] if lasso and side == "ref" else None}
             return True
         press = self._press
         if press is None or press["side"] != side:
@@ -453,6 +483,10 @@ class CorrectionsTool(QObject):
                 markers[press["pin"]].setPos(*xy)
             elif press["disc"] is not None:
                 self._discs[press["disc"]].setPos(*xy)
+            elif press["lasso"] is not None:
+                press["lasso"].append(xy)
+                self._freehand.setPath(_polygon_path(press["lasso"]))
+                self._freehand.setVisible(True)
             elif side == "ref":
                 a = press["xy"]
                 self._lasso.setRect(QRectF(QPointF(min(a[0], xy[0]), min(a[1], xy[1])),
@@ -462,6 +496,7 @@ class CorrectionsTool(QObject):
         # release
         self._press = None
         self._lasso.setVisible(False)
+        self._freehand.setVisible(False)
         if press["pin"] is not None:
             self.selected_pin = press["pin"]
             if press["moved"]:
@@ -479,7 +514,9 @@ class CorrectionsTool(QObject):
                 self._refresh()
             return True
         if side == "ref":
-            if press["moved"]:
+            if press["moved"] and press["lasso"] is not None:
+                self.select_in_lasso(np.array(press["lasso"] + [xy]), press["shift"])
+            elif press["moved"]:
                 self.select_in_box(press["xy"], xy, press["shift"])
             else:
                 curve = self.curve_at(xy, pane)
@@ -524,7 +561,14 @@ class CorrectionsTool(QObject):
         lo, hi = np.minimum(a, b), np.maximum(a, b)
         pts = self._points()
         inside = np.all((pts >= lo) & (pts <= hi), axis=(1, 2))
-        self.model.select(np.flatnonzero(inside).tolist(), add=add)
+        self.model.select_region(np.flatnonzero(inside).tolist(), add=add)
+
+    def select_in_lasso(self, polygon: np.ndarray, add: bool) -> None:
+        """Select the reference curves most of whose points lie inside the freehand
+        ``polygon`` ``(M, 2)`` (scene units; closed from its last point to its first)."""
+        chosen = curves_in_lasso(self._points(), polygon)
+        self.model.select_region(chosen.tolist(), add=add,
+                                 text=f"Lasso {len(chosen)} curve{'s' if len(chosen) != 1 else ''}")
 
     # --- actions ----------------------------------------------------------------------------
     def _names(self, curves: Any) -> list[Any]:

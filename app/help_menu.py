@@ -20,6 +20,7 @@ GESTURES = (
     ("Mouse wheel / drag empty space", "zoom / pan"),
     ("Corrections: click reference, then deformed", "add a pin"),
     ("Corrections: click / Shift-click / drag a box", "select curves"),
+    ("Corrections: Ctrl-drag (or Lasso on)", "freehand lasso: select curves inside"),
     ("Corrections: drag a handle disc onto another", "hang it from that one"),
     ("Corrections: double-click a handle disc", "name it"),
 )

@@ -153,12 +153,76 @@ def test_merge_split_and_lasso(qtbot, arm_window) -> None:
     qtbot.mouseClick(tool.panel.split, Qt.MouseButton.LeftButton)
     apart = tool.model.corrections.apart
     assert len(apart) == 1 and apart[0][0] == f"{UPPER}:0" and apart[0][1].startswith(UPPER)
-    # lasso the whole drawing from empty space
+    # a box around the whole drawing from empty space (an undo step of its own)
     box = w.reference.bbox()
     drag(qtbot, w.ref_pane, ref_point(w, box[:2] - 20), ref_point(w, box[2:] + 20))
     assert sorted(tool.model.selected) == list(range(w.reference.n_curves))
     qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    assert len(tool.model.selected) == 1  # the selection before the box
+    qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
     assert len(tool.model.corrections.apart) == 0 and len(tool.model.corrections.together) == 1
+
+
+#: A Z-shaped freehand lasso over the arm (scene units): the upper arm's top curve and the
+#: forearm's bottom curve lie inside, the other two mostly outside. No box selects just those.
+Z_LASSO = [(70, 195), (230, 195), (230, 229), (340, 229), (340, 258), (190, 258), (190, 231),
+           (70, 231)]
+
+
+def lasso(qtbot, pane, points: list[QPoint], mods=Qt.KeyboardModifier.ControlModifier) -> None:
+    vp = pane.viewport()
+    QTest.mousePress(vp, Qt.MouseButton.LeftButton, mods, points[0])
+    for a, b in zip(points, points[1:] + points[:1], strict=True):  # around, back to the start
+        for k in range(1, 5):
+            QTest.mouseMove(vp, QPoint(a.x() + (b.x() - a.x()) * k // 4,
+                                       a.y() + (b.y() - a.y()) * k // 4))
+    QTest.mouseRelease(vp, Qt.MouseButton.LeftButton, mods, points[0])
+
+
+def test_model_lasso_takes_curves_mostly_inside() -> None:
+    from toonrig.app.corrections_model import curves_in_lasso, points_in_polygon
+
+    square = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], float)
+    pts = np.array([[5, 5], [15, 5], [-1, 5], [5, 9.9], [9.9, 0.1]])
+    assert points_in_polygon(pts, square).tolist() == [True, False, False, True, True]
+    curves = np.stack([np.linspace([1, 1], [9, 9], 9),      # inside
+                       np.linspace([5, 5], [25, 5], 9),     # a third inside
+                       np.linspace([2, 5], [14, 5], 9)])    # two thirds inside
+    assert curves_in_lasso(curves, square).tolist() == [0, 2]
+    assert curves_in_lasso(curves, square[:2]).tolist() == []  # no area, nothing
+    model = CorrectionsModel()
+    assert model.select_region([2, 0], text="Lasso 2 curves") and model.selected == (2, 0)
+    assert not model.select_region([0, 2])  # the same set: no step
+    assert model.select_region([1], add=True) and model.selected == (2, 0, 1)
+    assert model.undo() and model.selected == (2, 0)
+    assert model.undo() and model.selected == () and not model.can_undo
+    assert model.redo() and model.selected == (2, 0)
+
+
+def test_freehand_lasso_selects_and_undoes(qtbot, arm_window) -> None:
+    w = arm_window
+    tool = w.corrections
+    pts = [ref_point(w, xy) for xy in Z_LASSO]
+    lasso(qtbot, w.ref_pane, pts)
+    assert sorted(tool.model.selected) == [0, 3]
+    assert tool.model.corrections.pins == () and tool.model.pending is None  # no pin begun
+    assert not tool._freehand.isVisible()
+    assert tool.model.undo_text() == "Lasso 2 curves"
+    # Shift adds (toggles) what a second lasso takes: the upper arm's top curve goes
+    top = [ref_point(w, xy) for xy in [(70, 195), (230, 195), (230, 229), (70, 229)]]
+    lasso(qtbot, w.ref_pane, top, Qt.KeyboardModifier.ControlModifier
+          | Qt.KeyboardModifier.ShiftModifier)
+    assert sorted(tool.model.selected) == [3]
+    qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    assert sorted(tool.model.selected) == [0, 3]
+    qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    assert tool.model.selected == ()
+    # the panel's Lasso tool: a plain drag lassos; Merge then makes the two one handle
+    tool.panel.lasso.setChecked(True)
+    lasso(qtbot, w.ref_pane, pts, Qt.KeyboardModifier.NoModifier)
+    assert sorted(tool.model.selected) == [0, 3]
+    qtbot.mouseClick(tool.panel.merge, Qt.MouseButton.LeftButton)
+    assert tool.model.corrections.together == ((f"{UPPER}:0", f"{LOWER}:1"),)
 
 
 def test_reparent_by_dragging_a_disc_and_naming(qtbot, arm_window, monkeypatch) -> None:
