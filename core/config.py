@@ -238,6 +238,10 @@ class Config:
     pin_tolerance: float = 2.0
     #: Transforms fitted to each pin with up to this many of its nearest pins join the pool.
     pin_neighbours: int = 2
+    #: A re-solve of the same drawings and settings keeps the previous solve's samples, initial
+    #: candidates and their data costs (core/solver/reuse.py) when those costs fit in this many
+    #: megabytes (Kenney's 250 curves: 36); 0 keeps only the samples and candidates.
+    reuse_megabytes: int = 1024
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
     #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.

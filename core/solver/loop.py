@@ -19,6 +19,7 @@ from ..drawing import Drawing
 from . import constraints, stages
 from .progress import ProgressCallback, Watch
 from .result import STAGES, Snapshot, SolveResult
+from .reuse import Reuse
 from .stages import coverage, cross_pairs, follow_repair
 from .state import Clock, State, contact_radius, prepare, stopped
 
@@ -32,6 +33,7 @@ def iter_solve(
     cancel: threading.Event | None = None,
     corrections: Corrections | None = None,
     progress: ProgressCallback | None = None,
+    reuse: Reuse | None = None,
 ) -> Generator[Snapshot, None, SolveResult | None]:
     """Solve correspondence and handles, yielding a :class:`Snapshot` after every stage.
 
@@ -51,6 +53,10 @@ def iter_solve(
         Called with a :class:`~.progress.Progress` (stage name, fraction of it done, overall
         fraction) from inside the stages: at every stage's start and then at most every
         0.2 s, so a long stage still reports (and checks ``cancel``) well within a second.
+    reuse : Reuse, optional
+        What the previous solve of the same drawings and settings left (samples, initial
+        candidates, their data costs, identical cuts: :mod:`.reuse`); refilled by this solve.
+        The result is exactly the one without it.
 
     Returns
     -------
@@ -67,14 +73,17 @@ def iter_solve(
         return watch.stage(stage, (base + lo) / total, (base + hi) / total, it)
 
     enter("sampling", 0, 0, 0.0, 0.2)
-    setup = prepare(reference, deformed, config)
+    setup = (prepare if reuse is None else reuse.prepare)(reference, deformed, config)
     rng = np.random.default_rng(config.seed)
     active = constraints.prepare(corrections, reference, setup.ref_samples, setup.def_samples,
                                  setup.norm, config)
     clock.tick("sampling")
     if enter("candidates", 0, 0, 0.2, 1.0):
         return None
-    initial = stages.initial_pool(setup, config, rng, watch)
+    if reuse is None:
+        initial = stages.initial_pool(setup, config, rng, watch)
+    else:
+        initial = reuse.initial_pool(lambda: stages.initial_pool(setup, config, rng, watch), rng)
     clock.tick("candidates")
     if initial is None:
         return None
@@ -92,7 +101,7 @@ def iter_solve(
             if enter(direction, it, index):
                 return None
             step = stages.unidirectional(setup, state, direction, config, watch,
-                                         constraints.cost_hook(active, config))
+                                         constraints.cost_hook(active, config), reuse)
             clock.tick(direction)
             if step is None or stopped(watch):
                 return None
@@ -100,7 +109,7 @@ def iter_solve(
             yield snap(state, direction, it, energy)
         if enter("bidirectional", it, 3):
             return None
-        step = stages.bidirectional(setup, state, config, watch)
+        step = stages.bidirectional(setup, state, config, watch, reuse)
         clock.tick("bidirectional")
         if step is None or stopped(watch):
             return None
@@ -120,16 +129,18 @@ def iter_solve(
     state = stages.prefer_rotations(setup, state, config, initial)
     result = stages.finish(setup, state, config, clock.timings, active, corrections)
     clock.tick("final")
+    if reuse is not None:
+        reuse.finish()
     return replace(result, cpu_timings=clock.cpu)
 
 
 def solve(
     reference: Drawing, deformed: Drawing, config: Config = DEFAULT_CONFIG,
     cancel: threading.Event | None = None, corrections: Corrections | None = None,
-    progress: ProgressCallback | None = None,
+    progress: ProgressCallback | None = None, reuse: Reuse | None = None,
 ) -> SolveResult | None:
     """Run :func:`iter_solve` to the end and return its result (``None`` if cancelled)."""
-    gen = iter_solve(reference, deformed, config, cancel, corrections, progress)
+    gen = iter_solve(reference, deformed, config, cancel, corrections, progress, reuse)
     while True:
         try:
             next(gen)

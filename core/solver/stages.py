@@ -29,6 +29,7 @@ from .progress import sub
 from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
 from .repair import repair_joints
 from .result import Snapshot, SolveResult
+from .reuse import Reuse
 from .state import Setup, State
 
 IntArray = NDArray[np.int64]
@@ -152,11 +153,12 @@ def initial_pool(setup: Setup, config: Config, rng: np.random.Generator,
 
 
 def unidirectional(setup: Setup, state: State, direction: str, config: Config,
-                   cancel: threading.Event | None, adjust: CostHook | None = None
-                   ) -> tuple[State, float] | None:
+                   cancel: threading.Event | None, adjust: CostHook | None = None,
+                   reuse: Reuse | None = None) -> tuple[State, float] | None:
     """Eqs. 4.1-4.5 in one direction: ``"forward"`` labels the reference samples with the
     pool's transforms, ``"reverse"`` the deformed samples with their inverses (same label ids).
-    ``adjust(costs, labels, reverse)`` may change the data costs (the animator's pins).
+    ``adjust(costs, labels, reverse)`` may change the data costs (the animator's pins);
+    ``reuse`` answers the data costs and the cut from the previous solve where they are the same.
     Returns the new state and the labelling's energy, ``None`` if cancelled."""
     if direction == "forward":
         labels_of, pts, tangents = state.pool, setup.p, setup.v
@@ -164,14 +166,15 @@ def unidirectional(setup: Setup, state: State, direction: str, config: Config,
     else:
         labels_of, pts, tangents = state.pool.inverse(), setup.q, setup.u
         field, edges, desc = setup.ref_field, setup.def_edges, setup.q_desc
-    costs = cand.cost_matrix(labels_of, pts, tangents, field, config, sub(cancel, 0.0, 0.6),
-                             desc)
+    cost_matrix = cand.cost_matrix if reuse is None else reuse.cost_matrix(direction)
+    costs = cost_matrix(labels_of, pts, tangents, field, config, sub(cancel, 0.0, 0.6), desc)
     if costs is None:
         return None
     if adjust is not None:
         costs = adjust(costs, labels_of, direction == "reverse")
-    run = expand(costs, edges, np.full(len(edges), config.smooth_weight), config.label_cost,
-                 config.gco_max_cycles, cancel, backend=config.graphcut_backend)
+    cut = expand if reuse is None else reuse.expand
+    run = cut(costs, edges, np.full(len(edges), config.smooth_weight), config.label_cost,
+              config.gco_max_cycles, cancel, backend=config.graphcut_backend)
     if run.cancelled:
         return None
     if direction == "forward":
@@ -180,7 +183,8 @@ def unidirectional(setup: Setup, state: State, direction: str, config: Config,
 
 
 def bidirectional(setup: Setup, state: State, config: Config,
-                  cancel: threading.Event | None) -> tuple[State, float] | None:
+                  cancel: threading.Event | None, reuse: Reuse | None = None
+                  ) -> tuple[State, float] | None:
     """Eqs. 4.6-4.9 and Algorithm 4 over both frames, then clusters tidied (whole curves when
     ``curve_level_clusters``, small ones dissolved, orphans dropped) and the joint repair."""
     assert state.d_fwd is not None and state.d_rev is not None
@@ -207,8 +211,9 @@ def bidirectional(setup: Setup, state: State, config: Config,
         within(setup.def_edges, setup.def_samples.curve),
         np.full(len(cross), config.unreliable_weight),
     ])
-    bi = expand(data, edges, edge_w, config.label_cost, config.gco_max_cycles, cancel,
-                backend=config.graphcut_backend)
+    cut = expand if reuse is None else reuse.expand
+    bi = cut(data, edges, edge_w, config.label_cost, config.gco_max_cycles, cancel,
+             backend=config.graphcut_backend)
     if bi.cancelled:
         return None
     local = bi.labels

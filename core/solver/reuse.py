@@ -1,0 +1,251 @@
+"""What one solve leaves for the next solve of the same drawings (issue 13: fast re-solves).
+
+A re-solve after a correction changes little: pins only add candidate transforms and data
+costs near the pins; *together*, *apart*, *lock* and *parent* only constrain labels (a lock
+also adds its transform); names change nothing the solver reads. So the samples, fields and
+shape contexts (:class:`~.state.Setup`), the pruned initial pool of candidate transforms
+(Algorithm 3) with the random generator's state after it, the data costs (eq. 4.3) of every
+initial candidate in both directions and the graph cuts of byte-identical problems are the
+same as in the previous solve, and :class:`Reuse` keeps them.
+
+Everything is keyed exactly — the drawings' curves and the whole :class:`~toonrig.core.config.
+Config` for the set-up, each candidate's parameters (bytes) for a data-cost column, the
+digest of the whole problem for a graph cut — so a re-solve with a cache returns exactly what
+a full solve with the same corrections returns; a changed drawing or setting misses and
+solves from scratch. Used by ``loop.iter_solve(reuse=...)``: the app keeps one per window.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..config import Config
+from ..drawing import Drawing
+from ..geometry import Array
+from . import candidates as cand
+from .graphcut import Labelling, expand
+from .state import Setup, prepare
+
+#: ``Config`` fields that do not change what is kept (the cache's own bound).
+UNKEYED = frozenset({"reuse_megabytes"})
+
+
+def key_of(reference: Drawing, deformed: Drawing, config: Config) -> bytes:
+    """Digest of what the kept set-up depends on: both drawings' curves and every setting."""
+    digest = hashlib.blake2b(digest_size=20)
+    for drawing in (reference, deformed):
+        for array in (drawing.curves, drawing.subpath_start, drawing.subpath_closed):
+            digest.update(np.ascontiguousarray(array).tobytes())
+            digest.update(repr(array.shape).encode())
+    digest.update(repr([(f.name, getattr(config, f.name)) for f in fields(config)
+                        if f.name not in UNKEYED]).encode())
+    return digest.digest()
+
+
+def column_keys(pool: cand.Candidates) -> list[bytes]:
+    """One exact key per candidate: its angle, shift and mirror flag as bytes."""
+    rows = np.concatenate([pool.angle[:, None], pool.shift, pool.mirror[:, None]], axis=1)
+    rows = np.ascontiguousarray(rows, dtype=np.float64)
+    return [row.tobytes() for row in rows]
+
+
+def _problem_key(data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
+                 max_cycles: int, backend: str) -> bytes:
+    digest = hashlib.blake2b(digest_size=20)
+    for array in (data, edges, weights):
+        digest.update(repr(array.shape).encode())
+        digest.update(np.ascontiguousarray(array).tobytes())
+    digest.update(repr((float(label_cost), int(max_cycles), backend)).encode())
+    return digest.digest()
+
+
+@dataclass(frozen=True, eq=False)
+class Kept:
+    """What a finished solve leaves (picklable: the app's solver child sends it back).
+
+    Attributes
+    ----------
+    key : bytes
+        :func:`key_of` the drawings and settings.
+    setup : Setup
+        Samples, fields, shape contexts and neighbour graphs.
+    initial : Candidates
+        The pruned initial pool (``L0`` candidates).
+    rng_state : dict
+        The random generator's state right after the initial pool was made.
+    fwd, rev : (n, L0), (m, L0) float64 or None
+        Forward data costs of ``initial`` and reverse data costs of its inverses (no pins);
+        ``None`` when they did not fit in ``Config.reuse_megabytes``.
+    cuts : dict of bytes -> Labelling
+        The graph cuts of the solve, by problem digest.
+    """
+
+    key: bytes
+    setup: Setup
+    initial: cand.Candidates
+    rng_state: dict[str, Any]
+    fwd: Array | None
+    rev: Array | None
+    cuts: dict[bytes, Labelling] = field(default_factory=dict)
+
+
+class Reuse:
+    """A box for the :class:`Kept` of the last solve, read and refilled by each solve.
+
+    ``kept`` may be set from outside (the app moves it between processes). Not thread-safe:
+    one solve at a time per box.
+    """
+
+    def __init__(self, kept: Kept | None = None) -> None:
+        self.kept = kept
+        #: how much the last solve reused: ``"setup"``, ``"columns"`` (count), ``"cuts"``
+        self.stats: dict[str, int] = {}
+        self._run: _Run | None = None
+
+    def matches(self, reference: Drawing, deformed: Drawing, config: Config) -> bool:
+        """Whether the kept state is for these drawings and settings."""
+        return self.kept is not None and self.kept.key == key_of(reference, deformed, config)
+
+    # --- hooks called by loop.iter_solve -----------------------------------------------------
+
+    def prepare(self, reference: Drawing, deformed: Drawing, config: Config) -> Setup:
+        """The kept set-up if it is for these drawings and settings, else a new one."""
+        key = key_of(reference, deformed, config)
+        old = self.kept if self.kept is not None and self.kept.key == key else None
+        self._run = _Run(key, old, config)
+        self.stats = {"setup": int(old is not None), "columns": 0, "cuts": 0}
+        if self._run.setup is None:
+            self._run.setup = prepare(reference, deformed, config)
+        return self._run.setup
+
+    def initial_pool(self, make: Callable[[], cand.Candidates | None],
+                     rng: np.random.Generator) -> cand.Candidates | None:
+        """The kept initial pool (``rng`` set to its state after making it), else ``make()``."""
+        run = self._require()
+        if run.old is not None:
+            rng.bit_generator.state = run.old.rng_state
+            run.start(run.old.initial, run.old.fwd, run.old.rev)
+            return run.old.initial
+        pool = make()
+        if pool is not None:
+            run.rng_state = dict(rng.bit_generator.state)
+            run.start(pool, None, None)
+        return pool
+
+    def cost_matrix(self, direction: str) -> Callable[..., Array | None]:
+        """``candidates.cost_matrix`` for one direction, the initial candidates' columns kept."""
+        run = self._require()
+
+        def costs(pool: cand.Candidates, points: Array, tangents: Array, nearest: Any,
+                  config: Config, cancel: threading.Event | None = None,
+                  descriptors: NDArray[np.float32] | None = None) -> Array | None:
+            out = run.costs(direction, pool, points, tangents, nearest, config, cancel,
+                            descriptors)
+            if out is not None:
+                self.stats["columns"] = run.hits
+            return out
+
+        return costs
+
+    def expand(self, data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
+               max_cycles: int, cancel: threading.Event | None = None, *,
+               backend: str = "auto") -> Labelling:
+        """``graphcut.expand``, answered from the last solve when the problem is the same."""
+        run = self._require()
+        key = _problem_key(data, edges, weights, label_cost, max_cycles, backend)
+        if run.old is not None and key in run.old.cuts:
+            self.stats["cuts"] += 1
+            result = run.old.cuts[key]
+        else:
+            result = expand(data, edges, weights, label_cost, max_cycles, cancel,
+                            backend=backend)
+        if not result.cancelled:
+            run.cuts[key] = result
+        return result
+
+    def finish(self) -> None:
+        """Keep this solve's state for the next one (called once the solve completed)."""
+        run = self._require()
+        kept = run.kept()
+        if kept is not None:
+            self.kept = kept
+        self._run = None
+
+    def _require(self) -> _Run:
+        if self._run is None:
+            raise RuntimeError("Reuse.prepare must be called first")
+        return self._run
+
+
+class _Run:
+    """One solve's bookkeeping: the kept columns by candidate key, and what is new."""
+
+    def __init__(self, key: bytes, old: Kept | None, config: Config) -> None:
+        self.key, self.old, self.config = key, old, config
+        self.rng_state: dict[str, Any] = old.rng_state if old is not None else {}
+        self.initial: cand.Candidates | None = None
+        self.index: dict[str, dict[bytes, int]] = {}
+        self.tables: dict[str, Array | None] = {}
+        self.cuts: dict[bytes, Labelling] = {}
+        self.hits = 0
+        self.decided: set[str] = set()
+        self.setup: Setup | None = old.setup if old is not None else None
+
+    def start(self, initial: cand.Candidates, fwd: Array | None, rev: Array | None) -> None:
+        self.initial = initial
+        self.index = {"forward": {k: i for i, k in enumerate(column_keys(initial))},
+                      "reverse": {k: i for i, k in enumerate(column_keys(initial.inverse()))}}
+        self.tables = {"forward": fwd, "reverse": rev}
+        self.decided = {"forward", "reverse"} if self.old is not None else set()
+
+    def costs(self, direction: str, pool: cand.Candidates, points: Array, tangents: Array,
+              nearest: Any, config: Config, cancel: threading.Event | None,
+              descriptors: NDArray[np.float32] | None) -> Array | None:
+        index, table = self.index.get(direction, {}), self.tables.get(direction)
+        where = np.array([index.get(k, -1) for k in column_keys(pool)], dtype=np.int64)
+        if table is not None and table.shape[0] == points.shape[0]:
+            missing = np.flatnonzero(where < 0)
+        else:
+            table, missing = None, np.arange(len(pool))
+        out = np.empty((points.shape[0], len(pool)))
+        if table is not None:
+            have = np.flatnonzero(where >= 0)
+            out[:, have] = table[:, where[have]]
+            self.hits += int(have.size)
+        if missing.size:
+            new = cand.cost_matrix(pool.take(missing), points, tangents, nearest, config,
+                                   cancel, descriptors)
+            if new is None:
+                return None
+            out[:, missing] = new
+        if direction not in self.decided and self.initial is not None:
+            self._keep(direction, out, where)
+        return out
+
+    def _keep(self, direction: str, costs: Array, where: NDArray[np.int64]) -> None:
+        """Keep the initial candidates' columns once all of them were computed, within the
+        ``reuse_megabytes`` bound."""
+        assert self.initial is not None
+        n0 = len(self.initial)
+        have = np.flatnonzero(where >= 0)
+        if np.unique(where[have]).size < n0:
+            return  # not all of them in this pool (yet)
+        self.decided.add(direction)
+        if costs.shape[0] * n0 * 8 > self.config.reuse_megabytes * 2**20 / 2:
+            return
+        table = np.empty((costs.shape[0], n0))
+        table[:, where[have]] = costs[:, have]
+        self.tables[direction] = table
+
+    def kept(self) -> Kept | None:
+        if self.setup is None or self.initial is None:
+            return None
+        return Kept(self.key, self.setup, self.initial, self.rng_state,
+                    self.tables.get("forward"), self.tables.get("reverse"), self.cuts)

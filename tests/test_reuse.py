@@ -1,0 +1,122 @@
+"""Re-solves reuse the previous solve (core/solver/reuse.py): exactly the full solve's result."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+from toonrig.core.config import Config
+from toonrig.core.corrections import Corrections, Pin, resolve_curve
+from toonrig.core.geometry import apply
+from toonrig.core.solver import candidates as cand
+from toonrig.core.solver import solve
+from toonrig.core.solver.reuse import Reuse, key_of
+from toonrig.core.svg import read_svg
+from toonrig.resources import example_pairs
+
+FAST = Config(iterations=2, samples_per_curve=5)
+FIELDS = ("handles", "ref_labels", "def_labels", "correspondence", "parents", "pivots")
+
+
+@pytest.fixture(scope="module")
+def arm():
+    ref, de = example_pairs()["arm"]
+    return read_svg(ref), read_svg(de)
+
+
+@pytest.fixture(scope="module")
+def primed(arm):
+    """A box filled by one plain solve, and that solve."""
+    box = Reuse()
+    first = solve(*arm, FAST, reuse=box)
+    assert first is not None and box.kept is not None
+    return box, first
+
+
+def same(a, b) -> None:
+    for name in FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert (x is None) == (y is None), name
+        if x is not None:
+            assert x.shape == y.shape and np.array_equal(x, y), name
+    assert a.energies == b.energies
+    assert a.unsatisfied == b.unsatisfied
+
+
+def moved_pin(first, shift: tuple[float, float]) -> Pin:
+    """A pin a third of the way along the samples, put ``shift`` off where the solve put it."""
+    k = len(first.ref_samples) // 3
+    x = first.ref_samples.xy[k]
+    y = apply(first.handles[first.ref_labels[k]], x) + np.asarray(shift)
+    return Pin((float(x[0]), float(x[1])), (float(y[0]), float(y[1])))
+
+
+def copy_of(box: Reuse) -> Reuse:
+    return Reuse(pickle.loads(pickle.dumps(box.kept)))  # also: what the app's child sends back
+
+
+def test_pin_resolve_equals_full_solve_and_reuses_the_setup(arm, primed):
+    box, first = primed
+    corrections = Corrections(pins=(moved_pin(first, (4.0, -3.0)),))
+    run = copy_of(box)
+    fast = solve(*arm, FAST, corrections=corrections, reuse=run)
+    full = solve(*arm, FAST, corrections=corrections)
+    same(fast, full)
+    assert run.stats["setup"] == 1
+    # every initial candidate's data costs came from the first solve, in both directions
+    assert run.stats["columns"] >= 2 * len(box.kept.initial)
+
+
+def test_label_only_corrections_reuse_the_first_cuts(arm, primed):
+    box, first = primed
+    ref = arm[0]
+    upper = int(resolve_curve("upper-arm-outline:0", ref)[0])
+    lower = int(resolve_curve("lower-arm-outline:0", ref)[0])
+    corrections = Corrections(together=((upper, lower),), parent=((lower, upper),))
+    run = copy_of(box)
+    fast = solve(*arm, FAST, corrections=corrections, reuse=run)
+    same(fast, solve(*arm, FAST, corrections=corrections))
+    # nothing changes before the first labels are enforced: its three cuts are the old ones
+    assert run.stats["cuts"] >= 3
+
+
+def test_a_changed_setting_or_drawing_solves_from_scratch(arm, primed):
+    box, _ = primed
+    other = FAST.replace(seed=3)
+    assert not box.matches(*arm, other)
+    assert key_of(*arm, FAST) != key_of(arm[1], arm[0], FAST)
+    run = copy_of(box)
+    same(solve(*arm, other, reuse=run), solve(*arm, other))
+    assert run.stats["setup"] == 0 and run.stats["cuts"] == 0
+    assert run.matches(*arm, other)  # and keeps the new solve's state
+    assert not run.matches(*arm, FAST)
+
+
+def test_the_cache_bound_keeps_costs_out_but_results_equal(arm):
+    tight = FAST.replace(reuse_megabytes=0)
+    assert key_of(*arm, tight) == key_of(*arm, FAST)  # the bound is not part of the key
+    box = Reuse()
+    first = solve(*arm, tight, reuse=box)
+    corrections = Corrections(pins=(moved_pin(first, (0.0, 5.0)),))
+    fast = solve(*arm, tight, corrections=corrections, reuse=box)
+    same(fast, solve(*arm, tight, corrections=corrections))
+    assert box.stats["setup"] == 1 and box.kept.fwd is None
+
+
+def test_data_cost_columns_do_not_depend_on_the_other_candidates(primed):
+    """The premise of keeping columns: a candidate's costs are the same in any pool."""
+    box, _ = primed
+    kept = box.kept
+    setup, pool = kept.setup, kept.initial
+    pick = np.arange(0, len(pool), 7)
+    cols = cand.cost_matrix(pool.take(pick), setup.p, setup.v, setup.def_field, FAST, None,
+                            setup.p_desc)
+    assert cols is not None
+    assert np.array_equal(cols, kept.fwd[:, pick])
+    inv = pool.inverse()
+    cols = cand.cost_matrix(inv.take(pick), setup.q, setup.u, setup.ref_field, FAST, None,
+                            setup.q_desc)
+    assert cols is not None
+    assert np.array_equal(cols, kept.rev[:, pick])
