@@ -12,6 +12,7 @@ from PySide6.QtCore import QObject, Signal
 
 from toonrig.core.config import Config
 from toonrig.core.drawing import Drawing
+from toonrig.core.solver.reuse import Reuse
 
 from .worker import SolverFn, SolveThread
 
@@ -50,6 +51,8 @@ class SolveController(QObject):
         self.run_id = 0
         self._active: SolveThread | None = None
         self._threads: list[SolveThread] = []
+        #: what the last solve left for a re-solve of the same drawings and settings
+        self.reuse = Reuse()
 
     @property
     def running(self) -> bool:
@@ -65,7 +68,7 @@ class SolveController(QObject):
         self.run_id += 1
         thread = SolveThread(self.run_id, reference, deformed, config, self.solver, step_delay,
                              parent=self,
-                             corrections=corrections)
+                             corrections=corrections, reuse=self.reuse)
         thread.snapshot.connect(self._on_snapshot)
         thread.progressed.connect(self._on_progressed)
         thread.solved.connect(self._on_solved)

@@ -6,7 +6,9 @@ GIL for tens of milliseconds at a time, which a thread-based solve shows as a st
 generator and sends every message down a pipe; nothing here imports Qt.
 
 Messages (tuples) from the child: ``("snapshot", Snapshot)``, ``("progress", Progress)`` (from
-inside a stage, at most 5 a second), ``("result", SolveResult|None)``,
+inside a stage, at most 5 a second), ``("kept", Kept)`` (what the next solve of the same
+drawings reuses, :mod:`toonrig.core.solver.reuse`; just before the result),
+``("result", SolveResult|None)``,
 ``("error", is_user_error, one_line_message, traceback)``.
 """
 
@@ -101,19 +103,26 @@ def _send(conn: Connection, message: tuple[Any, ...]) -> bool:
 
 
 def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Drawing,
-               config: Config, corrections: Any = None) -> None:
-    """Body of the child process: iterate the solver and report through ``conn``."""
+               config: Config, corrections: Any = None, kept: Any = None) -> None:
+    """Body of the child process: iterate the solver and report through ``conn``.
+
+    ``kept`` is what the parent's previous solve of these drawings left (a
+    :class:`~toonrig.core.solver.reuse.Kept`); the new one is sent back before the result."""
     try:
         with contextlib.suppress(OSError, AttributeError):
             os.nice(CHILD_NICENESS)
         from toonrig.core.solver import iter_solve
+        from toonrig.core.solver.reuse import Reuse
 
+        reuse = Reuse(kept)
         gen = iter_solve(reference, deformed, config, cancel, corrections,
-                         progress=lambda event: _send(conn, ("progress", event)))
+                         progress=lambda event: _send(conn, ("progress", event)), reuse=reuse)
         while True:
             try:
                 snap = next(gen)
             except StopIteration as stop:
+                if stop.value is not None and reuse.kept is not None and reuse.kept is not kept:
+                    _send(conn, ("kept", reuse.kept))
                 _send(conn, ("result", stop.value))
                 break
             if not _send(conn, ("snapshot", snap)) or cancel.is_set():

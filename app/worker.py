@@ -16,6 +16,7 @@ from PySide6.QtCore import QObject, QThread, Signal
 from toonrig.core.config import Config
 from toonrig.core.drawing import Drawing
 from toonrig.core.errors import ToonrigError
+from toonrig.core.solver.reuse import Reuse
 
 from . import solve_process
 
@@ -62,7 +63,8 @@ class SolveThread(QThread):
 
     def __init__(self, run_id: int, reference: Drawing, deformed: Drawing, config: Config,
                  solver: SolverFn | None, step_delay: float = 0.0,
-                 parent: QObject | None = None, corrections: Any = None) -> None:
+                 parent: QObject | None = None, corrections: Any = None,
+                 reuse: Reuse | None = None) -> None:
         super().__init__(parent)
         self.run_id = run_id
         self.reference, self.deformed, self.config = reference, deformed, config
@@ -72,6 +74,9 @@ class SolveThread(QThread):
         # solvers with the plain (reference, deformed, config, cancel) signature still work
         self.extra = {} if corrections is None or corrections.is_empty else {
             "corrections": corrections}
+        # what the previous solve of these drawings left (core/solver/reuse.py): a re-solve
+        # after a correction skips the sampling, the candidates and most data costs
+        self.reuse = reuse
         self.cancel_event = threading.Event()
 
     def cancel(self) -> None:
@@ -98,8 +103,13 @@ class SolveThread(QThread):
             self.cancel_event.wait(self.step_delay)
 
     def _run_in_thread(self, solver: SolverFn) -> None:
-        gen = solver(self.reference, self.deformed, self.config, self.cancel_event,
-                     **self.extra)
+        extra = dict(self.extra)
+        box = None
+        if self.reuse is not None and solver is default_thread_solver():
+            # only the real solver takes it (not test solvers); a box of its own, so a
+            # cancelled run still winding down never touches the next run's
+            box = extra["reuse"] = Reuse(self.reuse.kept)
+        gen = solver(self.reference, self.deformed, self.config, self.cancel_event, **extra)
         result = None
         while not self.cancel_event.is_set():
             try:
@@ -111,7 +121,16 @@ class SolveThread(QThread):
             self._pause()
         else:
             gen.close()
+        if box is not None and result is not None and self.reuse is not None:
+            self.reuse.kept = box.kept
         self.solved.emit(self.run_id, None if self.cancel_event.is_set() else result)
+
+    def _kept(self) -> Any:
+        """The kept state to send to the child, if it is for these drawings and settings."""
+        if self.reuse is None or not self.reuse.matches(self.reference, self.deformed,
+                                                       self.config):
+            return None
+        return self.reuse.kept
 
     def _run_in_process(self) -> None:
         ctx = solve_process.context()
@@ -120,7 +139,7 @@ class SolveThread(QThread):
         proc = ctx.Process(target=solve_process.child_main, daemon=True, name="toonrig-solve",
                            args=(sender, child_cancel, solve_process.portable(self.reference),
                                  solve_process.portable(self.deformed), self.config,
-                                 self.extra.get("corrections")))
+                                 self.extra.get("corrections"), self._kept()))
         try:
             proc.start()
         except (OSError, RuntimeError) as error:  # no child processes here: solve in this thread
@@ -152,6 +171,9 @@ class SolveThread(QThread):
                     self._pause()
                 elif kind == "progress":
                     self.progressed.emit(self.run_id, message[1])
+                elif kind == "kept":
+                    if self.reuse is not None:
+                        self.reuse.kept = message[1]
                 elif kind == "result":
                     self.solved.emit(self.run_id, None if self.cancel_event.is_set()
                                      else message[1])

@@ -120,3 +120,26 @@ def test_data_cost_columns_do_not_depend_on_the_other_candidates(primed):
                             setup.q_desc)
     assert cols is not None
     assert np.array_equal(cols, kept.rev[:, pick])
+
+
+def test_the_app_worker_moves_the_kept_state_through_its_solver_process(arm, qtbot):
+    """The app's solves run in a child process: the kept state goes there and comes back."""
+    from toonrig.app.controller import SolveController
+
+    controller = SolveController()
+    results = []
+    controller.finished.connect(results.append)
+    controller.failed.connect(lambda m, d: pytest.fail(m + d))
+    with qtbot.waitSignal(controller.finished, timeout=120000):
+        controller.start(*arm, FAST)
+    assert controller.reuse.matches(*arm, FAST)
+    first_kept = controller.reuse.kept
+    corrections = Corrections(pins=(moved_pin(results[0], (3.0, 3.0)),))
+    with qtbot.waitSignal(controller.finished, timeout=120000):
+        controller.start(*arm, FAST, corrections=corrections)
+    assert controller.wait(10000)
+    qtbot.waitUntil(lambda: not controller._threads, timeout=10000)  # each thread deleted
+    same(results[1], solve(*arm, FAST, corrections=corrections))
+    kept = controller.reuse.kept
+    assert kept is not first_kept and kept.key == first_kept.key
+    np.testing.assert_array_equal(kept.fwd, first_kept.fwd)
