@@ -11,7 +11,8 @@ Widgets here render the model and forward gestures to it; the state lives in the
   disc onto another to hang it from that one; double-click a disc to **name** it; the disc
   nearest the cursor is picked (predictable where two handles sit together).
 * **Next alternative** (Tab) on the selected handle cycles the solver's usual ambiguities
-  (its half-turn, its mirror image) as a lock, re-skinned at once.
+  (its half-turn, its mirror image, the other places its candidates fit: the other arm's) as
+  a lock, re-skinned at once.
 * **Re-solve** solves again with every correction.
 """
 
@@ -39,8 +40,9 @@ from PySide6.QtWidgets import (
 )
 
 from toonrig.core.corrections import curve_name
-from toonrig.core.geometry import apply, bezier_points, compose, reflection, rigid
+from toonrig.core.geometry import apply, bezier_points
 
+from .alternatives import alternatives
 from .corrections_model import CorrectionsModel, describe, preview_rig
 
 if TYPE_CHECKING:
@@ -145,6 +147,7 @@ class CorrectionsTool(QObject):
         self.selected_handle: int | None = None
         self.selected_pin: int | None = None
         self._alternative: dict[int, int] = {}
+        self._options: dict[int, list[tuple[str, np.ndarray]]] = {}
         self._ref_markers: list[Marker] = []
         self._def_markers: list[Marker] = []
         self._discs: list[Marker] = []
@@ -211,6 +214,7 @@ class CorrectionsTool(QObject):
         if rig is not None and rig.corrections != self.model.corrections:
             self.model.reset(rig.corrections)
         self._alternative.clear()
+        self._options.clear()
         self._curve_points = None
         self.selected_handle = None
         self._preview()
@@ -582,17 +586,14 @@ class CorrectionsTool(QObject):
         self.model.set_name(self._handle_curve(h), name.strip()[:200],
                             f"Name {rig.handle_label(h)} “{name.strip()}”")
 
-    def alternatives(self, h: int) -> list[np.ndarray]:
-        """The solved transform of handle ``h`` and its usual look-alikes (root user space):
-        turned half a circle about its cluster's centre, and mirrored across its long axis."""
-        base = self.base.result
-        labels = base.ref_labels
-        pts = base.ref_samples.xy[labels == h]
-        centre = pts.mean(0) if pts.size else base.pivots[h]
-        solved = base.handles[h]
-        half = compose(solved, rigid(np.pi, np.zeros(2), pivot=centre))
-        mirror = compose(solved, reflection(base.axes[h], centre))
-        return [solved, half, mirror]
+    def alternatives(self, h: int) -> list[tuple[str, np.ndarray]]:
+        """Handle ``h``'s solved transform and its look-alikes (root user space), named:
+        half-turn, mirror image and the other places its cluster fits (the other arm's),
+        ranked by the data costs the last solve kept (:mod:`.alternatives`)."""
+        box = getattr(getattr(self.window, "solver", None), "reuse", None)
+        if h not in self._options:  # the candidates are ranked once per handle and rig
+            self._options[h] = alternatives(self.base, h, box)
+        return self._options[h]
 
     def next_alternative(self) -> bool:
         """Tab: the selected handle (or the selected curves' handle) takes its next
@@ -611,8 +612,10 @@ class CorrectionsTool(QObject):
         k = (self._alternative.get(h, 0) + 1) % len(options)
         self._alternative[h] = k
         curves = self._names(np.flatnonzero(self.base.curve_handles() == h))
-        labels = ("solved", "half-turn", "mirrored")
-        self.model.lock(curves, options[k], f"{rig.handle_label(h)}: {labels[k]} alternative")
+        name, matrix = options[k]
+        self.model.lock(curves, matrix, f"{rig.handle_label(h)}: {name} alternative")
+        self.window.statusBar().showMessage(
+            f"{rig.handle_label(h)}: {name} ({k + 1} of {len(options)}; Tab for the next)", 4000)
         return True
 
     def delete_selected(self) -> bool:

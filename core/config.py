@@ -242,6 +242,14 @@ class Config:
     #: candidates and their data costs (core/solver/reuse.py) when those costs fit in this many
     #: megabytes (Kenney's 250 curves: 36); 0 keeps only the samples and candidates.
     reuse_megabytes: int = 1024
+    #: *Next alternative* also offers up to this many other places for a handle (the other
+    #: arm's): the initial candidates that fit the cluster best elsewhere (alternatives.py).
+    alternative_places: int = 3
+    #: ... each landing the cluster's centre this many cluster radii (RMS) from the solved
+    #: place and from each other ...
+    alternative_separation: float = 1.5
+    #: ... with a mean data cost on the cluster below this share of ``data_cost_cap``.
+    alternative_cost: float = 0.5
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
     #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.

@@ -237,3 +237,40 @@ def test_resolve_uses_the_corrections(qtbot, tmp_path, monkeypatch) -> None:
     assert tool.model.can_undo  # the history survives the re-solve
     assert w.def_pane.drawing is w.deformed and len(tool._discs) == rig.n_handles
     w.wait_for_threads(10000)
+
+
+def test_next_alternative_offers_the_other_arms_place(qtbot, tmp_path, monkeypatch) -> None:
+    """Tab past the half-turn and the mirror: the cluster goes where its twin part is."""
+    w = pk.make_window(qtbot, tmp_path, monkeypatch)
+    rig = pk.solve_example(qtbot, w, "person", samples=5)
+    qtbot.keyClick(w, Qt.Key.Key_C)
+    tool = w.corrections
+    res = rig.result
+    left, right = (int(resolve_curve(f"lower-arm-{s}-outline:0", w.reference)[0])
+                   for s in ("left", "right"))
+    ch = rig.curve_handles()
+    h, twin = int(ch[left]), int(ch[right])
+    assert h != twin
+    click(qtbot, w.def_pane, w.def_pane.mapFromScene(tool._discs[h].pos()))
+    assert tool.selected_handle == h
+    names = [name for name, _ in tool.alternatives(h)]
+    assert names[:3] == ["solved", "half-turn", "mirrored"] and "other place 1" in names
+    pts = res.ref_samples.xy[res.ref_labels == h]
+    centre = pts.mean(0)
+    radius = float(np.sqrt(((pts - centre) ** 2).sum(1).mean()))
+    twin_pts = res.ref_samples.xy[res.ref_samples.curve == right]
+    # where the twin's own handle puts it: the place the left forearm is offered
+    goal = apply(res.handles[twin], twin_pts).mean(0)
+    for _ in range(3):
+        qtbot.keyClick(w, Qt.Key.Key_Tab)
+    assert "other place 1" in w.statusBar().currentMessage()
+    moved = tool.rig.result.handles[h]  # re-skinned at once, as a lock
+    assert np.linalg.norm(apply(moved, centre) - goal) < radius
+    assert np.linalg.norm(apply(res.handles[h], centre) - goal) > 3 * radius
+    assert len(tool.model.corrections.lock) == 1
+    np.testing.assert_allclose(tool.model.corrections.lock[0].matrix, moved)
+    # the candidates ranked for it are kept: the next re-solve reuses them
+    assert w.solver.reuse.matches(w.reference, w.deformed, rig.config)
+    for _ in range(3):  # each alternative was one undo step
+        qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    np.testing.assert_allclose(tool.rig.result.handles[h], res.handles[h])

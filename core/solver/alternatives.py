@@ -118,3 +118,51 @@ def upright_roots(handles: Array, parents: NDArray[np.int64], points: Array,
         if cost[1] <= cost[0] + tolerance * rows.size:
             out[root] = turned
     return out
+
+
+def other_places(costs: Array, matrices: Array, points: Array, solved: Array, config: Config
+                 ) -> NDArray[np.int64]:
+    """The best candidates that put a cluster somewhere else: *the other arm's place*.
+
+    The solver ranks every initial candidate (Algorithm 3) by its data cost on the cluster
+    (eq. 4.3); a limb with a symmetric twin (the other arm, the other leg) fits its twin's
+    place almost as well as its own, and that is the ambiguity an animator most often has to
+    undo. Greedily by mean cost, a candidate is taken when it carries the cluster's centroid
+    farther than ``alternative_separation`` times the cluster's RMS radius from where the
+    solved transform and every candidate taken so far carry it, and its mean cost is below
+    ``alternative_cost`` times the cap; at most ``alternative_places``.
+
+    Parameters
+    ----------
+    costs : (k, L) float64
+        Data costs of the ``L`` candidates on the cluster's ``k`` reference samples.
+    matrices : (L, 2, 3) float64
+        The candidates (solver units).
+    points : (k, 2) float64
+        The cluster's reference samples (solver units).
+    solved : (2, 3) float64
+        The cluster's solved transform (solver units).
+
+    Returns
+    -------
+    (P,) int64
+        Indices into ``matrices``, best first (``P <= alternative_places``).
+    """
+    if points.shape[0] == 0 or matrices.shape[0] == 0:
+        return np.zeros(0, np.int64)
+    centre = points.mean(0)
+    radius = max(float(np.sqrt(((points - centre) ** 2).sum(1).mean())), 1e-9)
+    landed = matrices[:, :, :2] @ centre + matrices[:, :, 2]
+    taken_at = [solved[:, :2] @ centre + solved[:, 2]]
+    mean = costs.mean(0)
+    out: list[int] = []
+    for k in np.argsort(mean, kind="stable").tolist():
+        if len(out) >= config.alternative_places:
+            break
+        if mean[k] > config.alternative_cost * config.data_cost_cap:
+            break
+        gap = np.linalg.norm(np.asarray(taken_at) - landed[k], axis=1).min()
+        if gap > config.alternative_separation * radius:
+            out.append(int(k))
+            taken_at.append(landed[k])
+    return np.asarray(out, dtype=np.int64)

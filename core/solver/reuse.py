@@ -178,6 +178,23 @@ class Reuse:
             self.kept = kept
         self._run = None
 
+    def ensure(self, reference: Drawing, deformed: Drawing, config: Config) -> Kept:
+        """The kept state for these drawings and settings, made now (set-up and initial
+        pool, no data costs) when the box holds none: e.g. for a rig opened from a file,
+        whose candidates the app ranks for *Next alternative*. The next solve reuses it."""
+        if self.kept is not None and self.matches(reference, deformed, config):
+            return self.kept
+        from .stages import initial_pool
+
+        setup = self.prepare(reference, deformed, config)
+        rng = np.random.default_rng(config.seed)  # as loop.iter_solve seeds it
+        self.initial_pool(lambda: initial_pool(setup, config, rng, None), rng)
+        run = self._require()
+        kept = run.kept()
+        assert kept is not None
+        self.kept, self._run = kept, None
+        return kept
+
     def _require(self) -> _Run:
         if self._run is None:
             raise RuntimeError("Reuse.prepare must be called first")
@@ -203,7 +220,7 @@ class _Run:
         self.index = {"forward": {k: i for i, k in enumerate(column_keys(initial))},
                       "reverse": {k: i for i, k in enumerate(column_keys(initial.inverse()))}}
         self.tables = {"forward": fwd, "reverse": rev}
-        self.decided = {"forward", "reverse"} if self.old is not None else set()
+        self.decided = {d for d, table in self.tables.items() if table is not None}
 
     def costs(self, direction: str, pool: cand.Candidates, points: Array, tangents: Array,
               nearest: Any, config: Config, cancel: threading.Event | None,
