@@ -105,6 +105,17 @@ for stage, names in hooks.items():
         if mod in mods and hasattr(mods[mod], attr):
             setattr(mods[mod], attr, wrap(stage, getattr(mods[mod], attr)))
 rig_mod.solve_weights = wrap("weights", rig_mod.solve_weights)
+# Gaps between cancel checks / progress events (every check goes through Watch._stopped).
+checks = []
+try:
+    import toonrig.core.solver.progress as progress_mod
+    _stopped = progress_mod.Watch._stopped
+    def _record(self):
+        checks.append((time.perf_counter(), time.process_time(), self._stage))
+        return _stopped(self)
+    progress_mod.Watch._stopped = _record
+except (ImportError, AttributeError):
+    pass
 boot_cpu, boot_wall = time.process_time() - c_start, time.perf_counter() - t_start
 if spec.get("strokes"):
     sys.path.insert(0, spec["here"])
@@ -129,9 +140,13 @@ else:
     status = cli.main(sys.argv[1:])
     samples = -1
 total_cpu, total_wall = time.process_time() - c_start, time.perf_counter() - t_start
+gaps = {}  # stage where a gap ended -> longest (wall, CPU) seconds since the previous check
+for (w0, c0, _), (w1, c1, stage) in zip(checks, checks[1:]):
+    old_gap = gaps.get(stage, (0.0, 0.0))
+    gaps[stage] = (max(old_gap[0], w1 - w0), max(old_gap[1], c1 - c0))
 print("SCALE " + json.dumps(dict(status=status, cpu=stage_cpu, wall=stage_wall,
       boot_cpu=boot_cpu, boot_wall=boot_wall, total_cpu=total_cpu, total_wall=total_wall,
-      samples=samples)))
+      samples=samples, gaps=gaps, n_checks=len(checks))))
 '''
 
 
@@ -166,7 +181,8 @@ def case_spec(case: str, folder: Path) -> tuple[list[str], dict]:
                 "-q"], {}
     if case == "boy":
         boy = DATA / "pose_animator" / "boy.svg"
-        return ["rig", str(boy), str(boy), "-o", out, "-q", "--set", "max_samples=20000"], {}
+        return ["rig", str(boy), str(boy), "-o", out, "-q", "--allow-same", "--set",
+                "max_samples=20000"], {}
     raise SystemExit(f"unknown case {case!r}")
 
 
@@ -224,6 +240,12 @@ def summarise(runs: list[dict]) -> dict:
             stages[col] = med([r["cpu"].get(col, 0.0) for r in runs])
     out["stages"] = stages
     out["samples"] = runs[0].get("samples", -1)
+    gaps: dict = {}
+    for r in runs:
+        for stage, (w, c) in r.get("gaps", {}).items():
+            old = gaps.get(stage, (0.0, 0.0))
+            gaps[stage] = (max(old[0], w), max(old[1], c))
+    out["gaps"] = gaps
     return out
 
 
@@ -341,6 +363,8 @@ def main(argv: list[str] | None = None) -> int:
                     runs.append(got)
                 row = summarise(runs) if runs else {"timeout": True}
                 series.setdefault(name, {})[case] = row
+                if args.json:  # after every case: a later failure keeps what was measured
+                    args.json.write_text(json.dumps(series, indent=1))
                 if not row.get("timeout"):
                     print(f"{name:6s} {case:>6s}: CPU {row['process_cpu']:.2f} s, wall "
                           f"{row['process_wall']:.2f} s, peak {row['peak_mb']:.0f} MB, "
@@ -353,6 +377,14 @@ def main(argv: list[str] | None = None) -> int:
         if g:
             print("\ngrowth exponents (CPU, over the sample cases): "
                   + ", ".join(f"{k} {v:.2f}" for k, v in g.items()))
+    for name, rows in series.items():
+        print(f"\n{name}: longest gap between cancel checks / progress events, wall (CPU) s, "
+              "by the stage the gap ended in")
+        for case, row in rows.items():
+            gaps = row.get("gaps") or {}
+            if gaps:
+                worst = sorted(gaps.items(), key=lambda kv: -kv[1][1])[:4]
+                print(f"  {case}: " + ", ".join(f"{s} {w:.2f} ({c:.2f})" for s, (w, c) in worst))
     if "before" in series:
         print("\nratios before/after (CPU of the whole run):")
         for case, row in series.get("after", {}).items():

@@ -43,7 +43,11 @@ def problem():
 
 
 def _numpy_only(monkeypatch):
-    monkeypatch.setattr(kernels, "MIN_ENTRIES", 10**18)
+    monkeypatch.setattr(kernels, "wanted", lambda entries, threshold: False)
+
+
+def _compiled(monkeypatch):
+    monkeypatch.setattr(kernels, "wanted", lambda entries, threshold: True)
 
 
 @needs_numba
@@ -53,7 +57,7 @@ def test_compiled_data_costs_equal_numpys_bit_for_bit(problem, monkeypatch, with
     pool = stages.initial_pool(setup, config, np.random.default_rng(0), None)
     assert pool is not None and pool.mirror.any() and (~pool.mirror).any()
     desc = setup.p_desc if with_contexts else None
-    monkeypatch.setattr(kernels, "MIN_ENTRIES", 1)
+    _compiled(monkeypatch)
     fast = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config, None, desc)
     _numpy_only(monkeypatch)
     slow = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config, None, desc)
@@ -62,7 +66,7 @@ def test_compiled_data_costs_equal_numpys_bit_for_bit(problem, monkeypatch, with
     np.testing.assert_array_equal(fast, slow)
     # the reverse direction (inverse transforms, deformed points) too
     inv = pool.inverse()
-    monkeypatch.setattr(kernels, "MIN_ENTRIES", 1)
+    _compiled(monkeypatch)
     fast = cand.cost_matrix(inv, setup.q, setup.u, setup.ref_field, config, None, setup.q_desc)
     _numpy_only(monkeypatch)
     slow = cand.cost_matrix(inv, setup.q, setup.u, setup.ref_field, config, None, setup.q_desc)
@@ -74,7 +78,7 @@ def test_compiled_candidate_pool_equals_numpys(problem, monkeypatch):
     """Shape-context table and support scores compiled: the same pool, bit for bit."""
     setup, config = problem
     config = config.replace(pair_budget=1000)  # partners by the shape-context table
-    monkeypatch.setattr(kernels, "MIN_ENTRIES", 1)
+    _compiled(monkeypatch)
     fast = stages.initial_pool(setup, config, np.random.default_rng(3), None)
     _numpy_only(monkeypatch)
     slow = stages.initial_pool(setup, config, np.random.default_rng(3), None)

@@ -166,7 +166,7 @@ def candidate_pairs(
         out_i, out_j = [], []
         chunk = max(1, config.chunk_elements // max(1, dq2.shape[0] * dq2.shape[1]))
         fast = (dp.dtype == np.float32 and dq2.dtype == np.float32 and dp.shape[1] <= 128
-                and n * dq2.shape[0] >= kernels.MIN_ENTRIES and kernels.available())
+                and kernels.wanted(n * dq2.shape[0], kernels.MIN_TABLE_ENTRIES))
         for start in range(0, n, chunk):
             if checkpoint(cancel, start / n):
                 return None
@@ -246,7 +246,7 @@ def cost_matrix(
     mirrored = None
     if descriptors is not None and pool.mirror.any():
         mirrored = mirror_contexts(descriptors, config)
-    if n * len(pool) >= kernels.MIN_ENTRIES and kernels.available():
+    if kernels.wanted(n * len(pool), kernels.MIN_ENTRIES):
         # The same costs, bit for bit, one entry at a time (no N x L temporaries): issue 16.
         cos, sin, sign = np.cos(pool.angle), np.sin(pool.angle), pool.signs()
         step = max(1, config.chunk_elements // max(1, n))
@@ -319,7 +319,7 @@ def _support(field: NearestField, pool: Candidates, x: Array, y: Array, cap: flo
 
 def _fast_support(n_candidates: int, k: int) -> bool:
     """Whether :func:`_support_kernel` serves ``n_candidates`` sums over ``k`` points."""
-    return 0 < k <= 128 and n_candidates * k >= kernels.MIN_ENTRIES and kernels.available()
+    return 0 < k <= 128 and kernels.wanted(n_candidates * k, kernels.MIN_SUPPORT_ENTRIES)
 
 
 def _support_kernel(field: NearestField, pool: Candidates, sl: slice, p: Array,

@@ -21,9 +21,15 @@ from typing import Any
 
 import numpy as np
 
-#: Tables with fewer entries (points x labels) use the numpy code: importing numba and
-#: loading its cached kernels costs about 0.3 s, more than numpy spends below this.
-MIN_ENTRIES = 400_000
+#: Work (table entries) from which a kernel is worth loading numba for: importing it and
+#: loading its cached kernels costs about 0.8 s of CPU once per process, which numpy's data
+#: costs (~0.6 us an entry) repay from about 1.5 M entries, the shape-context table
+#: (~0.3 us) from 3 M, the support scores (~0.05 us) from 20 M. Once loaded, every kernel
+#: is used (numpy only where no problem of the process is that big, such as 26 curves).
+MIN_ENTRIES = 1_500_000
+#: ... for the shape-context L1 table and the support scores.
+MIN_TABLE_ENTRIES = 3_000_000
+MIN_SUPPORT_ENTRIES = 20_000_000
 
 _KERNELS: dict[str, Callable[..., Any]] | None = None
 _FAILED = False
@@ -32,6 +38,14 @@ _FAILED = False
 def available() -> bool:
     """Whether the compiled kernels can be used (numba imports; ``TOONRIG_NO_NUMBA`` unset)."""
     return _load() is not None
+
+
+def wanted(entries: int, threshold: int) -> bool:
+    """Whether to use a kernel for ``entries`` of work: numba is loaded already, or the work
+    reaches ``threshold`` (and numba imports)."""
+    if _KERNELS is not None:
+        return True
+    return entries >= threshold and available()
 
 
 def _load() -> dict[str, Callable[..., Any]] | None:
