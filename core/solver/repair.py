@@ -25,6 +25,7 @@ from ..config import Config
 from ..geometry import Array, rotation_angle
 from .distance import NearestField
 from .joints import depth_order, spanning_tree
+from .progress import checkpoint
 
 
 def contact_pairs(xy: Array, curve: NDArray[np.int64], radius: float
@@ -255,6 +256,7 @@ def repair_joints(
     config: Config,
     points: Array | None = None,
     field: NearestField | None = None,
+    cancel=None,
 ) -> NDArray[np.int64]:
     """Re-label ambiguous clusters so that touching clusters stay joined (ICM over clusters).
 
@@ -276,6 +278,8 @@ def repair_joints(
     config : Config
         ``repair_ambiguity``, ``repair_joint_weight``, ``repair_overlap_weight``,
         ``repair_sweeps``, ``data_cost_cap``.
+    cancel : threading.Event or checkpoint, optional
+        Checked (and progress reported) before every sweep.
 
     Returns
     -------
@@ -286,7 +290,9 @@ def repair_joints(
     cap = config.data_cost_cap
     if config.repair_tree_options > 0 and points is not None:
         labels = tree_repair(labels, costs, matrices, pairs, middle, config, points)
-    for _ in range(config.repair_sweeps):
+    for sweep in range(config.repair_sweeps):
+        if checkpoint(cancel, sweep / max(1, config.repair_sweeps)):
+            break  # cancelled: the caller sees it and drops the result
         changed = False
         joints = cluster_joints(labels, pairs, middle, config.repair_contact_points)
         owner = None

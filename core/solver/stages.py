@@ -227,7 +227,7 @@ def bidirectional(setup: Setup, state: State, config: Config,
     ref_ids, def_ids = used[local[:n]], used[local[n:]]
     if config.repair_sweeps > 0:
         repaired = repair_joints(ref_ids, state.d_fwd, mats, setup.contacts, setup.contact_mid,
-                                 config, setup.p, setup.def_field)
+                                 config, setup.p, setup.def_field, cancel)
         if not np.array_equal(repaired, ref_ids):
             def_ids = follow_repair(ref_ids, repaired, def_ids, state.d_rev,
                                     setup.def_samples.curve, setup.n_def_curves,
