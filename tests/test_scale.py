@@ -155,3 +155,30 @@ def test_a_graph_cut_stops_within_one_move_of_a_cancel(problem):
     run = expand(data, edges, weights, config.label_cost, config.gco_max_cycles, cancel,
                  backend="gco")
     assert run.cancelled and cancel.checks == 5
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_data_costs_check_cancel_every_chunk_of_work(problem, monkeypatch, compiled):
+    """Work, not time: the data costs check cancel (and report progress) at least once per
+    ``chunk_elements`` table entries, compiled or not."""
+    setup, config = problem
+    pool = stages.initial_pool(setup, config, np.random.default_rng(0), None)
+    config = config.replace(chunk_elements=20 * setup.n)  # ~20 labels per check
+    if compiled and not kernels.available():
+        pytest.skip("numba is not installed")
+    (_compiled if compiled else _numpy_only)(monkeypatch)
+    fractions: list[float] = []
+
+    def watch(fraction: float) -> bool:
+        fractions.append(fraction)
+        return False
+
+    costs = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config, watch,
+                             setup.p_desc)
+    assert costs is not None
+    entries_per_check = setup.n * len(pool) / len(fractions)
+    assert entries_per_check <= config.chunk_elements
+    assert fractions == sorted(fractions) and fractions[-1] < 1.0
+    stop = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config,
+                            lambda fraction: fraction > 0.3, setup.p_desc)
+    assert stop is None
