@@ -342,8 +342,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=1800.0)
     parser.add_argument("--plot", type=Path, help="write the growth plot PNG here")
     parser.add_argument("--json", type=Path, help="write all numbers here")
+    parser.add_argument("--from-json", type=Path, nargs="*", default=[], metavar="PATH",
+                        help="print tables and plot from the --json of earlier runs (merged) "
+                        "instead of running anything")
     args = parser.parse_args(argv)
     series: dict[str, dict[str, dict]] = {}
+    for path in args.from_json:
+        for name, rows in json.loads(path.read_text()).items():
+            series.setdefault(name, {}).update(rows)
+    if args.from_json:
+        args.cases = []
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         sets = [] if args.before_only else [("after", None, args.cases)]
@@ -372,7 +380,9 @@ def main(argv: list[str] | None = None) -> int:
                 else:
                     print(f"{name:6s} {case:>6s}: timeout", flush=True)
     for name, rows in series.items():
-        print_table(f"{name}: median of {args.runs} runs, CPU seconds per stage", rows)
+        runs = sorted({row.get("runs", 0) for row in rows.values()})
+        print_table(f"{name}: median of {'/'.join(map(str, runs))} run(s), CPU seconds per "
+                    "stage", rows)
         g = growth(rows)
         if g:
             print("\ngrowth exponents (CPU, over the sample cases): "

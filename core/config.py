@@ -273,8 +273,9 @@ class Config:
     max_curves: int = 5000
     #: Samples per frame the solver accepts. Measured (benchmarks/limits.py, 2 shared cores):
     #: 5000 samples 49 s / 0.5 GB peak RSS; 10000 took 181 s / 1.4 GB, so 20000 was lowered.
-    #: Not raised yet (issue 16): the candidate stages now grow about linearly, but the data
-    #: costs and cuts of ~2000 first-iteration labels still make 10000 samples minutes long.
+    #: Not raised yet (issue 16): the candidate stages grow about linearly and the data costs
+    #: are compiled, but the graph cuts of ~2000 first-iteration labels still make 10000
+    #: samples minutes long.
     max_samples: int = 5000
     #: A drawing over ``max_samples`` is sampled more coarsely, down to this many per curve,
     #: before it is refused.
