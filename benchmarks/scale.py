@@ -257,7 +257,8 @@ def print_table(title: str, rows: dict[str, dict]) -> None:
         if row.get("timeout"):
             print(f"| {case} | " + " | ".join("-" for _ in COLUMNS) + " | timeout | | | |")
             continue
-        cells = " | ".join(f"{row['stages'][c]:.2f}" for c in COLUMNS)
+        cells = " | ".join(f"{row['stages'][c]:.2f}" if c in row.get("stages", {}) else ""
+                           for c in COLUMNS)
         print(f"| {case} | {cells} | {row['process_cpu']:.2f} | {row['process_wall']:.2f} | "
               f"{row['peak_mb']:.0f} | {row['load']:.1f} |", flush=True)
 
@@ -273,6 +274,8 @@ def growth(rows: dict[str, dict]) -> dict[str, float]:
     n = np.array(sorted(sized), float)
     out = {}
     for col in [*COLUMNS, "total"]:
+        if col != "total" and any(col not in sized[int(k)].get("stages", {}) for k in n):
+            continue  # a row with the total only (an older run)
         t = np.array([sized[int(k)]["process_cpu"] if col == "total"
                       else sized[int(k)]["stages"][col] for k in n])
         if np.all(t > 1e-3):

@@ -78,6 +78,11 @@ hiddenimports = [
     "PIL.GifImagePlugin",
     "PIL.PngImagePlugin",
     "PySide6.QtSvg",
+    # compiled data costs (core/solver/kernels.py imports kernels_jit lazily; without a cache
+    # folder numba refuses cache=True and the numpy code runs instead)
+    "toonrig.core.solver.kernels_jit",
+    "numba",
+    "llvmlite",
 ]
 # cvxpy finds its atoms, reductions and solver interfaces by import at run time. Its test
 # suite and its NLP differentiation engine (sparsediffpy, which brings a second 37 MB

@@ -57,8 +57,8 @@ def _load() -> dict[str, Callable[..., Any]] | None:
         return None
     try:
         from . import kernels_jit
-    except ImportError:  # pragma: no cover - numba is a dependency; a broken install falls back
-        _FAILED = True
+    except Exception:  # pragma: no cover - numba missing or unable to cache (a frozen bundle:
+        _FAILED = True  # "no locator available"): the numpy code runs
         return None
     _KERNELS = {"costs": kernels_jit.costs, "support": kernels_jit.support,
                 "l1_table": kernels_jit.l1_table}
