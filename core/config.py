@@ -308,8 +308,8 @@ class Config:
     #: Fragments of the intersected labellings smaller than this many samples join the
     #: touching handle that fits them best.
     key_min_fragment: int = 3
-    #: Two touching fragments become one handle while one rigid motion per key fits their
-    #: union within this much (RMS, units) of the worse of the two alone, in every key.
+    #: Two touching fragments become one handle while one rigid motion per key fitted to both
+    #: moves each within this much (RMS, units) of its own best fit, in every key.
     key_merge_tolerance: float = 0.5
 
     def replace(self, **changes: Any) -> Config:

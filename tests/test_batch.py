@@ -29,7 +29,8 @@ HEADER = "reference,deformed,rig,export,inbetweens,format,set\n"
 
 
 def make_scene(folder: Path, names=("simple", "arm", "fish", "person")) -> Path:
-    """The bundled examples plus one bad file and one many-key row, in a manifest."""
+    """The bundled examples plus one bad file and one many-key row (with an unrelated key), in
+    a manifest."""
     keys = folder / "keys"
     keys.mkdir(parents=True)
     for ref, de in example_pairs().values():
@@ -81,7 +82,10 @@ def check_scene(folder: Path, report: Path, names) -> dict:
     assert jobs["bad"]["status"] == "failed"
     assert "bad_ref.svg" in jobs["bad"]["error"] and "\n" not in jobs["bad"]["error"]
     assert not (folder / "out" / "bad.rig.json").exists()
-    assert jobs["many"]["status"] == "failed" and "many-key" in jobs["many"]["error"]
+    # a many-key row is one rig over all its keys; this one's second key (a fish, for an arm)
+    # shares nothing plausible with the reference, and the job says so by name
+    assert jobs["many"]["status"] == "failed"
+    assert "fish_def.svg: key 2 shares nothing plausible" in jobs["many"]["error"]
     assert not list(folder.rglob("*.tmp"))
     return jobs
 
@@ -161,7 +165,8 @@ def test_toml_manifest_with_defaults_and_a_csv(tmp_path) -> None:
     config = job.config()
     assert (config.label_cost, config.iterations, config.adaptive_samples, config.seed) == \
         (5.0, 2, False, 3)
-    assert "many-key" in many.error
+    assert many.deformed == (tmp_path / "b.svg", tmp_path / "c.svg")  # one rig over 3 keys
+    assert "inbetweens given but no export folder" in many.error  # the default's K again
 
 
 def test_keys_follow_inputs_settings_and_version(tmp_path) -> None:

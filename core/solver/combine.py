@@ -120,7 +120,7 @@ class Evidence:
 
 
 
-def _fragments(labels: Array) -> IntArray:
+def _fragments(labels: IntArray) -> IntArray:
     """Intersection of the labellings ``(K, n)``: one id per distinct column."""
     _, ids = np.unique(labels.T, axis=0, return_inverse=True)
     return np.asarray(ids, dtype=np.int64).reshape(-1)
@@ -136,7 +136,7 @@ def _touching(p: Array, ids: IntArray, radius: float,
     return {(int(min(x, y)), int(max(x, y))) for x, y in zip(a[keep], b[keep], strict=True)}
 
 
-def combine_labels(evidence: Evidence, labels: Array, radius: float, config: Config,
+def combine_labels(evidence: Evidence, labels: IntArray, radius: float, config: Config,
                    edges: IntArray | None = None) -> IntArray:
     """The handles of the whole set: intersect, fold tiny fragments, merge agreeing ones.
 
@@ -179,7 +179,8 @@ def combine_labels(evidence: Evidence, labels: Array, radius: float, config: Con
         return float(max((evidence.residuals(union, rows_of(x)) - residual(x)).max()
                          for x in (a, b)))
 
-    owner = {g: (g,) for g in groups}  # fragment -> the members of its current handle
+    # fragment -> the members of its current handle
+    owner: dict[int, tuple[int, ...]] = {g: (g,) for g in groups}
 
     def current() -> IntArray:
         out = np.empty_like(ids)
@@ -194,7 +195,7 @@ def combine_labels(evidence: Evidence, labels: Array, radius: float, config: Con
 
     def neighbours() -> set[tuple[tuple[int, ...], tuple[int, ...]]]:
         handle = current()
-        out = set()
+        out: set[tuple[tuple[int, ...], tuple[int, ...]]] = set()
         for x, y in _touching(evidence.p, handle, radius, edges):
             out.add((owner[x], owner[y]))
         return out
