@@ -82,6 +82,10 @@ class Rig:
         Keys 2 … N-1 (empty for a two-key rig); key 1 is ``deformed`` / ``result``.
     timing : Timing
         Easing and in-betweens per segment, and whether the keys loop back to the reference.
+    colours : tuple of str
+        Display colour (``#rrggbb``) of each handle, as the app showed it, so a saved and
+        reopened rig looks the same (``handles[i].colour`` in the rig file); empty: none
+        chosen yet (the app then derives them from the rig, see ``docs/app.md``).
     """
 
     reference: Drawing
@@ -160,6 +164,7 @@ class Rig:
         end = target if target is not None else self.key_pose(k + 1)
         return interpolate_between(start.transforms, end.transforms, self.pivots, s,
                                    self.parents, self.axes)
+    colours: tuple[str, ...] = ()
 
     @property
     def n_handles(self) -> int:
