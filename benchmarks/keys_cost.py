@@ -11,6 +11,8 @@ reversed), one independent random pose per key. For every N the script times, in
 this process (steadier than wall time on a shared machine), the whole many-key solve
 (``solve_keys``: the pairwise solves plus the combine) and the weights (``build_key_rig``), and
 reports the cost per pair: ``(solve + weights) / (N - 1)`` against the two-key rig (N = 2).
+A small warm-up solve runs first, so one-off imports and compiled kernels are not charged to
+the first row.
 """
 
 from __future__ import annotations
@@ -86,6 +88,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", help="also write the rows to this file")
     args = parser.parse_args()
+    measure(11, 2, args.seed + 1)  # warm-up: imports and compiled kernels, not timed
     rows = [measure(args.curves, n, args.seed) for n in args.keys]
     base = None
     print("curves keys handles  solve_cpu  of_which_pairs  combine  weights  per_pair  ratio")

@@ -323,3 +323,21 @@ def test_a_key_with_nothing_in_common_is_refused(tmp_path, capsys) -> None:
     with pytest.raises(UnrelatedKeyError):  # the API refuses it too (with another key)
         solve_keys(drawings[0], [read_svg(paths[1], DEFAULT_CONFIG), drawings[1]],
                    DEFAULT_CONFIG.replace(iterations=2))
+
+
+def test_cli_from_and_corrections_over_keys(cli_rig, capsys) -> None:
+    folder, _, rig_path = cli_rig
+    fixes = folder / "fixes.json"
+    fixes.write_text(json.dumps({"version": 1, "together": [["arm_l", "torso"]],
+                                 "names": {"leg_r": "right leg"}}))
+    out = folder / "again.rig.json"
+    code, _, err = run(["rig", "--from", rig_path, "--corrections", fixes, "-o", out,
+                        "--iterations", "2", "-q"], capsys)
+    assert code == 0, err
+    rig = load_rig(out)
+    assert rig.n_keys == 3 and rig.timing.easings == ("ease-in-out", "ease-in-out")
+    part = _parts(rig.reference)[rig.result.ref_samples.curve]
+    labels = rig.result.ref_labels
+    assert set(labels[part == "arm_l"].tolist()) == set(labels[part == "torso"].tolist())
+    leg = int(labels[part == "leg_r"][0])
+    assert rig.handle_label(leg) == "right leg" and rig.n_handles == 2
