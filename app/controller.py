@@ -57,7 +57,8 @@ class SolveController(QObject):
         return self._active is not None
 
     def start(self, reference: Drawing, deformed: Drawing, config: Config,
-              step_delay: float = 0.0, corrections: Any = None) -> int:
+              step_delay: float = 0.0, corrections: Any = None,
+              more_keys: tuple[Drawing, ...] = (), known: Any = None) -> int:
         """Start a run (cancelling the current one); returns its id.
 
         ``corrections`` (a :class:`~toonrig.core.corrections.Corrections`) constrain it."""
@@ -65,7 +66,7 @@ class SolveController(QObject):
         self.run_id += 1
         thread = SolveThread(self.run_id, reference, deformed, config, self.solver, step_delay,
                              parent=self,
-                             corrections=corrections)
+                             corrections=corrections, more_keys=more_keys, known=known)
         thread.snapshot.connect(self._on_snapshot)
         thread.progressed.connect(self._on_progressed)
         thread.solved.connect(self._on_solved)

@@ -76,6 +76,8 @@ class PoseEditor(QObject):
         self.easing = "linear"
         self.target_posed = False
         self.onion = False
+        #: Over many keys: the timeline runs on from the last key back to the reference.
+        self.loop = False
         self.curves: np.ndarray | None = None
         self.colours: list[str] = []
         self.handles: list[HandleItem] = []
@@ -112,13 +114,20 @@ class PoseEditor(QObject):
         self.colours = list(colours or ["#4e79a7"] * rig.n_handles)
         self._curve_handle = rig.curve_handles()
         self.pane.show_posed(rig.reference)
+        if self.keys_mode:  # over many keys: frame every key and the half-way frames
+            times = np.arange(0.0, rig.n_keys - 0.5, 0.5)
+            end = self.camera(1.0)
+            both = np.concatenate([rig.frame(float(t), loop=False).reshape(-1, 2)
+                                   - self.camera(float(t)) + end for t in times])
         # Frame the whole motion as the camera sees it (exports follow the keys' viewBoxes, as
         # when two keys are cells of one sprite sheet): both keys and a few in-betweens (a
         # swinging arm reaches beyond both keys mid-way), each relative to its frame's camera.
-        end = self.camera(1.0)
-        both = np.concatenate([rig.reference.curves.reshape(-1, 2) - self.camera(0.0) + end] + [
-            rig.frame(t, "linear", self.target).reshape(-1, 2) - self.camera(t) + end
-            for t in (0.25, 0.5, 0.75, 1.0)])
+        else:
+            end = self.camera(1.0)
+            both = np.concatenate(
+                [rig.reference.curves.reshape(-1, 2) - self.camera(0.0) + end] + [
+                    rig.frame(t, "linear", self.target).reshape(-1, 2) - self.camera(t) + end
+                    for t in (0.25, 0.5, 0.75, 1.0)])
         if both.size:
             self.pane.fit_box(np.r_[both.min(0), both.max(0)])
         for h in range(rig.n_handles):
@@ -148,10 +157,35 @@ class PoseEditor(QObject):
 
     # --- what is shown -------------------------------------------------------------------------
 
+    @property
+    def keys_mode(self) -> bool:
+        """The rig has more than two keys: time runs over all of them (issue 14)."""
+        return self.rig is not None and getattr(self.rig, "n_keys", 2) > 2
+
+    @property
+    def span(self) -> float:
+        """The last time: 1, or ``N - 1`` over N keys (``N`` with :attr:`loop`)."""
+        if not self.keys_mode:
+            return 1.0
+        return float(self.rig.t_max(self.loop))  # type: ignore[union-attr]
+
     def set_time(self, t: float) -> None:
-        """Show the frame at time ``t`` in [0, 1]."""
-        self.t = min(max(float(t), 0.0), 1.0)
+        """Show the frame at time ``t`` in [0, 1] (over N keys: in [0, :attr:`span`])."""
+        self.t = min(max(float(t), 0.0), self.span)
         self.refresh()
+
+    def set_loop(self, loop: bool) -> None:
+        """Over many keys: run on from the last key back to the reference."""
+        self.loop = bool(loop)
+        self.t = min(self.t, self.span)
+        self.refresh()
+
+    def neighbour_keys(self) -> tuple[int, int]:
+        """The keys around the displayed frame (over many keys): ``(k, k + 1)`` of its
+        segment; the end key of a loop is the reference (0)."""
+        assert self.rig is not None
+        k, _ = self.rig.segment(self.t, self.loop)
+        return k, (k + 1) % self.rig.n_keys
 
     def set_easing(self, easing: str) -> None:
         self.easing = easing
@@ -181,18 +215,27 @@ class PoseEditor(QObject):
         if rig is None:
             return
         target = self.target
-        self.curves = rig.frame(self.t, self.easing, target)
+        keys = self.keys_mode
+        if keys:  # over many keys: the solved keys, one segment after another
+            self.curves = rig.frame(self.t, self.easing, None, loop=self.loop)
+        else:
+            self.curves = rig.frame(self.t, self.easing, target)
         self.pane.set_curves(self.curves)
         camera = self.camera(self.t)
         self.pane.follow(*(camera - self.camera(1.0)))  # the view follows the camera
-        editable = self.t == 1.0
+        editable = self.t == 1.0 and not keys
         if rig.n_handles:
             where = apply(self.frame_transforms(), rig.pivots).tolist()
             for item, (x, y) in zip(self.handles, where, strict=True):
                 item.setPos(x, y)
                 item.setVisible(editable)
         self._update_highlight()
-        if self.onion:
+        if self.onion and keys:
+            # The two keys around this frame (as the rig draws them), seen by its camera.
+            for onion, k in zip(self._onion, self.neighbour_keys(), strict=True):
+                onion.setPath(curves_path(rig.frame(float(k), loop=False) + camera
+                                          - self.camera(float(k))))
+        elif self.onion:
             # Both keys as this frame's camera would see them.
             target_curves = self.curves if editable else rig.frame(1.0, self.easing, target)
             self._onion[0].setPath(curves_path(rig.reference.curves + camera - self.camera(0.0)))
@@ -205,12 +248,19 @@ class PoseEditor(QObject):
         """Centre ``(2,)`` of the camera (the viewBox moving between the keys') at ``t``."""
         if self.rig is None:
             return np.zeros(2)
+        if self.keys_mode:  # the viewBox moving from key k's to key k + 1's
+            k, s = self.rig.segment(t, self.loop)
+            drawings = self.rig.drawings
+            a = np.asarray(drawings[k].viewbox, float)
+            b = np.asarray(drawings[(k + 1) % len(drawings)].viewbox, float)
+            x, y, w, h = (1.0 - s) * a + s * b
+            return np.array([x + 0.5 * w, y + 0.5 * h])
         x, y, w, h = frame_viewbox(self.rig, t, self.easing)
         return np.array([x + 0.5 * w, y + 0.5 * h])
 
     def _update_highlight(self) -> None:
         h = self._hover if self._hover is not None else self.selected
-        if h is None or self.curves is None or self.t != 1.0:
+        if h is None or self.curves is None or self.t != 1.0 or self.keys_mode:
             self._highlight.setVisible(False)
             return
         self._highlight.setPen(_pen(self.colours[h % len(self.colours)], HIGHLIGHT_PX))
@@ -243,7 +293,7 @@ class PoseEditor(QObject):
 
     def begin_drag(self, handle: int, mode: str, scene_pos: QPointF) -> None:
         """Start moving (``mode="move"``) or rotating (``"rotate"``) ``handle``."""
-        if self.rig is None or self.t != 1.0:
+        if self.rig is None or self.t != 1.0 or self.keys_mode:
             return
         base = self.target
         centre = apply(base.transforms[handle], self.rig.pivots[handle])

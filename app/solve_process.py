@@ -101,15 +101,24 @@ def _send(conn: Connection, message: tuple[Any, ...]) -> bool:
 
 
 def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Drawing,
-               config: Config, corrections: Any = None) -> None:
+               config: Config, corrections: Any = None, more_keys: tuple[Drawing, ...] = (),
+               known: Any = None) -> None:
     """Body of the child process: iterate the solver and report through ``conn``."""
     try:
         with contextlib.suppress(OSError, AttributeError):
             os.nice(CHILD_NICENESS)
         from toonrig.core.solver import iter_solve
 
-        gen = iter_solve(reference, deformed, config, cancel, corrections,
-                         progress=lambda event: _send(conn, ("progress", event)))
+        def progress(event: Any) -> None:
+            _send(conn, ("progress", event))
+
+        if more_keys:  # one rig over many keys (issue 14), reusing earlier pairwise solves
+            from .keys_solve import iter_solve_keys_reusing
+
+            gen = iter_solve_keys_reusing(reference, (deformed, *more_keys), config, cancel,
+                                          corrections, known, progress)
+        else:
+            gen = iter_solve(reference, deformed, config, cancel, corrections, progress=progress)
         while True:
             try:
                 snap = next(gen)

@@ -46,9 +46,21 @@ class RigThread(QThread):
         self.run_id = run_id
         self.args = (window.reference, window.deformed, result, window.config,
                      window._solve_corrections)
+        keys_ui = getattr(window, "keys_ui", None)
+        #: keys 1 ... N-1 and their combined solve, for a rig over many keys (issue 14)
+        self.keys = keys_ui.rig_inputs() if keys_ui is not None else None
+        if self.keys is not None:
+            self.args = (keys_ui.model.reference, *self.args[1:])  # type: ignore[union-attr]
 
     def run(self) -> None:
         try:
+            if self.keys is not None:
+                from toonrig.core.rig import build_key_rig
+
+                keys, solved = self.keys
+                self.built.emit(self.run_id, build_key_rig(
+                    self.args[0], keys, solved, self.args[3], self.args[4]))
+                return
             self.built.emit(self.run_id, build_rig(*self.args))
         except Exception as error:  # noqa: BLE001 (becomes a dialog)
             self.failed.emit(self.run_id, f"{type(error).__name__}: {error}",
@@ -128,6 +140,7 @@ class Studio(QObject):
         tl.easing_changed.connect(self.editor.set_easing)
         tl.target_changed.connect(self.editor.set_target_posed)
         tl.onion_changed.connect(self.editor.set_onion)
+        tl.loop_changed.connect(self.editor.set_loop)
         tl.inbetweens_changed.connect(lambda k: setattr(self.export_settings, "inbetweens", k))
         self.undo.cleanChanged.connect(self._clean_changed)
         self._restore_timeline()
@@ -154,6 +167,7 @@ class Studio(QObject):
         self.session.path = None
         self.timeline.set_playing(False)
         self.timeline.setEnabled(False)
+        self.timeline.set_keys(2)
         self.update_titles()
 
     def solved(self, result: Any) -> None:
@@ -205,7 +219,11 @@ class Studio(QObject):
         """Show ``rig`` on the posed pane with its handles (and its saved pose)."""
         colours = handle_colours(rig.result, self.window._prev_colours)
         self.undo.clear()
+        n_keys = getattr(rig, "n_keys", 2)
+        self.editor.loop = n_keys > 2 and self.timeline.loop.isChecked()
         self.editor.set_rig(rig, colours)
+        self.timeline.set_keys(n_keys)  # over many keys: 0 ... N-1, a tick per key
+        self.timeline.target.setEnabled(n_keys <= 2)  # the keys are the targets
         self.timeline.setEnabled(True)
         self.timeline.set_time(1.0, emit=False)
         self.editor.set_easing(self.timeline.easing.currentText())

@@ -35,11 +35,13 @@ DEFAULT_INBETWEENS, MAX_INBETWEENS = 8, DEFAULT_CONFIG.max_inbetweens
 
 
 class TickSlider(QSlider):
-    """A horizontal slider that draws a tick at each time in :attr:`ticks` (``[0, 1]``)."""
+    """A horizontal slider that draws a tick at each time in :attr:`ticks` (``[0, span]``),
+    a long one at every key (the ends; every whole ``t`` over many keys)."""
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(Qt.Orientation.Horizontal, parent)
         self.ticks: list[float] = []
+        self.span = 1.0
         self.setRange(0, SLIDER_STEPS)
         self.setMinimumHeight(28)
 
@@ -85,9 +87,12 @@ class TickSlider(QSlider):
         painter.setPen(QPen(QColor("#6a6a6a"), 1.0))
         bottom = self.height() - 1
         for i, t in enumerate(self.ticks):
-            x = round(x0 + t * span)
-            key = i in (0, len(self.ticks) - 1)
-            painter.drawLine(x, bottom - (7 if key else 4), x, bottom)
+            x = round(x0 + t / self.span * span)
+            key = i in (0, len(self.ticks) - 1) or abs(t - round(t)) < 1e-9
+            painter.setPen(QPen(QColor("#2b6cb0" if key and self.span > 1 else "#6a6a6a"),
+                                2.0 if key and self.span > 1 else 1.0))
+            painter.drawLine(x, bottom - (9 if key and self.span > 1 else 7 if key else 4),
+                             x, bottom)
         painter.end()
 
 
@@ -102,6 +107,8 @@ class Timeline(QWidget):
     """
 
     time_changed = Signal(float)
+    #: Over many keys: the loop toggle (the last key back to the reference) changed.
+    loop_changed = Signal(bool)
     easing_changed = Signal(str)
     target_changed = Signal(bool)
     onion_changed = Signal(bool)
@@ -110,6 +117,8 @@ class Timeline(QWidget):
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.t = 1.0
+        #: Keys on the timeline (2: t in [0, 1]; N: t in [0, N - 1], or [0, N] with Loop).
+        self.n_keys = 2
         self.play_button = QToolButton()
         self.play_button.setCheckable(True)
         self.play_button.setToolTip("Play / pause (Space)")
@@ -155,24 +164,64 @@ class Timeline(QWidget):
         self.easing.currentTextChanged.connect(self.easing_changed.emit)
         self.target.currentIndexChanged.connect(lambda i: self.target_changed.emit(i == 1))
         self.onion.toggled.connect(self.onion_changed.emit)
+        self.loop.toggled.connect(self._loop_toggled)
         self._inbetweens_changed(self.inbetweens.value())
         self.set_time(1.0, emit=False)
 
     # --- time ----------------------------------------------------------------------------------
 
+    @property
+    def span(self) -> float:
+        """The last time: 1 for two keys, ``N - 1`` over N keys (``N`` when looping)."""
+        if self.n_keys <= 2:
+            return 1.0
+        return float(self.n_keys if self.loop.isChecked() else self.n_keys - 1)
+
+    def set_keys(self, n_keys: int) -> None:
+        """Run over ``n_keys`` keys (a rig over many keys; 2 gives the two-key timeline)."""
+        self.n_keys = max(int(n_keys), 2)
+        self._span_changed()
+
+    def _span_changed(self) -> None:
+        span = self.span
+        self.slider.span = span
+        self.slider.blockSignals(True)
+        self.slider.setRange(0, round(SLIDER_STEPS * span))
+        self.slider.blockSignals(False)
+        self.slider.set_ticks(self.frames())
+        self.set_time(self.t, emit=False)
+
+    def _loop_toggled(self, loop: bool) -> None:
+        if self.n_keys > 2:
+            self._span_changed()
+            self.loop_changed.emit(loop)
+
     def frames(self) -> list[float]:
-        """The export's frame times ``i / (K + 1)``, keys included."""
-        return frame_times(self.inbetweens.value()).tolist()
+        """The export's frame times ``i / (K + 1)``, keys included; over many keys, every
+        segment's (``k + i / (K + 1)``), the last key included unless looping."""
+        k = self.inbetweens.value()
+        if self.n_keys <= 2:
+            return frame_times(k).tolist()
+        segments = int(round(self.span))
+        out = [s + i / (k + 1) for s in range(segments) for i in range(k + 1)]
+        return out if self.loop.isChecked() else [*out, float(segments)]
 
     def set_time(self, t: float, emit: bool = True) -> None:
         """Move the scrubber to ``t`` exactly (the slider shows it rounded)."""
-        self.t = min(max(float(t), 0.0), 1.0)
+        self.t = min(max(float(t), 0.0), self.span)
         self.slider.blockSignals(True)
         self.slider.setValue(round(self.t * SLIDER_STEPS))
         self.slider.blockSignals(False)
         frames = self.frames()
         index = next((i for i, f in enumerate(frames) if abs(f - self.t) < 1e-9), None)
         where = f"frame {index}/{len(frames) - 1}" if index is not None else "between frames"
+        if self.n_keys > 2:
+            key = round(self.t)
+            if abs(self.t - key) < 1e-9:
+                where = f"key {key % self.n_keys} · {where}"
+            else:
+                k = int(self.t)
+                where = f"key {k} → {(k + 1) % self.n_keys} · {where}"
         self.time_label.setText(f"t = {self.t:.3f} · {where}")
         if emit:
             self.time_changed.emit(self.t)
@@ -201,7 +250,7 @@ class Timeline(QWidget):
     def set_playing(self, play: bool) -> None:
         """Start or pause playback at the chosen frame rate."""
         if play and not self.playing:
-            if self.t >= 1.0 and not self.loop.isChecked():
+            if self.t >= self.span and not self.loop.isChecked():
                 self.set_time(0.0)
             self.timer.start(round(1000.0 / self.fps.value()))
         elif not play:
@@ -231,13 +280,18 @@ class Timeline(QWidget):
             self.timer.setInterval(round(1000.0 / fps))
 
     def _inbetweens_changed(self, k: int) -> None:
-        self.slider.set_ticks(frame_times(k).tolist())
+        self.slider.set_ticks(self.frames())
         self.set_time(self.t, emit=False)
         self.inbetweens_changed.emit(k)
 
     def tick_positions(self) -> list[int]:
         """Slider values of the ticks (for tests)."""
         return [round(t * SLIDER_STEPS) for t in self.slider.ticks]
+
+    def key_tick_times(self) -> list[float]:
+        """The times of the long (key) ticks (for tests)."""
+        return [t for i, t in enumerate(self.slider.ticks)
+                if i in (0, len(self.slider.ticks) - 1) or abs(t - round(t)) < 1e-9]
 
     def groove_rect(self) -> QRect:
         return self.slider._groove_and_handle()[0]

@@ -31,6 +31,7 @@ from .corrections_tool import CorrectionsTool
 from .dialogs import ask_allow_outside, ask_recover, ask_unsaved
 from .files import SVG_FILTER, LoaderFn, add_recent, default_loader, order_pair, recent_entries
 from .help_menu import build_help_menu
+from .keys_ui import KeysUi, order_keys
 from .latency import LatencyProbe
 from .menus import build_menus, refresh_recent_menu
 from .pane import DrawingPane
@@ -119,6 +120,7 @@ class MainWindow(QMainWindow):
             if action.text().replace("&", "") == "Edit" and action.menu() is not None:
                 action.menu().addAction(self.corrections.mode_action)  # type: ignore
         build_help_menu(self)
+        self.keys_ui = KeysUi(self)  # many keys (issue 14): the key strip, open / solve hooks
         self._solve_corrections = self.corrections.model.corrections
         self._restore_settings()
         self._update_title()
@@ -200,10 +202,13 @@ class MainWindow(QMainWindow):
         for drawing in loaded.values():
             if drawing.warnings:
                 self.statusBar().showMessage(drawing.warnings[0], 8000)  # names the file
+        self.keys_ui.pair_opened()
         return ok
 
     def _dropped(self, paths: list[str], pane: str) -> None:
-        if len(paths) >= 2:
+        if len(paths) >= 3:  # several keys at once
+            self.keys_ui.open_paths(order_keys(paths))
+        elif len(paths) >= 2:
             self.open_pair(*order_pair(paths))
         elif pane == "reference":
             self.open_reference(paths[0])
@@ -301,9 +306,12 @@ class MainWindow(QMainWindow):
         self.statusBar().showMessage("Solving… (Esc cancels)")
         self.latency.start()
         self._solve_corrections = self.corrections.model.corrections
-        self.solver.start(self.reference, self.deformed, self.config,  # type: ignore[arg-type]
-                          self.panel.step_delay.value() / 1000.0,
-                          corrections=self._solve_corrections)
+        more = self.keys_ui.more_keys()  # keys 2 ... N-1 (none for a pair)
+        known = self.keys_ui.reusable(self.config, self._solve_corrections) if more else None
+        self.solver.start(self.reference if not more else self.keys_ui.model.reference,
+                          self.deformed if not more else self.keys_ui.model[1],  # type: ignore
+                          self.config, self.panel.step_delay.value() / 1000.0,
+                          corrections=self._solve_corrections, more_keys=more, known=known)
         return True
 
     def cancel_solve(self, quiet: bool = False) -> None:
@@ -339,6 +347,9 @@ class MainWindow(QMainWindow):
             f"{event.stage} {event.fraction:.0%} — iteration {event.iteration + 1}  (%p%)")
 
     def _on_snapshot(self, snap: Any) -> None:
+        if self.keys_ui.intercept_snapshot(snap):  # a key the right pane does not show
+            self.snapshot_received.emit(snap)
+            return
         if getattr(snap, "ref_samples", None) is not None:
             # the solver's own samples (first snapshot): the labels of every later one
             self._samples = (snap.ref_samples, snap.def_samples)
@@ -367,6 +378,7 @@ class MainWindow(QMainWindow):
         paint_labels(self, ref_samples, def_samples, ref_labels, def_labels)
 
     def _on_solved(self, result: Any) -> None:
+        result = self.keys_ui.finished(result)  # many keys: the shown key's result
         self.result = result
         self._pending = None
         self._run_ended(f"Done — {result.n_handles} handles")

@@ -27,11 +27,35 @@ CHILD_GRACE_SECONDS = 2.0
 SolverFn = Callable[[Drawing, Drawing, Config, threading.Event], Generator[Any, None, Any]]
 
 
-def default_thread_solver() -> SolverFn:
+def default_thread_solver(more_keys: tuple[Drawing, ...] = (), known: Any = None) -> SolverFn:
     """The real solver iterated in this thread (where child processes are unavailable)."""
     from toonrig.core.solver import iter_solve
 
+    if more_keys:
+        from .keys_solve import iter_solve_keys_reusing
+
+        def run(reference: Drawing, deformed: Drawing, config: Config,
+                cancel: threading.Event, corrections: Any = None) -> Generator[Any, None, Any]:
+            return iter_solve_keys_reusing(reference, (deformed, *more_keys), config, cancel,
+                                           corrections, known)
+
+        return run
     return iter_solve  # type: ignore[no-any-return]
+
+
+def _keys_solver(solver: SolverFn | None, more_keys: tuple[Drawing, ...],
+                 known: Any) -> SolverFn | None:
+    """A solve over the pair and ``more_keys``: the given test solver (called with
+    ``more_keys=``), else ``None`` (the real one, in the child process or this thread)."""
+    if solver is None:
+        return None
+
+    def run(reference: Drawing, deformed: Drawing, config: Config,
+            cancel: threading.Event, **extra: Any) -> Generator[Any, None, Any]:
+        return solver(reference, deformed, config, cancel,  # type: ignore[call-arg]
+                      more_keys=more_keys, known=known, **extra)
+
+    return run
 
 
 class SolveThread(QThread):
@@ -62,11 +86,16 @@ class SolveThread(QThread):
 
     def __init__(self, run_id: int, reference: Drawing, deformed: Drawing, config: Config,
                  solver: SolverFn | None, step_delay: float = 0.0,
-                 parent: QObject | None = None, corrections: Any = None) -> None:
+                 parent: QObject | None = None, corrections: Any = None,
+                 more_keys: tuple[Drawing, ...] = (), known: Any = None) -> None:
         super().__init__(parent)
         self.run_id = run_id
         self.reference, self.deformed, self.config = reference, deformed, config
         self.solver = solver
+        # keys 2 ... N-1 of a solve over many keys (issue 14), and reusable pairwise solves
+        self.more_keys, self.known = tuple(more_keys), known
+        if self.more_keys:
+            self.solver = _keys_solver(solver, self.more_keys, known)
         self.step_delay = step_delay
         # the animator's corrections (issue 13); passed on only when there are some, so test
         # solvers with the plain (reference, deformed, config, cancel) signature still work
@@ -83,7 +112,7 @@ class SolveThread(QThread):
             if self.solver is not None:
                 self._run_in_thread(self.solver)
             elif not solve_process.available():
-                self._run_in_thread(default_thread_solver())
+                self._run_in_thread(default_thread_solver(self.more_keys, self.known))
             else:
                 self._run_in_process()
         except ToonrigError as error:
@@ -120,14 +149,16 @@ class SolveThread(QThread):
         proc = ctx.Process(target=solve_process.child_main, daemon=True, name="toonrig-solve",
                            args=(sender, child_cancel, solve_process.portable(self.reference),
                                  solve_process.portable(self.deformed), self.config,
-                                 self.extra.get("corrections")))
+                                 self.extra.get("corrections"),
+                                 tuple(solve_process.portable(k) for k in self.more_keys),
+                                 self.known))
         try:
             proc.start()
         except (OSError, RuntimeError) as error:  # no child processes here: solve in this thread
             receiver.close()
             sender.close()
             solve_process.mark_unavailable(f"{type(error).__name__}: {error}")
-            self._run_in_thread(default_thread_solver())
+            self._run_in_thread(default_thread_solver(self.more_keys, self.known))
             return
         sender.close()
         try:
