@@ -78,6 +78,9 @@ class KeysUi(QObject):
         self.dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
                               | QDockWidget.DockWidgetFeature.DockWidgetFloatable)
         window.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.dock)
+        timeline = getattr(getattr(window, "studio", None), "dock", None)
+        if timeline is not None:  # the strip above the timeline, both full width
+            window.splitDockWidget(self.dock, timeline, Qt.Orientation.Vertical)
         #: The last solve over all keys (``KeysResult``) and the keys it was made from.
         self.solved: Any = None
         self.solved_keys: tuple[Drawing, ...] = ()
@@ -85,6 +88,7 @@ class KeysUi(QObject):
         self.pairwise: dict[tuple[int, int, Any, Any], Any] = {}
         self._syncing = False
         self.model.changed.connect(self._on_keys_changed)
+        self.strip.key_clicked.connect(self._on_key_clicked)
         self._add_actions()
 
     # --- menus ---------------------------------------------------------------------------------
@@ -223,6 +227,12 @@ class KeysUi(QObject):
             w.statusBar().showMessage(f"{len(self.model)} keys: {names}. Press Ctrl+R to solve "
                                       "one rig over all of them.")
         self.keys_changed.emit()
+
+    def _on_key_clicked(self, k: int) -> None:
+        """A click on a chip (even the selected one) shows that key on the posed pane."""
+        rig = self.window.studio.editor.rig
+        if rig is not None and getattr(rig, "n_keys", 2) == len(self.model) > 2:
+            self.window.studio.timeline.set_time(float(k))
 
     def _on_selected_changed(self) -> None:
         w = self.window

@@ -117,6 +117,11 @@ class _Chips(QListWidget):
 class KeyStrip(QWidget):
     """Chips of every key plus add / remove / move buttons, over a :class:`KeyList`.
 
+    Signals
+    -------
+    key_clicked(int)
+        A chip was clicked (also when its key was already selected).
+
     Parameters
     ----------
     model : KeyList
@@ -126,6 +131,8 @@ class KeyStrip(QWidget):
         ``open_files(paths, at)`` loads SVGs and adds them to the model at position ``at``
         (``None``: at the end); the window's loader, so a bad file becomes its dialog.
     """
+
+    key_clicked = Signal(int)
 
     def __init__(self, model: KeyList, ask_for_files: Callable[[], list[str]],
                  open_files: Callable[[list[str], int | None], object],
@@ -159,6 +166,7 @@ class KeyStrip(QWidget):
         self.left_button.clicked.connect(lambda: self.move_selected(-1))
         self.right_button.clicked.connect(lambda: self.move_selected(+1))
         self.chips.currentRowChanged.connect(self._on_row_changed)
+        self.chips.itemClicked.connect(lambda item: self.key_clicked.emit(self.chips.row(item)))
         self.chips.moved.connect(self._on_chip_moved)
         self.chips.files_dropped.connect(lambda paths: self._open(paths, None))
         for keys, slot in ((QKeySequence.StandardKey.Delete, self.remove_selected),

@@ -75,8 +75,27 @@ def is_rig_path(path: str) -> bool:
     return str(path).lower().endswith(".json")
 
 
-def run(ref_path: str | None = None, def_path: str | None = None) -> int:
+def open_at_start(window: MainWindow, paths: list[str]) -> None:
+    """What ``toonrig [FILES]`` opens: a rig file, a pair, three or more keys (the first is
+    the reference, in the order given), or the first bundled example."""
+    if len(paths) == 1 and is_rig_path(paths[0]):
+        window.studio.session.open(paths[0], ask=False)  # `toonrig walk.rig.json`
+    elif len(paths) > 2:
+        window.keys_ui.open_paths(list(paths))  # `toonrig REF K1 K2 ...`
+    elif paths:
+        window.open_pair(paths[0], paths[1] if len(paths) > 1 else None)
+    else:
+        from toonrig.resources import example_pairs
+
+        pairs = example_pairs()
+        if pairs:
+            window.open_pair(*next(iter(pairs.values())))
+
+
+def run(ref_path: str | None = None, def_path: str | None = None, *more_paths: str) -> int:
     """Start the app; open the given key frames, or the first bundled example if none.
+
+    ``more_paths`` are keys 2 … N-1 (``toonrig REF K1 K2 …``: one rig over all of them).
 
     Returns
     -------
@@ -99,16 +118,7 @@ def run(ref_path: str | None = None, def_path: str | None = None) -> int:
     sys.excepthook = make_excepthook(window, previous)
 
     def open_start() -> None:
-        if ref_path and not def_path and is_rig_path(ref_path):
-            window.studio.session.open(ref_path, ask=False)  # `toonrig walk.rig.json`
-        elif ref_path or def_path:
-            window.open_pair(ref_path, def_path)
-        else:
-            from toonrig.resources import example_pairs
-
-            pairs = example_pairs()
-            if pairs:
-                window.open_pair(*next(iter(pairs.values())))
+        open_at_start(window, [p for p in (ref_path, def_path, *more_paths) if p])
         # An autosave left by a crash: offer to recover it (it replaces what opened above).
         window.studio.session.offer_recovery()
 
@@ -124,5 +134,5 @@ def run(ref_path: str | None = None, def_path: str | None = None) -> int:
         sys.excepthook = previous
 
 
-if __name__ == "__main__":  # python -m toonrig.app.main [REF DEF]
-    sys.exit(run(*(sys.argv[1:3] + [None, None])[:2]))
+if __name__ == "__main__":  # python -m toonrig.app.main [REF DEF [KEY ...]]
+    sys.exit(run(*sys.argv[1:]))

@@ -161,6 +161,8 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
                   "files are given).", add_help=False)
     app.add_argument("reference", nargs="?", metavar="REF.svg", help="reference key frame")
     app.add_argument("deformed", nargs="?", metavar="DEF.svg", help="deformed key frame")
+    app.add_argument("more", nargs="*", metavar="KEY.svg",
+                     help="further key frames: one rig over all of them (issue 14)")
     return main, app
 
 
@@ -466,14 +468,15 @@ def _run_app(argv: Sequence[str], app_parser: _Parser) -> int:
     if argv and not Path(argv[0]).suffix and not Path(argv[0]).exists():
         raise UsageError(msg.unknown_command(argv[0], COMMANDS))  # e.g. "toonrig rigg a b"
     args = app_parser.parse_args(list(argv))
-    for name in (args.reference, args.deformed):
+    more = list(getattr(args, "more", None) or [])
+    for name in (args.reference, args.deformed, *more):
         if name is not None and not Path(name).is_file():
             raise ToonrigError(f"{name}: no such file")
     try:
         from toonrig.app.main import run
     except ImportError as exc:
         raise ToonrigError(f"the app is not available ({exc})") from None
-    return int(run(args.reference, args.deformed) or 0)
+    return int(run(args.reference, args.deformed, *more) or 0)
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
