@@ -15,7 +15,7 @@ with it: the left pane shows the reference, the right pane the key selected in t
   reference pane always, the right pane while its key is being solved.
 * **Re-solving** after adding, removing or reordering keys: the pairwise solves of keys that
   kept their reference and settings are reused, only new pairs are solved, then the keys are
-  combined again (:func:`toonrig.core.solver.keys.combine_results`).
+  combined again (``iter_solve_keys(..., known=...)``; :mod:`toonrig.app.keys_solve`).
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ from toonrig.core.drawing import Drawing
 
 from .files import SVG_FILTER
 from .keylist import KeyList
+from .keys_solve import PairwiseCache
 from .keystrip import KeyStrip
 from .palette import PALETTE, assign_colours, curve_majority, sample_colours
 
@@ -84,8 +85,11 @@ class KeysUi(QObject):
         #: The last solve over all keys (``KeysResult``) and the keys it was made from.
         self.solved: Any = None
         self.solved_keys: tuple[Drawing, ...] = ()
-        #: Pairwise solves kept for re-solving: (reference, key, config, corrections) -> result.
-        self.pairwise: dict[tuple[int, int, Any, Any], Any] = {}
+        #: Pairwise solves kept for re-solving (what the next solve can reuse).
+        self.pairwise = PairwiseCache()
+        #: Per key of the solve running (or last run): its pair was reused.
+        self.reused: tuple[bool, ...] = ()
+        self._solving: tuple[Any, Any] | None = None  # (config, corrections) of that solve
         self._syncing = False
         self.model.changed.connect(self._on_keys_changed)
         self.strip.key_clicked.connect(self._on_key_clicked)
@@ -264,17 +268,11 @@ class KeysUi(QObject):
     def reusable(self, config: Any, corrections: Any) -> list[Any]:
         """Pairwise results of earlier solves this solve can reuse (``None``: solve it): same
         reference, same key, same effective settings, same corrections."""
-        from .keys_solve import effective_config
-
-        ref = self.model.reference
-        cfg = effective_config(ref, self.solve_keys(), config)  # type: ignore[arg-type]
-        return [self.pairwise.get((id(ref), id(k), cfg, corrections if i == 0 else None))
-                for i, k in enumerate(self.solve_keys())]
-
-    def remember_pairwise(self, results: Any, config: Any, corrections: Any) -> None:
-        ref = self.model.reference
-        for i, (key, result) in enumerate(zip(self.solve_keys(), results, strict=False)):
-            self.pairwise[(id(ref), id(key), config, corrections if i == 0 else None)] = result
+        known = self.pairwise.known(self.model.reference, self.solve_keys(),  # type: ignore
+                                    config, corrections)
+        self.reused = tuple(k is not None for k in known)
+        self._solving = (config, corrections)
+        return known
 
     def result_for(self, k: int) -> Any:
         """The ``SolveResult`` of key ``k`` (``k >= 1``; 0 gives key 1's) of the last solve."""
@@ -288,9 +286,11 @@ class KeysUi(QObject):
             return result
         self.solved, self.solved_keys = result, self.solve_keys()
         pairwise = getattr(result, "pairwise", None)
-        if pairwise:
-            self.remember_pairwise(pairwise, result.config, self.window._solve_corrections)
-            reused = sum(getattr(result, "reused", ()))
+        solving, self._solving = self._solving, None
+        if pairwise and solving is not None:
+            self.pairwise.remember(self.model.reference, self.solve_keys(),  # type: ignore
+                                   solving[0], solving[1], pairwise)
+            reused = sum(self.reused)
             if reused:
                 self.window.statusBar().showMessage(
                     f"Re-solved: {reused} of {len(pairwise)} keys reused from the last solve.",
@@ -327,4 +327,4 @@ class KeysUi(QObject):
         (``None``: a pair)."""
         if self.solved is None or len(self.solved_keys) < 2:
             return None
-        return self.solved_keys, getattr(self.solved, "result", self.solved)
+        return self.solved_keys, self.solved

@@ -113,10 +113,10 @@ def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Draw
             _send(conn, ("progress", event))
 
         if more_keys:  # one rig over many keys (issue 14), reusing earlier pairwise solves
-            from .keys_solve import iter_solve_keys_reusing
+            from toonrig.core.solver.keys import iter_solve_keys
 
-            gen = iter_solve_keys_reusing(reference, (deformed, *more_keys), config, cancel,
-                                          corrections, known, progress)
+            gen = iter_solve_keys(reference, (deformed, *more_keys), config, cancel,
+                                  corrections, progress, known=known or ())
         else:
             gen = iter_solve(reference, deformed, config, cancel, corrections, progress=progress)
         while True:

@@ -32,12 +32,12 @@ def default_thread_solver(more_keys: tuple[Drawing, ...] = (), known: Any = None
     from toonrig.core.solver import iter_solve
 
     if more_keys:
-        from .keys_solve import iter_solve_keys_reusing
+        from toonrig.core.solver.keys import iter_solve_keys
 
         def run(reference: Drawing, deformed: Drawing, config: Config,
                 cancel: threading.Event, corrections: Any = None) -> Generator[Any, None, Any]:
-            return iter_solve_keys_reusing(reference, (deformed, *more_keys), config, cancel,
-                                           corrections, known)
+            return iter_solve_keys(reference, (deformed, *more_keys), config, cancel,
+                                   corrections, known=known or ())
 
         return run
     return iter_solve  # type: ignore[no-any-return]

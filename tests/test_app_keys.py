@@ -34,17 +34,11 @@ def names(window) -> list[str]:
 
 def solve_in_process(qtbot, window):
     """Solve the open keys in this process and wait for the rig (as posekit does for a pair)."""
-    from toonrig.app.keys_solve import iter_solve_keys_reusing
+    from toonrig.core.solver.keys import solve_keys
 
     ui = window.keys_ui
     window.config = window.panel.config().replace(**SMALL)
-    gen = iter_solve_keys_reusing(ui.model.reference, ui.solve_keys(), window.config)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            result = stop.value
-            break
+    result = solve_keys(ui.model.reference, ui.solve_keys(), window.config)
     with qtbot.waitSignal(window.studio.rig_ready, timeout=120000):
         window._on_solved(result)
     return window.studio.rig
@@ -169,7 +163,7 @@ def test_live_solve_over_keys_then_add_a_key_and_resolve_reusing_pairs(
     assert any(ref for key, ref, _ in coloured if key == 1)
     assert all(shown for _, _, shown in coloured)
     rig = window.studio.rig
-    assert rig.n_keys == 3 and window.keys_ui.solved.reused == (False, False)
+    assert rig.n_keys == 3 and window.keys_ui.reused == (False, False)
     # add key 3 on the strip: the rig is dropped until the next solve ...
     assert window.keys_ui.add_files([str(key_files[3])])
     assert window.studio.rig is None and len(window.keys_ui.model) == 4
@@ -177,9 +171,10 @@ def test_live_solve_over_keys_then_add_a_key_and_resolve_reusing_pairs(
     # settings every pair is solved with did not change
     with qtbot.waitSignal(window.studio.rig_ready, timeout=240000):
         assert window.run_solve()
-    solved = window.keys_ui.solved
     assert window.studio.rig.n_keys == 4
-    assert solved.reused == (True, True, False)
+    assert window.keys_ui.reused == (True, True, False)
+    # the reused pairs are the very results of the first solve
+    assert len(window.keys_ui.pairwise) == 3
     assert window.studio.timeline.span == 3.0
 
 
