@@ -90,6 +90,7 @@ class KeysUi(QObject):
         #: Per key of the solve running (or last run): its pair was reused.
         self.reused: tuple[bool, ...] = ()
         self._solving: tuple[Any, Any] | None = None  # (config, corrections) of that solve
+        self._ref_prev: np.ndarray | None = None  # reference colours of the last snapshot
         self._syncing = False
         self.model.changed.connect(self._on_keys_changed)
         self.strip.key_clicked.connect(self._on_key_clicked)
@@ -215,17 +216,17 @@ class KeysUi(QObject):
             self._on_selected_changed()
             return
         w.cancel_solve(quiet=True)
-        w._reset_solve_state()
+        w.solve_view.reset()
         self.solved, self.solved_keys = None, ()
-        w.reference = self.model.reference
-        w.deformed = self.shown_key()
+        self._ref_prev = None
+        w.model.open_drawings(self.model.reference, self.shown_key())
+        if self.shown_key() is None:
+            w.model.deformed = None
         w.ref_pane.set_drawing(w.reference)
         w.def_pane.set_drawing(w.deformed)
-        w.ref_pane.clear_clusters()
-        w.def_pane.clear_clusters()
         w.corrections.drawings_changed()
-        w.panel.progress.setFormat("Ready" if w._both_open() else "Idle")
-        w._update_title()
+        w.panel.progress.setFormat("Ready" if w.model.both_open else "Idle")
+        w.update_title()
         if self.multi:
             names = ", ".join(d.name for d in self.model.keys)
             w.statusBar().showMessage(f"{len(self.model)} keys: {names}. Press Ctrl+R to solve "
@@ -249,11 +250,10 @@ class KeysUi(QObject):
             return
         w.deformed = self.shown_key()
         w.def_pane.set_drawing(w.deformed)
-        w._update_title()
-        if self.solved is not None and w.deformed is not None:
-            result = self.result_for(self.model.selected)
-            w._paint_labels(result.ref_samples, result.def_samples, result.ref_labels,
-                            result.def_labels)
+        w.update_title()
+        if self.solved is not None and w.deformed is not None and w.reference is not None:
+            w.colouring.show_result(self.result_for(self.model.selected),
+                                    w.reference.n_curves, w.deformed.n_curves)
 
     # --- solving -------------------------------------------------------------------------------
 
@@ -316,8 +316,10 @@ class KeysUi(QObject):
         samples = getattr(self, "_ref_samples", None)
         if samples is not None and len(samples) == len(snap.ref_labels) and w.reference:
             labels = np.asarray(snap.ref_labels, dtype=np.int64)
-            prev = w._prev_colours[:len(labels)] if w._prev_colours is not None else None
+            prev = self._ref_prev if self._ref_prev is not None and \
+                len(self._ref_prev) == len(labels) else None
             colours = sample_colours(labels, assign_colours(labels, prev, len(PALETTE)))
+            self._ref_prev = colours
             curves = curve_majority(samples.curve, colours, w.reference.n_curves)
             w.ref_pane.set_clusters(curves, samples.xy, colours)
         return True

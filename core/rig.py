@@ -82,6 +82,10 @@ class Rig:
         Keys 2 … N-1 (empty for a two-key rig); key 1 is ``deformed`` / ``result``.
     timing : Timing
         Easing and in-betweens per segment, and whether the keys loop back to the reference.
+    colours : tuple of str
+        Display colour (``#rrggbb``) of each handle, as the app showed it, so a saved and
+        reopened rig looks the same (``handles[i].colour`` in the rig file); empty: none
+        chosen yet (the app then derives them from the rig, see ``docs/app.md``).
     """
 
     reference: Drawing
@@ -95,6 +99,7 @@ class Rig:
     corrections: Corrections = field(default=EMPTY)
     more_keys: tuple[Key, ...] = ()
     timing: Timing = field(default=DEFAULT_TIMING)
+    colours: tuple[str, ...] = ()
 
     @property
     def n_keys(self) -> int:

@@ -40,7 +40,7 @@ def solve_in_process(qtbot, window):
     window.config = window.panel.config().replace(**SMALL)
     result = solve_keys(ui.model.reference, ui.solve_keys(), window.config)
     with qtbot.waitSignal(window.studio.rig_ready, timeout=120000):
-        window._on_solved(result)
+        window.solve_view.show_solved(result)
     return window.studio.rig
 
 
