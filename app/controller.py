@@ -13,6 +13,7 @@ from PySide6.QtCore import QObject, Signal
 from toonrig.core.config import Config
 from toonrig.core.corrections import Corrections
 from toonrig.core.drawing import Drawing
+from toonrig.core.solver.reuse import Reuse
 
 from .worker import SolverFn, SolveThread
 
@@ -51,6 +52,8 @@ class SolveController(QObject):
         self.run_id = 0
         self._active: SolveThread | None = None
         self._threads: list[SolveThread] = []
+        #: what the last solve left for a re-solve of the same drawings and settings
+        self.reuse = Reuse()
 
     @property
     def running(self) -> bool:
@@ -66,8 +69,8 @@ class SolveController(QObject):
         self.cancel(emit=False)
         self.run_id += 1
         thread = SolveThread(self.run_id, reference, deformed, config, self.solver,
-                             parent=self, corrections=corrections, more_keys=more_keys,
-                             known=known)
+                             parent=self, corrections=corrections, reuse=self.reuse,
+                             more_keys=more_keys, known=known)
         thread.snapshot.connect(self._on_snapshot)
         thread.progressed.connect(self._on_progressed)
         thread.solved.connect(self._on_solved)
