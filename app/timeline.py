@@ -180,6 +180,7 @@ class Timeline(QWidget):
     def set_keys(self, n_keys: int) -> None:
         """Run over ``n_keys`` keys (a rig over many keys; 2 gives the two-key timeline)."""
         self.n_keys = max(int(n_keys), 2)
+        self.time_label.setMinimumWidth(270 if self.n_keys > 2 else 150)  # no jumping slider
         self._span_changed()
 
     def _span_changed(self) -> None:
