@@ -198,6 +198,16 @@ class KeysUi(QObject):
             self._syncing = False
         self.solved, self.solved_keys = None, ()
 
+    def rig_opened(self, rig: Any) -> None:
+        """A rig file opened: the strip shows its keys (a re-solve solves them again)."""
+        keys = list(getattr(rig, "drawings", (rig.reference, rig.deformed)))
+        self._syncing = True
+        try:
+            self.model.replace_all(keys, "Open rig")
+        finally:
+            self._syncing = False
+        self.solved, self.solved_keys = None, ()
+
     # --- model -> window -----------------------------------------------------------------------
 
     def shown_key(self) -> Drawing | None:

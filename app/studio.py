@@ -241,6 +241,9 @@ class Studio(QObject):
         w.colouring.show_rig(rig)
         w.update_title()
         w.panel.progress.setFormat(f"Rig — {rig.n_handles} handles")
+        keys_ui = getattr(w, "keys_ui", None)
+        if keys_ui is not None:  # the strip shows every key of the rig
+            keys_ui.rig_opened(rig)
         self.set_rig(rig)
 
     def mark_recovered(self) -> None:
@@ -282,7 +285,10 @@ class Studio(QObject):
         s.inbetweens = self.timeline.inbetweens.value()
         s.easing = self.timeline.easing.currentText()
         s.folder = ExportDialog.default_folder(s.folder, rig)
-        target = rig.target(ed.target_posed)
+        # over many keys the export runs through every key (target None: the keys' timeline)
+        target = None if ed.keys_mode else rig.target(ed.target_posed)
+        if ed.keys_mode and rig.timing.loop != ed.loop:  # the timeline's Loop: a cycle
+            rig = replace(rig, timing=replace(rig.timing, loop=ed.loop))
         dialog = ExportDialog(rig, target, s, self.window.show_error, self.window)
         dialog.finished_export.connect(lambda files: self._exported(dialog, files))
         if run:

@@ -249,6 +249,8 @@ class MainWindow(QMainWindow):
                                                     start, SVG_FILTER)
             if len(paths) == 1:
                 self.open_reference(paths[0])
+            elif len(paths) >= 3:  # several keys chosen: one rig over all of them
+                self.keys_ui.open_paths(order_keys(paths))
             elif len(paths) >= 2:
                 self.open_pair(*order_pair(paths))
             chosen = paths[0] if paths else ""

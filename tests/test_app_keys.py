@@ -194,3 +194,31 @@ def test_command_line_opens_several_keys(qtbot, tmp_path, monkeypatch, key_files
     open_at_start(window, files)
     assert names(window) == ["key0.svg", "key1.svg", "key2.svg", "key3.svg"]
     assert window.keys_ui.multi and window.reference is window.keys_ui.model[0]
+
+
+def test_a_rig_over_keys_saves_reopens_and_exports_every_key(qtbot, tmp_path, monkeypatch,
+                                                              key_files):
+    from toonrig.app.export_dialog import ExportSettings, run_export
+
+    window = pk.make_window(qtbot, tmp_path, monkeypatch)
+    folder = key_files[0].parent
+    assert window.keys_ui.open_paths([str(p) for p in key_files[:3]])
+    rig = solve_in_process(qtbot, window)
+    # export from the app: every key, one numbered sequence (2 segments x (K + 1) + 1)
+    dialog = window.studio.export_dialog(run=False)
+    assert dialog is not None and dialog.target is None
+    out = tmp_path / "frames"
+    files = run_export(dialog.rig, ExportSettings(inbetweens=2, folder=str(out)), None)
+    assert len([f for f in files if f.suffix == ".svg"]) == 2 * 3 + 1
+    window.studio.timeline.loop.setChecked(True)  # the cycle back to the reference
+    dialog = window.studio.export_dialog(run=False)
+    assert dialog is not None and dialog.rig.timing.loop
+    # save, then open the rig in a fresh window: the strip shows its three keys
+    path = folder / "walk.rig.json"
+    assert window.studio.session.save(path)
+    other = pk.make_window(qtbot, tmp_path / "other", monkeypatch)
+    assert other.studio.session.open(path, ask=False)
+    assert names(other) == ["key0.svg", "key1.svg", "key2.svg"]
+    assert other.studio.rig.n_keys == 3 and other.studio.timeline.span == 2.0
+    other.studio.timeline.set_time(1.5)
+    assert np.allclose(other.studio.editor.curves, rig.frame(1.5, "linear"), atol=1e-9)
