@@ -113,6 +113,15 @@ def placements(root) -> list[Placement]:  # type: ignore[no-untyped-def]
     return out
 
 
+def element_parts(drawing) -> list[str]:  # type: ignore[no-untyped-def]
+    """The part (top-level group, named as in the ground truth) of every element of a cell
+    written by :func:`cut_cells` (its locator starts at the root's child index)."""
+    root = ET.fromstring(drawing.document)
+    children = list(root)
+    names = {id(p.node): p.part for p in placements(root)}
+    return [names.get(id(children[int(e.locator[0])]), "?") for e in drawing.elements]
+
+
 def cut_cells(sheet: Path, cells: list[str], out: Path) -> dict[str, Path]:
     """Write the requested cells of ``sheet`` and their ground truth under ``out``.
 

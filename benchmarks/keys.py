@@ -241,7 +241,7 @@ def _gt_matrices(entries: list[dict]) -> dict[str, np.ndarray]:
 
 def run_kenney(cells: list[str], config: Config, frames: Path | None) -> dict:
     """Fit at every key of a cycle through Kenney cells; optionally write its frames."""
-    from kenney import part_of_elements
+    from kenney_cells import element_parts
 
     from toonrig.core.svg import read_svg
 
@@ -257,7 +257,7 @@ def run_kenney(cells: list[str], config: Config, frames: Path | None) -> dict:
     seconds = time.perf_counter() - start
     s = rig.result.ref_samples
     ref = drawings[0]
-    parts = np.array([n.split("_FL")[0] for n in part_of_elements(ref)])[ref.curve_element[s.curve]]
+    parts = np.array(element_parts(ref))[ref.curve_element[s.curve]]
     m0 = _gt_matrices(gt[paths[cells[0]].name])
     tol = 0.02 * diagonal(ref.curves)
     _, groups = np.unique(parts, return_inverse=True)
@@ -299,8 +299,7 @@ def write_cycle(rig, folder: Path, inbetweens: int = 3) -> None:
     n = rig.n_keys
     times = [k + i / (inbetweens + 1) for k in range(n) for i in range(inbetweens + 1)]
     for i, t in enumerate(times):
-        t = min(t, n - 1.0) if not rig.loop else t
-        data = frame_document(rig, rig.frame(t, loop=True), t)
+        data = frame_document(rig, rig.frame(t, loop=True), t, loop=True)
         (folder / f"cycle_{i:03d}.png").write_bytes(png_bytes(render_svg(data, 220)))
     print(f"wrote {len(times)} frames to {folder}")
 
