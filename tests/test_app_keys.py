@@ -222,3 +222,12 @@ def test_a_rig_over_keys_saves_reopens_and_exports_every_key(qtbot, tmp_path, mo
     assert other.studio.rig.n_keys == 3 and other.studio.timeline.span == 2.0
     other.studio.timeline.set_time(1.5)
     assert np.allclose(other.studio.editor.curves, rig.frame(1.5, "linear"), atol=1e-9)
+
+
+def test_keys_chosen_together_are_ordered_reference_first_then_by_number():
+    from toonrig.app.keys_ui import order_keys
+
+    assert order_keys(["/a/walk10.svg", "/a/walk2.svg", "/a/walk1.svg"]) == [
+        "/a/walk1.svg", "/a/walk2.svg", "/a/walk10.svg"]
+    assert order_keys(["/a/k2.svg", "/a/k1.svg", "/a/pose_ref.svg"]) == [
+        "/a/pose_ref.svg", "/a/k1.svg", "/a/k2.svg"]
