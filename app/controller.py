@@ -61,14 +61,16 @@ class SolveController(QObject):
         return self._active is not None
 
     def start(self, reference: Drawing, deformed: Drawing, config: Config,
-              corrections: Corrections | None = None) -> int:
+              corrections: Corrections | None = None,
+              more_keys: tuple[Drawing, ...] = (), known: Any = None) -> int:
         """Start a run (cancelling the current one); returns its id.
 
         ``corrections`` (a :class:`~toonrig.core.corrections.Corrections`) constrain it."""
         self.cancel(emit=False)
         self.run_id += 1
         thread = SolveThread(self.run_id, reference, deformed, config, self.solver,
-                             parent=self, corrections=corrections, reuse=self.reuse)
+                             parent=self, corrections=corrections, reuse=self.reuse,
+                             more_keys=more_keys, known=known)
         thread.snapshot.connect(self._on_snapshot)
         thread.progressed.connect(self._on_progressed)
         thread.solved.connect(self._on_solved)

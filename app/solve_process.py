@@ -103,11 +103,14 @@ def _send(conn: Connection, message: tuple[Any, ...]) -> bool:
 
 
 def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Drawing,
-               config: Config, corrections: Any = None, kept: Any = None) -> None:
+               config: Config, corrections: Any = None, kept: Any = None,
+               more_keys: tuple[Drawing, ...] = (), known: Any = None) -> None:
     """Body of the child process: iterate the solver and report through ``conn``.
 
     ``kept`` is what the parent's previous solve of these drawings left (a
-    :class:`~toonrig.core.solver.reuse.Kept`); the new one is sent back before the result."""
+    :class:`~toonrig.core.solver.reuse.Kept`); the new one is sent back before the result.
+    ``more_keys`` (keys 2 ... N-1) make it a solve over many keys (issue 14), reusing the
+    pairwise solves ``known`` instead."""
     try:
         with contextlib.suppress(OSError, AttributeError):
             os.nice(CHILD_NICENESS)
@@ -115,8 +118,16 @@ def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Draw
         from toonrig.core.solver.reuse import Reuse
 
         reuse = Reuse(kept)
-        gen = iter_solve(reference, deformed, config, cancel, corrections,
-                         progress=lambda event: _send(conn, ("progress", event)), reuse=reuse)
+        if more_keys:  # one rig over many keys (issue 14), reusing earlier pairwise solves
+            from toonrig.core.solver.keys import iter_solve_keys
+
+            gen = iter_solve_keys(reference, (deformed, *more_keys), config, cancel,
+                                  corrections, lambda event: _send(conn, ("progress", event)),
+                                  known=known or ())
+        else:
+            gen = iter_solve(reference, deformed, config, cancel, corrections,
+                             progress=lambda event: _send(conn, ("progress", event)),
+                             reuse=reuse)
         while True:
             try:
                 snap = next(gen)
