@@ -12,7 +12,9 @@ taken from the truth — three of its samples far apart, away from the soft join
 truth is exactly the part's rigid motion), each pinned to its true deformed position — and the
 case is solved again with those pins only (no setting changed). It prints the share within
 2 % over all samples and over the wrong groups, before and after, and the seconds of each
-solve (shared 2-core machine: compare the two columns, not absolute numbers).
+solve (the second reuses the first: ``core/solver/reuse.py``; shared 2-core machine: compare
+the two columns, not absolute numbers). ``--resolve-sizes 26 250 --kenney`` instead times the
+re-solve after one pin from scratch and reusing.
 """
 
 from __future__ import annotations
@@ -65,8 +67,11 @@ def truth_pins(case, result, samples: np.ndarray, count: int = 3) -> list[Pin]:
 
 
 def run_case(case, config: Config, wrong: float) -> dict[str, object] | None:
+    from toonrig.core.solver.reuse import Reuse
+
+    box = Reuse()  # the re-solve with pins reuses the first solve, as the app's Re-solve does
     start = time.perf_counter()
-    before = solve(case.reference, case.deformed, config)
+    before = solve(case.reference, case.deformed, config, reuse=box)
     t_before = time.perf_counter() - start
     assert before is not None
     ok = within(before, case)
@@ -79,7 +84,8 @@ def run_case(case, config: Config, wrong: float) -> dict[str, object] | None:
     for g in bad:
         pins += truth_pins(case, before, np.flatnonzero(groups == g))
     start = time.perf_counter()
-    after = solve(case.reference, case.deformed, config, corrections=Corrections(pins=tuple(pins)))
+    after = solve(case.reference, case.deformed, config, corrections=Corrections(pins=tuple(pins)),
+                  reuse=box)
     t_after = time.perf_counter() - start
     assert after is not None
     ok2 = within(after, case)
@@ -93,32 +99,53 @@ def run_case(case, config: Config, wrong: float) -> dict[str, object] | None:
             "unsatisfied": len(after.unsatisfied)}
 
 
-def resolve_times(sizes: list[int], config: Config) -> int:
-    """Seconds of a solve and of the re-solve after one pin (the pin agrees with the first
-    solve: a reference sample pinned where its handle put it), same process, same load."""
+def resolve_times(sizes: list[int], config: Config, kenney: bool = False) -> int:
+    """Seconds of a solve and of the re-solve after one pin (a reference sample pinned 3 units
+    off where its handle put it), from scratch and reusing the first solve
+    (``core/solver/reuse.py``), same process, same load; and whether the two re-solves agree."""
     import sys as _sys
     from pathlib import Path
+
+    from toonrig.core.solver.reuse import Reuse
 
     _sys.path.insert(0, str(Path(__file__).parent))
     from speed import synthetic_pair
 
-    print("| curves | samples | solve s | re-solve after 1 pin s | ratio | unsatisfied |")
-    print("|---|---|---|---|---|---|")
-    for n in sizes:
-        ref, dfm = synthetic_pair(n)
+    pairs = [(f"synthetic {n}", *synthetic_pair(n)) for n in sizes]
+    if kenney:
+        from toonrig.core.svg import read_svg
+
+        here = Path(__file__).resolve().parent
+        folder = next((up / "shared" / "data" / "kenney_platformer_characters"
+                       for up in (here.parent.parent, here.parent.parent.parent)
+                       if (up / "shared" / "data").is_dir()), here)
+        if folder.is_dir():
+            pairs.append(("Kenney idle -> cheer", read_svg(folder / "player_r0c0.svg", config),
+                          read_svg(folder / "player_r0c7.svg", config)))
+    print("| pair | curves | samples | solve s | re-solve after 1 pin: from scratch s | reusing s "
+          "| ratio | equal | unsatisfied |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, ref, dfm in pairs:
+        box = Reuse()
         start = time.perf_counter()
-        first = solve(ref, dfm, config)
+        first = solve(ref, dfm, config, reuse=box)
         t0 = time.perf_counter() - start
         assert first is not None
         k = len(first.ref_samples) // 3
         x = first.ref_samples.xy[k]
-        pin = Pin(tuple(x.tolist()), tuple(apply(first.handles[first.ref_labels[k]], x).tolist()))  # type: ignore[arg-type]
+        y = apply(first.handles[first.ref_labels[k]], x) + 3.0
+        pins = Corrections(pins=(Pin(tuple(x.tolist()), tuple(y.tolist())),))  # type: ignore[arg-type]
         start = time.perf_counter()
-        again = solve(ref, dfm, config, corrections=Corrections(pins=(pin,)))
+        full = solve(ref, dfm, config, corrections=pins)
         t1 = time.perf_counter() - start
-        assert again is not None
-        print(f"| {n} | {len(first.ref_samples)} | {t0:.2f} | {t1:.2f} | {t1 / t0:.2f} | "
-              f"{len(again.unsatisfied)} |", flush=True)
+        start = time.perf_counter()
+        fast = solve(ref, dfm, config, corrections=pins, reuse=box)
+        t2 = time.perf_counter() - start
+        assert full is not None and fast is not None
+        equal = all(np.array_equal(getattr(full, f), getattr(fast, f))
+                    for f in ("handles", "ref_labels", "def_labels", "correspondence"))
+        print(f"| {name} | {ref.n_curves} | {len(first.ref_samples)} | {t0:.2f} | {t1:.2f} | "
+              f"{t2:.2f} | {t1 / t2:.1f}x | {equal} | {len(fast.unsatisfied)} |", flush=True)
     return 0
 
 
@@ -147,11 +174,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--resolve-sizes", type=int, nargs="*", default=None, metavar="N",
                         help="instead: time a solve and the re-solve after one pin on "
                              "benchmarks/speed.py's synthetic N-curve pairs")
+    parser.add_argument("--kenney", action="store_true",
+                        help="with --resolve-sizes: also Kenney's idle -> cheer (../shared/data)")
     parser.add_argument("--json", help="also write the rows to this JSON file")
     args = parser.parse_args(argv)
     config = Config()
     if args.resolve_sizes:
-        return resolve_times(args.resolve_sizes, config)
+        return resolve_times(args.resolve_sizes, config, args.kenney)
     rows = []
     keys = ["wrong_parts", "pins", "parts_fixed", "all_before", "all_after", "wrong_before",
             "wrong_after", "seconds_before", "seconds_after", "unsatisfied"]
