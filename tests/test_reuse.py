@@ -79,7 +79,13 @@ def test_label_only_corrections_reuse_the_first_cuts(arm, primed):
     fast = solve(*arm, FAST, corrections=corrections, reuse=run)
     same(fast, solve(*arm, FAST, corrections=corrections))
     # nothing changes before the first labels are enforced: its three cuts are the old ones
-    assert run.stats["cuts"] >= 3
+    assert run.stats["cuts"] >= 3 and run.stats["final"] == 0
+    # then re-parenting (or naming) only: the solve goes straight to its finish
+    again = Corrections(together=corrections.together, parent=((upper, lower),),
+                        names=((lower, "forearm"),))
+    fast = solve(*arm, FAST, corrections=again, reuse=run)
+    same(fast, solve(*arm, FAST, corrections=again))
+    assert run.stats["final"] == 1
 
 
 def test_a_changed_setting_or_drawing_solves_from_scratch(arm, primed):

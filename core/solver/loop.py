@@ -87,6 +87,16 @@ def iter_solve(
     clock.tick("candidates")
     if initial is None:
         return None
+    done = reuse.finished_state(corrections) if reuse is not None else None
+    if reuse is not None and done is not None:
+        # only parents or names changed since that solve: finish it again
+        yield stages.snapshot(setup, done, "refit", config.iterations - 1, config, float("nan"),
+                              clock.elapsed(), with_samples=True)
+        result = stages.finish(setup, done, config, clock.timings, active, corrections)
+        clock.tick("final")
+        reuse.keep_state(corrections, done)
+        reuse.finish()
+        return replace(result, cpu_timings=clock.cpu)
     # ``initial`` is the pool random labels are drawn from in later iterations (4.8).
     state = State(pool=constraints.with_candidates(initial, active),
                   ref_ids=np.full(setup.n, -1, np.int64), def_ids=np.full(setup.m, -1, np.int64))
@@ -127,6 +137,8 @@ def iter_solve(
             state = stages.next_pool(setup, state, initial, config, rng)
             state = state.but(pool=constraints.with_candidates(state.pool, active))
     state = stages.prefer_rotations(setup, state, config, initial)
+    if reuse is not None:
+        reuse.keep_state(corrections, state)
     result = stages.finish(setup, state, config, clock.timings, active, corrections)
     clock.tick("final")
     if reuse is not None:

@@ -27,14 +27,28 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config import Config
+from ..corrections import Corrections
 from ..drawing import Drawing
 from ..geometry import Array
 from . import candidates as cand
 from .graphcut import Labelling, expand
-from .state import Setup, prepare
+from .state import Setup, State, prepare
 
 #: ``Config`` fields that do not change what is kept (the cache's own bound).
 UNKEYED = frozenset({"reuse_megabytes"})
+#: Most finished states kept (one per set of label-changing corrections, newest kept).
+KEPT_STATES = 8
+#: Most graph-cut results kept (newest kept; a solve makes 3 per iteration).
+KEPT_CUTS = 64
+
+
+def corrections_key(corrections: Corrections | None) -> bytes:
+    """Digest of the corrections that change the solve before its last stage (pins,
+    *together*, *apart*, locks); *parent* and names change only ``stages.finish``."""
+    if corrections is None:
+        corrections = Corrections()
+    text = repr((corrections.pins, corrections.together, corrections.apart, corrections.lock))
+    return hashlib.blake2b(text.encode(), digest_size=20).digest()
 
 
 def key_of(reference: Drawing, deformed: Drawing, config: Config) -> bytes:
@@ -85,6 +99,10 @@ class Kept:
         ``None`` when they did not fit in ``Config.reuse_megabytes``.
     cuts : dict of bytes -> Labelling
         The graph cuts of the solve, by problem digest.
+    finals : dict of bytes -> State
+        The state each recent solve reached before ``stages.finish`` (without its data costs),
+        by :func:`corrections_key`: a re-solve that only re-parents or names goes straight to
+        the finish.
     """
 
     key: bytes
@@ -94,6 +112,7 @@ class Kept:
     fwd: Array | None
     rev: Array | None
     cuts: dict[bytes, Labelling] = field(default_factory=dict)
+    finals: dict[bytes, State] = field(default_factory=dict)
 
 
 class Reuse:
@@ -120,7 +139,7 @@ class Reuse:
         key = key_of(reference, deformed, config)
         old = self.kept if self.kept is not None and self.kept.key == key else None
         self._run = _Run(key, old, config)
-        self.stats = {"setup": int(old is not None), "columns": 0, "cuts": 0}
+        self.stats = {"setup": int(old is not None), "columns": 0, "cuts": 0, "final": 0}
         if self._run.setup is None:
             self._run.setup = prepare(reference, deformed, config)
         return self._run.setup
@@ -167,8 +186,25 @@ class Reuse:
             result = expand(data, edges, weights, label_cost, max_cycles, cancel,
                             backend=backend)
         if not result.cancelled:
+            run.cuts.pop(key, None)
             run.cuts[key] = result
         return result
+
+    def finished_state(self, corrections: Corrections | None) -> State | None:
+        """The state a previous solve with the same pins, *together*, *apart* and locks
+        reached before its finish (``None`` if there is none): the loop then only finishes."""
+        run = self._require()
+        key = corrections_key(corrections)
+        state = run.old.finals.get(key) if run.old is not None else None
+        if state is not None:
+            self.stats["final"] = 1
+        return state
+
+    def keep_state(self, corrections: Corrections | None, state: State) -> None:
+        """Remember the state before the finish, for :meth:`finished_state`."""
+        run = self._require()
+        run.finals[corrections_key(corrections)] = state.but(d_fwd=None, d_rev=None,
+                                                             fwd_labels=None, rev_labels=None)
 
     def finish(self) -> None:
         """Keep this solve's state for the next one (called once the solve completed)."""
@@ -210,7 +246,8 @@ class _Run:
         self.initial: cand.Candidates | None = None
         self.index: dict[str, dict[bytes, int]] = {}
         self.tables: dict[str, Array | None] = {}
-        self.cuts: dict[bytes, Labelling] = {}
+        self.cuts: dict[bytes, Labelling] = dict(old.cuts) if old is not None else {}
+        self.finals: dict[bytes, State] = dict(old.finals) if old is not None else {}
         self.hits = 0
         self.decided: set[str] = set()
         self.setup: Setup | None = old.setup if old is not None else None
@@ -264,5 +301,7 @@ class _Run:
     def kept(self) -> Kept | None:
         if self.setup is None or self.initial is None:
             return None
+        finals = dict(list(self.finals.items())[-KEPT_STATES:])
+        cuts = dict(list(self.cuts.items())[-KEPT_CUTS:])
         return Kept(self.key, self.setup, self.initial, self.rng_state,
-                    self.tables.get("forward"), self.tables.get("reverse"), self.cuts)
+                    self.tables.get("forward"), self.tables.get("reverse"), cuts, finals)
