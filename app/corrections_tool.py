@@ -75,6 +75,27 @@ def _polygon_path(points: list[np.ndarray]) -> QPainterPath:
     return path
 
 
+def label_offsets(points: np.ndarray, widths: np.ndarray, height: float) -> np.ndarray:
+    """How far down to move each disc's label so no two overlap on screen (pixels).
+
+    ``points`` ``(H, 2)`` are the discs' screen positions, ``widths`` ``(H,)`` their labels'
+    widths; labels are placed top to bottom, each moved down by whole ``height`` steps until
+    it clears every label placed before it (two handles of one hand stay readable).
+    """
+    order = np.lexsort((points[:, 0], points[:, 1]))
+    placed: list[tuple[float, float, float]] = []  # (x, y, width) of the labels placed
+    out = np.zeros(len(points))
+    for k in order.tolist():
+        x, y = float(points[k, 0]), float(points[k, 1])
+        dy = 0.0
+        while any(abs(y + dy - py) < height and x < px + pw and px < x + widths[k]
+                  for px, py, pw in placed):
+            dy += height
+        placed.append((x, y + dy, float(widths[k])))
+        out[k] = dy
+    return out
+
+
 class Marker(QGraphicsItem):
     """A numbered disc in screen pixels (a pin end, or a handle disc with its name)."""
 
@@ -82,12 +103,14 @@ class Marker(QGraphicsItem):
         super().__init__()
         self.colour, self.text, self.radius, self.label = QColor(colour), text, radius, label
         self.selected = False
+        self.label_dy = 0.0  # the label moved down, off another disc's label (pixels)
         self.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
         self.setZValue(20.0)
 
     def boundingRect(self) -> QRectF:  # noqa: N802 (Qt API)
         r = self.radius + 3.0
-        return QRectF(-r, -r, 2 * r + (8.0 * len(self.label) + 6 if self.label else 0), 2 * r)
+        return QRectF(-r, -r, 2 * r + (8.0 * len(self.label) + 6 if self.label else 0),
+                      2 * r + self.label_dy)
 
     def paint(self, painter: QPainter, option: QStyleOptionGraphicsItem,
               widget: QWidget | None = None) -> None:
@@ -105,7 +128,7 @@ class Marker(QGraphicsItem):
         painter.drawText(QRectF(-r, -r, 2 * r, 2 * r), Qt.AlignmentFlag.AlignCenter, self.text)
         if self.label:
             painter.setPen(QColor("#202020"))
-            painter.drawText(QPointF(r + 4.0, r * 0.4), self.label)
+            painter.drawText(QPointF(r + 4.0, r * 0.4 + self.label_dy), self.label)
 
     def set_selected(self, on: bool) -> None:
         self.selected = on
@@ -346,6 +369,13 @@ class CorrectionsTool(QObject):
                 disc.set_selected(h == self.selected_handle)
                 w.def_pane.scene().addItem(disc)
                 self._discs.append(disc)
+            px = np.array([[w.def_pane.mapFromScene(float(x), float(y)).x(),
+                            w.def_pane.mapFromScene(float(x), float(y)).y()] for x, y in where])
+            widths = np.array([8.0 * len(d.label) + 6 for d in self._discs])
+            for disc, dy in zip(self._discs, label_offsets(px.reshape(-1, 2), widths,
+                                                           1.6 * DISC_PX), strict=True):
+                disc.prepareGeometryChange()
+                disc.label_dy = float(dy)
         self._on_pending_changed()
         self._on_selection_changed()
 

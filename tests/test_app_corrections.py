@@ -338,3 +338,18 @@ def test_next_alternative_offers_the_other_arms_place(qtbot, tmp_path, monkeypat
     for _ in range(3):  # each alternative was one undo step
         qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
     np.testing.assert_allclose(tool.rig.result.handles[h], res.handles[h])
+
+
+def test_disc_labels_of_handles_on_one_spot_do_not_overlap() -> None:
+    from toonrig.app.corrections_tool import label_offsets
+
+    points = np.array([[100.0, 100.0], [102.0, 101.0], [300.0, 100.0], [101.0, 140.0]])
+    widths = np.full(4, 60.0)
+    dy = label_offsets(points, widths, 16.0)
+    assert dy[0] == 0.0 and dy[2] == 0.0  # alone in its row / the first one
+    assert dy[1] == 16.0  # under the first
+    tops = points[:, 1] + dy
+    for a in range(4):
+        for b in range(a + 1, 4):
+            side = abs(points[a, 0] - points[b, 0]) < 60.0
+            assert not (side and abs(tops[a] - tops[b]) < 16.0), (a, b)
