@@ -6,13 +6,13 @@ those of the current run, so a cancelled or superseded run can never repaint the
 
 from __future__ import annotations
 
-from typing import Any
-
 from PySide6.QtCore import QObject, Signal
 
 from toonrig.core.config import Config
 from toonrig.core.corrections import Corrections
 from toonrig.core.drawing import Drawing
+from toonrig.core.solver.progress import Progress
+from toonrig.core.solver.result import Snapshot, SolveResult
 
 from .worker import SolverFn, SolveThread
 
@@ -100,15 +100,15 @@ class SolveController(QObject):
             self._threads.remove(thread)
         thread.deleteLater()
 
-    def _on_snapshot(self, run_id: int, snap: Any) -> None:
+    def _on_snapshot(self, run_id: int, snap: Snapshot) -> None:
         if self._current(run_id):
             self.snapshot.emit(snap)
 
-    def _on_progressed(self, run_id: int, event: Any) -> None:
+    def _on_progressed(self, run_id: int, event: Progress) -> None:
         if self._current(run_id):
             self.progressed.emit(event)
 
-    def _on_solved(self, run_id: int, result: Any) -> None:
+    def _on_solved(self, run_id: int, result: SolveResult | None) -> None:
         if not self._current(run_id):
             return
         self._active = None

@@ -20,6 +20,7 @@ Widgets here render the model and forward gestures to it; the state lives in the
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -50,10 +51,12 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from toonrig.core.corrections import curve_name
+from toonrig.core.corrections import CurveRef, curve_name
 from toonrig.core.geometry import apply, bezier_points, compose, reflection, rigid
+from toonrig.core.rig import Rig
 
 from .corrections_model import CorrectionsModel, curves_in_lasso, describe, preview_rig
+from .pane import DrawingPane
 
 if TYPE_CHECKING:
     from .window import MainWindow
@@ -165,7 +168,7 @@ class CorrectionsTool(QObject):
             solve_dock.raise_()
         self.dock.hide()  # shown by Edit ▸ Corrections Mode (C): the panes keep their size
         self.active = False
-        self.base: Any = None  # the rig as solved (before previewed corrections)
+        self.base: Rig | None = None  # the rig as solved (before previewed corrections)
         self.selected_handle: int | None = None
         self.selected_pin: int | None = None
         self._alternative: dict[int, int] = {}
@@ -228,11 +231,11 @@ class CorrectionsTool(QObject):
 
     # --- the rig ---------------------------------------------------------------------------
     @property
-    def rig(self) -> Any:
+    def rig(self) -> Rig | None:
         """The rig on screen (with the previewed corrections)."""
         return self.window.studio.editor.rig
 
-    def rig_ready(self, rig: Any) -> None:
+    def rig_ready(self, rig: Rig | None) -> None:
         """A rig was solved or opened: it is the new base; its corrections are the model's."""
         self.base = rig.with_pose(None) if rig is not None else None
         if rig is not None and rig.corrections != self.model.corrections:
@@ -526,7 +529,7 @@ class CorrectionsTool(QObject):
             self.model.finish_pin((float(xy[0]), float(xy[1])))
         return True
 
-    def _pick(self, items: list[Marker], pane: Any, xy: np.ndarray,
+    def _pick(self, items: list[Marker], pane: DrawingPane, xy: np.ndarray,
               exclude: int | None = None) -> int | None:
         """The item whose centre is nearest ``xy`` within ``PICK_PX`` (predictable picking)."""
         scale = pane.transform().m11() or 1.0
@@ -547,7 +550,7 @@ class CorrectionsTool(QObject):
                                   if ref is not None else np.zeros((0, 17, 2)))
         return self._curve_points
 
-    def curve_at(self, xy: np.ndarray, pane: Any) -> int | None:
+    def curve_at(self, xy: np.ndarray, pane: DrawingPane) -> int | None:
         """The reference curve nearest ``xy`` within ``PICK_PX`` screen pixels."""
         pts = self._points()
         if pts.size == 0:
@@ -571,8 +574,9 @@ class CorrectionsTool(QObject):
                                  text=f"Lasso {len(chosen)} curve{'s' if len(chosen) != 1 else ''}")
 
     # --- actions ----------------------------------------------------------------------------
-    def _names(self, curves: Any) -> list[Any]:
+    def _names(self, curves: Iterable[int]) -> list[CurveRef]:
         ref = self.window.reference
+        assert ref is not None
         return [curve_name(ref, int(c)) for c in curves]
 
     def merge(self) -> bool:
@@ -597,15 +601,21 @@ class CorrectionsTool(QObject):
                 rest = [int(others[int(np.argmin(dist))])]
         return self.model.split(self._names(sel), self._names(rest))
 
-    def _handle_curve(self, h: int) -> Any:
-        """A curve that stands for handle ``h`` (its heaviest one)."""
+    def _solved_rig(self) -> Rig:
+        """The rig on screen (the gestures that need one run only when there is one)."""
         rig = self.rig
+        assert rig is not None
+        return rig
+
+    def _handle_curve(self, h: int) -> CurveRef:
+        """A curve that stands for handle ``h`` (its heaviest one)."""
+        rig = self._solved_rig()
         weight = rig.control_weights[:, :, h].mean(1)
         return curve_name(rig.reference, int(np.argmax(weight)))
 
     def set_parent(self, child: int, parent: int) -> None:
         """Hang handle ``child`` from handle ``parent`` (dragged disc onto disc)."""
-        rig = self.rig
+        rig = self._solved_rig()
         self.model.set_parent(self._handle_curve(child), self._handle_curve(parent),
                               f"Hang {rig.handle_label(child)} from {rig.handle_label(parent)}")
 
@@ -616,7 +626,7 @@ class CorrectionsTool(QObject):
 
     def name_handle(self, h: int) -> None:
         """Double-click: name handle ``h``."""
-        rig = self.rig
+        rig = self._solved_rig()
         current = rig.names[h] or ""
         name = self.ask_text("Name handle", f"Part name for {rig.handle_label(h)}:", current)
         if name is None or name.strip() == current:
@@ -627,6 +637,7 @@ class CorrectionsTool(QObject):
     def alternatives(self, h: int) -> list[np.ndarray]:
         """The solved transform of handle ``h`` and its usual look-alikes (root user space):
         turned half a circle about its cluster's centre, and mirrored across its long axis."""
+        assert self.base is not None
         base = self.base.result
         labels = base.ref_labels
         pts = base.ref_samples.xy[labels == h]

@@ -22,8 +22,10 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from toonrig.core.config import Config
+from toonrig.core.corrections import Corrections
 from toonrig.core.drawing import Drawing, DrawnElement
 from toonrig.core.errors import ToonrigError
+from toonrig.core.solver.progress import Progress
 
 #: Start method: a fork server forks clean children from a process that has already imported
 #: the solver (fast starts, and no fork of the multi-threaded GUI process).
@@ -101,15 +103,17 @@ def _send(conn: Connection, message: tuple[Any, ...]) -> bool:
 
 
 def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Drawing,
-               config: Config, corrections: Any = None) -> None:
+               config: Config, corrections: Corrections | None = None) -> None:
     """Body of the child process: iterate the solver and report through ``conn``."""
     try:
         with contextlib.suppress(OSError, AttributeError):
             os.nice(CHILD_NICENESS)
         from toonrig.core.solver import iter_solve
 
-        gen = iter_solve(reference, deformed, config, cancel, corrections,
-                         progress=lambda event: _send(conn, ("progress", event)))
+        def progress(event: Progress) -> None:
+            _send(conn, ("progress", event))
+
+        gen = iter_solve(reference, deformed, config, cancel, corrections, progress=progress)
         while True:
             try:
                 snap = next(gen)

@@ -9,7 +9,6 @@ from __future__ import annotations
 import threading
 import traceback
 from collections.abc import Callable, Generator
-from typing import Any
 
 from PySide6.QtCore import QObject, QThread, Signal
 
@@ -17,6 +16,7 @@ from toonrig.core.config import Config
 from toonrig.core.corrections import Corrections
 from toonrig.core.drawing import Drawing
 from toonrig.core.errors import ToonrigError
+from toonrig.core.solver.result import Snapshot, SolveResult
 
 from . import solve_process
 
@@ -25,7 +25,9 @@ POLL_SECONDS = 0.02
 #: How long a finished or cancelled solver process gets to exit before it is terminated (s).
 CHILD_GRACE_SECONDS = 2.0
 
-SolverFn = Callable[[Drawing, Drawing, Config, threading.Event], Generator[Any, None, Any]]
+#: A solver generator function: yields :class:`Snapshot`\ s, returns the
+#: :class:`SolveResult` (``None`` if cancelled).
+SolverFn = Callable[..., Generator[Snapshot, None, SolveResult | None]]
 
 
 def default_thread_solver() -> SolverFn:

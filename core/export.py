@@ -272,7 +272,8 @@ def clusters_svg(rig: Rig) -> bytes:
         A standalone SVG document.
     """
     res = rig.result
-    colours = handle_colours(res.n_handles)
+    colours = (list(rig.colours) if len(rig.colours) == res.n_handles
+               else handle_colours(res.n_handles))  # the app's colours when it chose them
     ref_box = _frame_box(rig.reference, res.ref_samples.xy)
     def_box = _frame_box(rig.deformed, res.def_samples.xy)
     diag = max(float(np.hypot(*(ref_box[2:] - ref_box[:2]))), 1e-9)
