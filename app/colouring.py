@@ -147,11 +147,15 @@ class ColouringModel(EventedModel):
 
     def show_labels(self, ref_labels: np.ndarray, def_labels: np.ndarray,
                     n_ref_curves: int, n_def_curves: int,
-                    fixed: np.ndarray | None = None) -> None:
+                    fixed: np.ndarray | None = None, per_frame: bool = True) -> None:
         """Colour a labelling of :attr:`ref_samples` / :attr:`def_samples`.
 
         Labels take the colours of the clusters they overlap in the last picture; with
         ``fixed`` (palette index per label, e.g. a rig's stored colours) they take those.
+        ``per_frame`` (a solver snapshot): two labels never in the same frame may share a
+        colour (mid-iteration one frame carries new candidate labels, the other the old ones:
+        the same cluster keeps its colour in both panes); a finished solve gives every handle
+        its own colour.
         """
         ref, dfm = self.ref_samples, self.def_samples
         if ref is None or dfm is None:
@@ -167,7 +171,10 @@ class ColouringModel(EventedModel):
             if len(colour_of) < n_labels:
                 colour_of = np.r_[colour_of, np.full(n_labels - len(colour_of), -1)]
         else:
-            colour_of = assign_colours(labels, self._previous_per_sample(), len(PALETTE))
+            frames = (np.r_[np.zeros(len(ref_labels), np.int64),
+                            np.ones(len(def_labels), np.int64)] if per_frame else None)
+            colour_of = assign_colours(labels, self._previous_per_sample(), len(PALETTE),
+                                       frames)
         per_sample = sample_colours(labels, colour_of)
         n = len(ref_labels)
         ref_curves = curve_majority(ref.curve, per_sample[:n], n_ref_curves)
@@ -183,7 +190,7 @@ class ColouringModel(EventedModel):
         """Colour a finished solve (or a rig's result; ``fixed``: its handle colours)."""
         self.set_samples(result.ref_samples, result.def_samples)
         self.show_labels(result.ref_labels, result.def_labels, n_ref_curves, n_def_curves,
-                         fixed)
+                         fixed, per_frame=False)
 
     def show_rig(self, rig: Rig) -> None:
         """Colour an opened rig with its own handle colours (:func:`rig_colours`)."""

@@ -57,6 +57,7 @@ from toonrig.core.rig import Rig
 
 from .corrections_model import CorrectionsModel, curves_in_lasso, describe, preview_rig
 from .pane import DrawingPane
+from .style import curves_path
 
 if TYPE_CHECKING:
     from .window import MainWindow
@@ -176,7 +177,8 @@ class CorrectionsTool(QObject):
         self._def_markers: list[Marker] = []
         self._discs: list[Marker] = []
         self._pending_marker: Marker | None = None
-        self._selection = QGraphicsRectItem()
+        self._selection = QGraphicsPathItem()  # the selected curves on the reference
+        self._selection_placed = QGraphicsPathItem()  # ... and as the rig places them
         self._lasso = QGraphicsRectItem()  # the box being dragged
         self._freehand = QGraphicsPathItem()  # the lasso being drawn
         self._press: dict[str, Any] | None = None
@@ -233,7 +235,7 @@ class CorrectionsTool(QObject):
     @property
     def rig(self) -> Rig | None:
         """The rig on screen (with the previewed corrections)."""
-        return self.window.studio.editor.rig
+        return self.window.model.rig
 
     def rig_ready(self, rig: Rig | None) -> None:
         """A rig was solved or opened: it is the new base; its corrections are the model's."""
@@ -363,21 +365,32 @@ class CorrectionsTool(QObject):
 
     def _on_selection_changed(self) -> None:
         w = self.window
-        if self._selection.scene() is not None:
-            self._selection.scene().removeItem(self._selection)
-        from PySide6.QtWidgets import QGraphicsPathItem
-
-        from .style import curves_path
-
-        if self.active and self.model.selected and w.reference is not None:
-            item = QGraphicsPathItem(curves_path(w.reference.curves[list(self.model.selected)]))
-            pen = QPen(QColor(SELECT_COLOUR), 4.0)
-            pen.setCosmetic(True)
-            item.setPen(pen)
-            item.setZValue(15.0)
-            w.ref_pane.scene().addItem(item)
-            self._selection = item  # type: ignore[assignment]
+        for old in (self._selection, self._selection_placed):
+            if old.scene() is not None:
+                old.scene().removeItem(old)
+        sel = list(self.model.selected)
+        if self.active and sel and w.reference is not None:
+            self._selection = self._outline(w.reference.curves[sel], w.ref_pane, solid=True)
+            rig = self.rig
+            if rig is not None and w.def_pane.drawing is rig.deformed:
+                # ... and where the solved rig puts them on the deformed key: a wrong match
+                # shows at a glance (dashed, over the deformed drawing)
+                self._selection_placed = self._outline(rig.frame(1.0)[sel], w.def_pane,
+                                                       solid=False)
         self._hint()
+
+    @staticmethod
+    def _outline(curves: np.ndarray, pane: DrawingPane, solid: bool) -> QGraphicsPathItem:
+        """The selected curves ``(k, 4, 2)`` outlined on ``pane`` (above the clusters)."""
+        item = QGraphicsPathItem(curves_path(curves))
+        pen = QPen(QColor(SELECT_COLOUR), 4.0 if solid else 2.5)
+        if not solid:
+            pen.setStyle(Qt.PenStyle.DashLine)
+        pen.setCosmetic(True)
+        item.setPen(pen)
+        item.setZValue(15.0)
+        pane.scene().addItem(item)
+        return item
 
     def _hint(self) -> None:
         if not self.active:
@@ -403,13 +416,14 @@ class CorrectionsTool(QObject):
         """Show the locks, tree and names at once (no solve needed for those)."""
         if self.base is None:
             return
-        editor = self.window.studio.editor
-        if editor.rig is None:
+        session = self.window.model
+        if session.rig is None:
             return
-        rig = preview_rig(self.base, self.model.corrections).with_pose(editor.pose)
+        rig = preview_rig(self.base, self.model.corrections).with_pose(session.pose)
         if self.active:
-            editor.rig = rig  # what Save writes; the posed pane is redrawn on leaving the mode
+            session.rig = rig  # what Save writes; the posed pane is redrawn on leaving the mode
         else:
+            editor = self.window.studio.editor
             editor.set_rig(rig, editor.colours)
 
     def _refresh_panel(self) -> None:

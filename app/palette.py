@@ -56,7 +56,8 @@ def curve_majority(sample_curve: IntArray, labels: IntArray, n_curves: int) -> I
     return out
 
 
-def assign_colours(labels: IntArray, previous: IntArray | None, n_colours: int) -> IntArray:
+def assign_colours(labels: IntArray, previous: IntArray | None, n_colours: int,
+                   frames: IntArray | None = None) -> IntArray:
     """Colour index per label, keeping each cluster's previous colour where it can.
 
     Parameters
@@ -67,6 +68,11 @@ def assign_colours(labels: IntArray, previous: IntArray | None, n_colours: int) 
         Colour index per sample from the previous snapshot (negative: none), or ``None``.
     n_colours : int
         Palette size.
+    frames : (N,) int64, optional
+        Frame of each sample (0: reference, 1: deformed). Two labels that are never in the
+        same frame may then share a colour: mid-iteration the solver labels one frame with new
+        candidate labels while the other keeps the old ones, and the same cluster should keep
+        its colour in both panes. Without it every label gets its own colour.
 
     Returns
     -------
@@ -82,7 +88,18 @@ def assign_colours(labels: IntArray, previous: IntArray | None, n_colours: int) 
         return colour
     used = labels >= 0
     sizes = np.bincount(labels[used], minlength=n_labels)
-    taken = np.zeros(n_colours, dtype=bool)
+    frame = (np.zeros(len(labels), dtype=np.int64) if frames is None
+             else np.asarray(frames, dtype=np.int64))
+    n_frames = int(frame.max()) + 1 if frame.size else 1
+    # in_frame[l, f]: label l has samples in frame f; taken[f, c]: colour c is used in frame f
+    in_frame = np.zeros((n_labels, n_frames), dtype=bool)
+    in_frame[labels[used], frame[used]] = True
+    taken = np.zeros((n_frames, n_colours), dtype=bool)
+
+    def give(lab: int, col: int) -> None:
+        colour[lab] = col
+        taken[in_frame[lab], col] = True
+
     if previous is not None and len(previous) == len(labels):
         previous = np.asarray(previous, dtype=np.int64)
         both = used & (previous >= 0) & (previous < n_colours)
@@ -90,15 +107,19 @@ def assign_colours(labels: IntArray, previous: IntArray | None, n_colours: int) 
             pairs, counts = np.unique(np.stack([labels[both], previous[both]], 1), axis=0,
                                       return_counts=True)
             for k in np.argsort(-counts, kind="stable"):
-                lab, col = pairs[k]
-                if colour[lab] < 0 and not taken[col]:
-                    colour[lab] = col
-                    taken[col] = True
+                lab, col = (int(v) for v in pairs[k])
+                if colour[lab] < 0 and not taken[in_frame[lab], col].any():
+                    give(lab, col)
     rest = [int(lab) for lab in np.argsort(-sizes, kind="stable")
             if sizes[lab] > 0 and colour[lab] < 0]
-    free = [c for c in range(n_colours) if not taken[c]]
-    for k, lab in enumerate(rest):
-        colour[lab] = free[k] if k < len(free) else (k - len(free)) % n_colours
+    spill = 0
+    for lab in rest:
+        free = np.flatnonzero(~taken[in_frame[lab]].any(axis=0))
+        if free.size:
+            give(lab, int(free[0]))
+        else:  # the palette ran out in this frame: cycle
+            give(lab, spill % n_colours)
+            spill += 1
     return colour
 
 

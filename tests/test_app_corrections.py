@@ -206,6 +206,16 @@ def test_freehand_lasso_selects_and_undoes(qtbot, arm_window) -> None:
     lasso(qtbot, w.ref_pane, pts)
     assert sorted(tool.model.selected) == [0, 3]
     assert tool.model.corrections.pins == () and tool.model.pending is None  # no pin begun
+    # the deformed pane outlines where the rig puts them: over the deformed key (the arm is
+    # raised there), not where they sit in the reference
+    placed = tool._selection_placed
+    assert placed.scene() is w.def_pane.scene()
+    r = placed.path().boundingRect()
+    box = np.array([r.left(), r.top(), r.right(), r.bottom()])
+    d, span = w.deformed.bbox(), float(np.ptp(w.deformed.curves.reshape(-1, 2), axis=0).max())
+    assert np.all(box[:2] >= d[:2] - 0.05 * span) and np.all(box[2:] <= d[2:] + 0.05 * span)
+    ref = w.reference.curves[[0, 3]].reshape(-1, 2)
+    assert np.abs(box - np.r_[ref.min(0), ref.max(0)]).max() > 0.1 * span
     assert not tool._freehand.isVisible()
     assert tool.model.undo_text() == "Lasso 2 curves"
     # Shift adds (toggles) what a second lasso takes: the upper arm's top curve goes

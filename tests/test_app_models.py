@@ -113,6 +113,25 @@ def test_colouring_keeps_colours_of_kept_clusters_across_snapshots_and_samplings
     assert len(set(colours)) == 3 and len(redraws) == 4
 
 
+def test_a_cluster_keeps_its_colour_in_both_panes_when_one_frame_is_relabelled() -> None:
+    """Mid-iteration the solver labels one frame with new candidate labels (same numbering
+    space): the same cluster has label 0 in one frame and 2 in the other."""
+    model = ColouringModel()
+    s = _samples([0, 0, 1, 1])
+    model.set_samples(s, s)
+    model.show_labels(np.array([0, 0, 1, 1]), np.array([0, 0, 1, 1]), 2, 2)
+    before = model.ref_curves.tolist(), model.def_curves.tolist()
+    model.show_labels(np.array([2, 2, 3, 3]), np.array([0, 0, 1, 1]), 2, 2)  # forward stage
+    assert (model.ref_curves.tolist(), model.def_curves.tolist()) == before
+    # a finished solve: every handle its own colour, still the clusters' colours
+    from toonrig.core.solver.result import SolveResult
+
+    res = SolveResult(s, s, np.zeros((2, 2, 3)), np.zeros((2, 2)), np.array([1, 1, 0, 0]),
+                      np.array([1, 1, 0, 0]), np.arange(4), (1.0,), {})
+    model.show_result(res, 2, 2)
+    assert (model.ref_curves.tolist(), model.def_curves.tolist()) == before
+
+
 def test_display_throttle_drops_intermediate_and_keeps_the_last() -> None:
     now = [0.0]
     th: DisplayThrottle[int] = DisplayThrottle(0.06, clock=lambda: now[0])
