@@ -238,6 +238,18 @@ class Config:
     pin_tolerance: float = 2.0
     #: Transforms fitted to each pin with up to this many of its nearest pins join the pool.
     pin_neighbours: int = 2
+    #: A re-solve of the same drawings and settings keeps the previous solve's samples, initial
+    #: candidates and their data costs (core/solver/reuse.py) when those costs fit in this many
+    #: megabytes (Kenney's 250 curves: 36); 0 keeps only the samples and candidates.
+    reuse_megabytes: int = 1024
+    #: *Next alternative* also offers up to this many other places for a handle (the other
+    #: arm's): the initial candidates that fit the cluster best elsewhere (alternatives.py).
+    alternative_places: int = 3
+    #: ... each landing the cluster's centre this many cluster radii (RMS) from the solved
+    #: place and from each other ...
+    alternative_separation: float = 1.5
+    #: ... with a mean data cost on the cluster below this share of ``data_cost_cap``.
+    alternative_cost: float = 0.5
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
     #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.
@@ -298,6 +310,20 @@ class Config:
     #: with ``--max-inbetweens`` (each SVG frame is about the size of the drawing).
     max_inbetweens: int = 1000
 
+    # --- many keys (core/solver/keys.py, core/solver/combine.py; issue 14) ------------------
+    #: A key is unrelated to the reference when its pairwise rig puts fewer than this share of
+    #: the reference samples within ``key_fit_distance`` of its curves, or covers less than
+    #: this share of its samples (refused among three or more keys, a warning for a pair).
+    key_min_fit: float = 0.5
+    #: Distance (units) within which a moved reference sample counts as on a key's curves.
+    key_fit_distance: float = 3.0
+    #: Fragments of the intersected labellings smaller than this many samples join the
+    #: touching handle that fits them best.
+    key_min_fragment: int = 3
+    #: Two touching fragments become one handle while one rigid motion per key fits their
+    #: union within this much (RMS, units) of the worse of the two alone, in every key.
+    key_merge_tolerance: float = 0.5
+
     def replace(self, **changes: Any) -> Config:
         """Return a copy with some fields changed (validated)."""
         return replace(self, **changes)
@@ -350,6 +376,12 @@ class Config:
                      "max_touching_ends"):
             if getattr(self, name) < 1:
                 problems.append(f"{name} must be at least 1")
+        if not 0.0 <= self.key_min_fit <= 1.0:
+            problems.append("key_min_fit must be in [0, 1]")
+        for name in ("key_fit_distance", "key_merge_tolerance"):
+            value = getattr(self, name)
+            if not (value >= 0.0) or value == float("inf"):
+                problems.append(f"{name} must be a finite number >= 0")
         if problems:
             raise ValueError("; ".join(problems))
 
