@@ -74,8 +74,8 @@ class SolveThread(QThread):
         self.solver = solver
         # the animator's corrections (issue 13); passed on only when there are some, so test
         # solvers with the plain (reference, deformed, config, cancel) signature still work
-        self.extra = {} if corrections is None or corrections.is_empty else {
-            "corrections": corrections}
+        self.extra: dict[str, Corrections | Reuse] = (
+            {} if corrections is None or corrections.is_empty else {"corrections": corrections})
         # what the previous solve of these drawings left (core/solver/reuse.py): a re-solve
         # after a correction skips the sampling, the candidates and most data costs
         self.reuse = reuse
@@ -101,7 +101,7 @@ class SolveThread(QThread):
 
     def _run_in_thread(self, solver: SolverFn) -> None:
         extra = dict(self.extra)
-        box = None
+        box: Reuse | None = None
         if self.reuse is not None and solver is default_thread_solver():
             # only the real solver takes it (not test solvers); a box of its own, so a
             # cancelled run still winding down never touches the next run's

@@ -158,3 +158,39 @@ def test_colours_stay_after_save_reopen_and_recovery(qtbot, tmp_path, monkeypatc
     window.studio.session.clear_autosave()
     assert window.errors == []
     window.close()
+
+
+def test_a_resolve_keeps_the_colours_of_the_handles_it_keeps(qtbot, settings, errors) -> None:
+    runs: list[int] = []
+
+    def solver(reference, deformed, config, cancel):
+        rs, ds = tw.fake_sampler(reference, config), tw.fake_sampler(deformed, config)
+        shift = len(runs)  # each run numbers the same three parts differently
+        runs.append(shift)
+        n = 3 if shift == 0 else 4  # ... and the re-solve splits the last part in two
+
+        def labels(s):
+            part = s.curve // 2
+            lab = (part + shift) % 3
+            if n == 4:
+                lab = np.where((part == 2) & (s.curve % 2 == 1), 3, lab)
+            return lab.astype(np.int64)
+
+        yield _snap(0, labels(rs), labels(ds), (rs, ds))
+        return SolveResult(rs, ds, np.tile(IDENTITY, (n, 1, 1)), np.zeros((n, 2)),
+                           labels(rs), labels(ds), np.arange(len(rs)), (1.0,), {"refit": 0.01})
+
+    window = tw.make_window(qtbot, settings, solver=solver)
+    window.open_pair("a_ref.svg", "a_def.svg")
+    for _ in range(2):
+        with qtbot.waitSignal(window.solve_finished, timeout=60000):
+            window.run_solve()
+        if not runs[1:]:
+            first = window.ref_pane.curve_colours.tolist()
+    second = window.ref_pane.curve_colours.tolist()
+    assert second[:5] == first[:5]  # parts 0, 1 and the kept half of part 2: same colours
+    assert second[5] not in first  # the split-off half: a new colour
+    # new drawings: no colours carried over
+    window.open_pair("b_ref.svg", "b_def.svg")
+    assert window.ref_pane.curve_colours is None and window.colouring.sample_colours is None
+    tw.close(window)
