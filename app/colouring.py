@@ -147,7 +147,8 @@ class ColouringModel(EventedModel):
 
     def show_labels(self, ref_labels: np.ndarray, def_labels: np.ndarray,
                     n_ref_curves: int, n_def_curves: int,
-                    fixed: np.ndarray | None = None, per_frame: bool = True) -> None:
+                    fixed: np.ndarray | None = None, per_frame: bool = True,
+                    as_base: bool = True) -> None:
         """Colour a labelling of :attr:`ref_samples` / :attr:`def_samples`.
 
         Labels take the colours of the clusters they overlap in the last picture; with
@@ -155,7 +156,9 @@ class ColouringModel(EventedModel):
         ``per_frame`` (a solver snapshot): two labels never in the same frame may share a
         colour (mid-iteration one frame carries new candidate labels, the other the old ones:
         the same cluster keeps its colour in both panes); a finished solve gives every handle
-        its own colour.
+        its own colour. ``as_base=False`` (a one-sided stage's picture): later pictures are
+        still matched against the last picture shown with ``as_base``, so the colours of a
+        coherent labelling never drift through the one-sided ones in between.
         """
         ref, dfm = self.ref_samples, self.def_samples
         if ref is None or dfm is None:
@@ -180,7 +183,8 @@ class ColouringModel(EventedModel):
         ref_curves = curve_majority(ref.curve, per_sample[:n], n_ref_curves)
         def_curves = curve_majority(dfm.curve, per_sample[n:], n_def_curves)
         curve = np.concatenate([ref.curve, dfm.curve]).astype(np.int64)
-        self._previous = (curve, per_sample, ref_curves, def_curves)
+        if as_base or self._previous is None:
+            self._previous = (curve, per_sample, ref_curves, def_curves)
         self.update(label_colours=colour_of, ref_curves=ref_curves, def_curves=def_curves,
                     sample_colours=per_sample)
         self.redraw.emit()

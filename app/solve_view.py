@@ -27,6 +27,10 @@ if TYPE_CHECKING:
     from .window import MainWindow
 
 
+#: Solver stages that label one frame with new candidate labels (the other keeps the last).
+ONE_SIDED_STAGES = frozenset({"forward", "reverse"})
+
+
 class SolveView(QObject):
     """Run / Cancel, the progress bar and status, and the throttled live colouring."""
 
@@ -152,8 +156,11 @@ class SolveView(QObject):
         if snap is None or self.colouring.ref_samples is None or m.reference is None \
                 or m.deformed is None:
             return
+        # forward / reverse label one frame anew while the other keeps the last labels: they
+        # are shown, but colours are matched against the last coherent (two-sided) picture
         self.colouring.show_labels(snap.ref_labels, snap.def_labels, m.reference.n_curves,
-                                   m.deformed.n_curves)
+                                   m.deformed.n_curves,
+                                   as_base=snap.stage not in ONE_SIDED_STAGES)
 
     def show_solved(self, result: SolveResult) -> None:
         """A completed solve: its colours, summary and rig (also for a solve made elsewhere)."""

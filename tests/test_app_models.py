@@ -132,6 +132,22 @@ def test_a_cluster_keeps_its_colour_in_both_panes_when_one_frame_is_relabelled()
     assert (model.ref_curves.tolist(), model.def_curves.tolist()) == before
 
 
+def test_one_sided_pictures_never_shift_the_colours_of_the_next_coherent_one() -> None:
+    model = ColouringModel()
+    s = _samples([0, 0, 1, 1, 2, 2])
+    model.set_samples(s, s)
+    a = np.array([0, 0, 1, 1, 2, 2])
+    model.show_labels(a, a, 3, 3)
+    base = model.ref_curves.tolist()
+    # a forward stage merges curves 0-1 into the first cluster in the reference only
+    model.show_labels(np.array([3, 3, 3, 3, 4, 4]), a, 3, 3, as_base=False)
+    assert model.ref_curves.tolist()[:2] == [base[0]] * 2
+    # the next coherent picture (renumbered) is matched against the last coherent one
+    c = np.array([2, 2, 0, 0, 1, 1])
+    model.show_labels(c, c, 3, 3)
+    assert model.ref_curves.tolist() == base and model.def_curves.tolist() == base
+
+
 def test_display_throttle_drops_intermediate_and_keeps_the_last() -> None:
     now = [0.0]
     th: DisplayThrottle[int] = DisplayThrottle(0.06, clock=lambda: now[0])
