@@ -9,7 +9,6 @@ from __future__ import annotations
 import threading
 import traceback
 from collections.abc import Callable, Generator
-from typing import Any
 
 from PySide6.QtCore import QObject, QThread, Signal
 
@@ -17,7 +16,8 @@ from toonrig.core.config import Config
 from toonrig.core.corrections import Corrections
 from toonrig.core.drawing import Drawing
 from toonrig.core.errors import ToonrigError
-from toonrig.core.solver.reuse import Reuse
+from toonrig.core.solver.result import Snapshot, SolveResult
+from toonrig.core.solver.reuse import Kept, Reuse
 
 from . import solve_process
 
@@ -26,7 +26,9 @@ POLL_SECONDS = 0.02
 #: How long a finished or cancelled solver process gets to exit before it is terminated (s).
 CHILD_GRACE_SECONDS = 2.0
 
-SolverFn = Callable[[Drawing, Drawing, Config, threading.Event], Generator[Any, None, Any]]
+#: A solver generator function: yields :class:`Snapshot`\ s, returns the
+#: :class:`SolveResult` (``None`` if cancelled).
+SolverFn = Callable[..., Generator[Snapshot, None, SolveResult | None]]
 
 
 def default_thread_solver(more_keys: tuple[Drawing, ...] = (), known: Any = None) -> SolverFn:
@@ -101,8 +103,8 @@ class SolveThread(QThread):
             self.solver = _keys_solver(solver, self.more_keys, known)
         # the animator's corrections (issue 13); passed on only when there are some, so test
         # solvers with the plain (reference, deformed, config, cancel) signature still work
-        self.extra = {} if corrections is None or corrections.is_empty else {
-            "corrections": corrections}
+        self.extra: dict[str, Corrections | Reuse] = (
+            {} if corrections is None or corrections.is_empty else {"corrections": corrections})
         # what the previous solve of these drawings left (core/solver/reuse.py): a re-solve
         # after a correction skips the sampling, the candidates and most data costs
         self.reuse = reuse
@@ -128,7 +130,7 @@ class SolveThread(QThread):
 
     def _run_in_thread(self, solver: SolverFn) -> None:
         extra = dict(self.extra)
-        box = None
+        box: Reuse | None = None
         if self.reuse is not None and solver is default_thread_solver():
             # only the real solver takes it (not test solvers); a box of its own, so a
             # cancelled run still winding down never touches the next run's
@@ -148,7 +150,7 @@ class SolveThread(QThread):
             self.reuse.kept = box.kept
         self.solved.emit(self.run_id, None if self.cancel_event.is_set() else result)
 
-    def _kept(self) -> Any:
+    def _kept(self) -> Kept | None:
         """The kept state to send to the child, if it is for these drawings and settings."""
         if self.reuse is None or not self.reuse.matches(self.reference, self.deformed,
                                                        self.config):
