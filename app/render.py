@@ -30,6 +30,7 @@ from toonrig.core.export import (
 )
 from toonrig.core.pose import Pose
 from toonrig.core.rig import Rig
+from toonrig.core.subdivide import bend_cuts
 from toonrig.core.svg.flatten import css_flattened
 
 #: Default GIF frame rate (frames per second).
@@ -137,11 +138,12 @@ def export_gif(rig: Rig, path: str | os.PathLike[str], inbetweens: int,
     """
     total = inbetweens + 2
     frames = []
-    pad = motion_padding(rig, easing, target)
+    cuts = bend_cuts(rig, easing, target)
+    pad = motion_padding(rig, easing, target, cuts)
     for index, t, curves in iter_frames(rig, inbetweens, easing, target):
         if cancel is not None and cancel():
             return None
-        data = frame_document(rig, curves, t, easing, pad)
+        data = frame_document(rig, curves, t, easing, pad, cuts, target)
         image = render_svg(data, size, rig.reference.name)
         frames.append(to_pil(image))
         if progress is not None:

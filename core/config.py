@@ -35,6 +35,13 @@ class Config:
     #: Exported frames are widened (all alike) to hold the motion at this many times between
     #: the keys, so a limb swinging out of a tight canvas is not cut off (2: the keys only).
     motion_frames: int = 17
+    #: In SVG/PNG/GIF frame exports, a posed curve that strays from its skinned stroke (the
+    #: reference curve blended point by point by its samples' weights) by more than this
+    #: fraction of the diagonal is cut into pieces that follow the bend (core/subdivide.py,
+    #: docs/svg.md "Curves that bend") ...
+    export_bend_tolerance: float = 0.001
+    #: ... into at most this many pieces per curve (1: never cut).
+    export_max_pieces: int = 8
     #: Significant digits of coordinates in Lottie and animated-SVG exports.
     animation_digits: int = 6
     #: An element is exported to Lottie as a rigid part (its handle's transform track) when
@@ -160,6 +167,11 @@ class Config:
     #: 0.497 -> 0.716, cut-outs 0.994 either way, but Kenney idle -> cheer 0.88 -> 0.62
     #: (seed 0), so whole curves stay the default (docs/solver.md, "Labels below the curve").
     curve_level_clusters: bool = True
+    #: With whole-curve clusters: run this many MORE iterations after ``iterations`` with
+    #: labels below the curve, starting from the whole-curve handles (a hybrid: cut-out parts
+    #: settle as whole curves first, then a curve may split where per-sample data asks for it;
+    #: docs/solver.md, "Labels below the curve"). 0: whole curves throughout.
+    sample_label_iterations: int = 0
     #: Seed of every random choice: the same seed gives the same rig.
     seed: int = 0
 
@@ -320,6 +332,8 @@ class Config:
             problems.append("min_samples_per_curve must be at least 1")
         if self.iterations < 1:
             problems.append("iterations must be at least 1")
+        if self.sample_label_iterations < 0:
+            problems.append("sample_label_iterations must be at least 0")
         for name in ("smooth_weight", "reliable_weight", "unreliable_weight", "label_cost",
                      "weight_smoothness", "data_cost_cap", "tangent_weight", "pin_weight",
                      "pin_radius", "pin_tolerance", "weight_label_prior",
@@ -344,6 +358,10 @@ class Config:
                 problems.append(f"{name} must be in [0, 1)")
         if self.max_handles_per_point is not None and self.max_handles_per_point < 1:
             problems.append("max_handles_per_point must be at least 1")
+        if not 1 <= self.export_max_pieces <= 64:
+            problems.append("export_max_pieces must be between 1 and 64")
+        if not 0.0 < self.export_bend_tolerance < 1.0:
+            problems.append("export_bend_tolerance must be in (0, 1)")
         if not 2 <= self.motion_frames <= 1000:
             problems.append("motion_frames must be between 2 and 1000")
         for name in ("svg_max_tags", "max_coincident_curves", "context_pair_budget",

@@ -92,7 +92,8 @@ def frame_viewbox(rig: Rig, t: float, easing: str = "linear",
     return box + np.array([-left, -top, left + right, top + bottom])
 
 
-def motion_padding(rig: Rig, easing: str = "linear", target: Pose | None = None) -> Array:
+def motion_padding(rig: Rig, easing: str = "linear", target: Pose | None = None,
+                   cuts: dict[int, Array] | None = None) -> Array:
     """How much to widen every frame's camera so that the whole motion stays in the picture.
 
     A limb swinging between two tightly framed keys (a sprite's arms rising from its sides to
@@ -100,38 +101,50 @@ def motion_padding(rig: Rig, easing: str = "linear", target: Pose | None = None)
     bottom)`` is how far any in-between's control points (at ``config.motion_frames`` times)
     stick out of their camera beyond what the keys themselves do; every frame gets the same,
     so the frames keep one size. Keys that fit their canvases and in-betweens that stay inside
-    them give zeros: the frames are framed exactly as the keys.
+    them give zeros: the frames are framed exactly as the keys. The pieces of curves cut to
+    follow a bend (``cuts``, :func:`toonrig.core.subdivide.bend_cuts`) count too.
 
     Returns
     -------
     (4,) float64
     """
-    def overflow(t: float) -> Array:
-        points = rig.frame(t, easing, target).reshape(-1, 2)
+    from .subdivide import frame_pieces
+
+    def overflow(t: float, cut: bool = True) -> Array:
+        posed = rig.frame(t, easing, target)
+        pieces = (list(frame_pieces(rig, cuts, t, easing, target, posed).values())
+                  if cuts and cut else [])
+        points = np.concatenate([posed.reshape(-1, 2)] + [p.reshape(-1, 2) for p in pieces])
         x, y, w, h = frame_viewbox(rig, t, easing)
         if points.size == 0:
             return np.zeros(4)
         lo, hi = points.min(0), points.max(0)
         return np.array([x - lo[0], y - lo[1], hi[0] - (x + w), hi[1] - (y + h)])
 
-    keys = np.maximum(np.maximum(overflow(0.0), overflow(1.0)), 0.0)
+    # the keys as drawn (uncut); the frames as exported (cut)
+    keys = np.maximum(np.maximum(overflow(0.0, False), overflow(1.0, False)), 0.0)
     times = np.linspace(0.0, 1.0, max(rig.config.motion_frames, 2))
     worst = np.max([overflow(float(t)) for t in times], axis=0)
     return np.maximum(worst - keys, 0.0)
 
 
 def frame_document(rig: Rig, curves: Array, t: float, easing: str = "linear",
-                   pad: Array | None = None) -> bytes:
+                   pad: Array | None = None, cuts: dict[int, Array] | None = None,
+                   target: Pose | None = None) -> bytes:
     """The reference document with the frame's curves ``(n, 4, 2)`` and the camera at ``t``.
 
     With ``pad`` the camera is widened (and the document's ``width``/``height`` with it).
+    With ``cuts`` (:func:`toonrig.core.subdivide.bend_cuts` of the same ``easing`` and
+    ``target``) the posed curves that cross a bend are written as several cubics.
     """
+    from .subdivide import frame_pieces
     from .svg import svg_bytes
 
     box = frame_viewbox(rig, t, easing, pad)
     plain = frame_viewbox(rig, t, easing)[2:]
     grow = None if pad is None else np.divide(box[2:], plain, out=np.ones(2), where=plain > 0)
-    return svg_bytes(rig.reference, curves, rig.config, viewbox=box, grow=grow)
+    pieces = frame_pieces(rig, cuts, t, easing, target, curves) if cuts else None
+    return svg_bytes(rig.reference, curves, rig.config, viewbox=box, grow=grow, pieces=pieces)
 
 
 def frame_svg(rig: Rig, t: float, easing: str = "linear", target: Pose | None = None) -> bytes:
@@ -139,8 +152,11 @@ def frame_svg(rig: Rig, t: float, easing: str = "linear", target: Pose | None = 
 
     Framed as every exported frame is: widened to hold the whole motion (:func:`motion_padding`).
     """
-    pad = motion_padding(rig, easing, target)
-    return frame_document(rig, rig.frame(t, easing, target), t, easing, pad)
+    from .subdivide import bend_cuts
+
+    cuts = bend_cuts(rig, easing, target)
+    pad = motion_padding(rig, easing, target, cuts)
+    return frame_document(rig, rig.frame(t, easing, target), t, easing, pad, cuts, target)
 
 
 def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
@@ -184,16 +200,18 @@ def write_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
     replaced or removed.
     """
     from .exportset import frame_set
+    from .subdivide import bend_cuts
 
     total = inbetweens + 2
     written: list[Path] = []
-    pad = motion_padding(rig, easing, target)
+    cuts = bend_cuts(rig, easing, target)
+    pad = motion_padding(rig, easing, target, cuts)
     with frame_set(folder, ext, (rig.reference.source, rig.deformed.source)) as out:
         for index, t, curves in iter_frames(rig, inbetweens, easing, target):
             if cancel is not None and cancel():
                 out.abandon()
                 return []
-            data = encode(frame_document(rig, curves, t, easing, pad))
+            data = encode(frame_document(rig, curves, t, easing, pad, cuts, target))
             written.append(out.write(frame_name(index, ext, total), data))
             if progress is not None:
                 progress(index + 1, total)

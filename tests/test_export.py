@@ -36,10 +36,17 @@ def test_svg_frames_are_the_reference_document_with_new_geometry(rig, tmp_path) 
                                        progress=lambda d, t: calls.append((d, t)))
     assert [p.name for p in written] == [f"frame_000{i}.svg" for i in range(4)]
     assert calls == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    from toonrig.core.subdivide import bend_cuts, frame_pieces
+
+    cuts = bend_cuts(rig, "ease-in-out")
+    assert cuts, "the elbow's curves bend: their posed cubics are cut (docs/svg.md)"
     for i, path in enumerate(written):
         frame = read_svg(path)
         t = i / 3
-        np.testing.assert_allclose(frame.curves, rig.frame(t, "ease-in-out"), atol=1e-4)
+        posed = rig.frame(t, "ease-in-out")
+        pieces = frame_pieces(rig, cuts, t, "ease-in-out") if i else {}
+        expected = np.concatenate([pieces.get(c, posed[c][None]) for c in range(len(posed))])
+        np.testing.assert_allclose(frame.curves, expected, atol=1e-4)
         # same elements, ids and styles as the reference
         assert [e.id for e in frame.elements] == [e.id for e in rig.reference.elements]
         assert frame.elements[0].style["fill"] == "#f4c27a"

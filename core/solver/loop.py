@@ -20,7 +20,7 @@ from . import constraints, stages
 from .progress import ProgressCallback, Watch
 from .result import STAGES, Snapshot, SolveResult
 from .stages import coverage, cross_pairs, follow_repair
-from .state import Clock, State, contact_radius, prepare, stopped
+from .state import Clock, State, below_the_curve, contact_radius, prepare, stopped
 
 __all__ = ["contact_radius", "coverage", "cross_pairs", "follow_repair", "iter_solve", "solve"]
 
@@ -59,7 +59,11 @@ def iter_solve(
     """
     clock = Clock()
     watch = Watch(cancel, progress)  # passed to the stages wherever they take ``cancel``
-    total = config.iterations * len(STAGES)
+    # The hybrid: whole-curve iterations, then ``sample_label_iterations`` with labels below
+    # the curve from where they left off (docs/solver.md, "Labels below the curve").
+    fine = config.sample_label_iterations if config.curve_level_clusters else 0
+    runs = config.iterations + fine
+    total = runs * len(STAGES)
 
     def enter(stage: str, it: int, index: int, lo: float = 0.0, hi: float = 1.0) -> bool:
         """``stage`` runs as the part ``[lo, hi]`` of snapshot stage ``index`` of ``it``."""
@@ -67,7 +71,9 @@ def iter_solve(
         return watch.stage(stage, (base + lo) / total, (base + hi) / total, it)
 
     enter("sampling", 0, 0, 0.0, 0.2)
-    setup = prepare(reference, deformed, config)
+    coarse_setup = setup = prepare(reference, deformed, config)
+    fine_setup = below_the_curve(setup) if fine else setup
+    coarse, fine_config = config, config.replace(curve_level_clusters=False)
     rng = np.random.default_rng(config.seed)
     active = constraints.prepare(corrections, reference, setup.ref_samples, setup.def_samples,
                                  setup.norm, config)
@@ -83,10 +89,12 @@ def iter_solve(
                   ref_ids=np.full(setup.n, -1, np.int64), def_ids=np.full(setup.m, -1, np.int64))
 
     def snap(state: State, stage: str, it: int, energy: float) -> Snapshot:
-        return stages.snapshot(setup, state, stage, it, config, energy, clock.elapsed(),
-                               with_samples=(it == 0 and stage == "candidates"))
+        return stages.snapshot(setup, state, stage, it, config.replace(iterations=runs), energy,
+                               clock.elapsed(), with_samples=(it == 0 and stage == "candidates"))
 
-    for it in range(config.iterations):
+    for it in range(runs):
+        setup, config = ((fine_setup, fine_config) if it >= coarse.iterations
+                         else (coarse_setup, coarse))
         yield snap(state, "candidates", it, float("nan"))
         for index, direction in enumerate(("forward", "reverse"), start=1):
             if enter(direction, it, index):
@@ -114,7 +122,7 @@ def iter_solve(
         yield snap(state, "refit", it, energy)
         if stopped(watch):
             return None
-        if it + 1 < config.iterations:  # the last iteration builds no next pool
+        if it + 1 < runs:  # the last iteration builds no next pool
             state = stages.next_pool(setup, state, initial, config, rng)
             state = state.but(pool=constraints.with_candidates(state.pool, active))
     state = stages.prefer_rotations(setup, state, config, initial)

@@ -193,12 +193,7 @@ def prepare(reference: Drawing, deformed: Drawing, config: Config) -> Setup:
                             ref_s.curve)
     touch = contact_radius(p, ref_s.curve, config)
     contacts, contact_mid = contact_pairs(p, ref_s.curve, touch)
-    if not config.curve_level_clusters:
-        # handles may meet inside a curve: consecutive samples of a curve touch too
-        along = ref_edges[ref_s.curve[ref_edges[:, 0]] == ref_s.curve[ref_edges[:, 1]]]
-        contacts = np.concatenate([contacts, along])
-        contact_mid = np.concatenate([contact_mid, 0.5 * (p[along[:, 0]] + p[along[:, 1]])])
-    return Setup(
+    setup = Setup(
         ref_samples=ref_s, def_samples=def_s, per_curve=per_curve, norm=norm, p=p, v=v, q=q,
         u=u, ref_edges=ref_edges, def_edges=def_edges, ref_strokes=strokes(ref_edges, n),
         ref_field=ref_field, def_field=def_field,
@@ -206,3 +201,16 @@ def prepare(reference: Drawing, deformed: Drawing, config: Config) -> Setup:
         q_desc=def_field.descriptors[: q.shape[0]], touch=touch, contacts=contacts,
         contact_mid=contact_mid, n_ref_curves=reference.n_curves,
         n_def_curves=deformed.n_curves)
+    return setup if config.curve_level_clusters else below_the_curve(setup)
+
+
+def below_the_curve(setup: Setup) -> Setup:
+    """``setup`` for labels below the curve: handles may meet inside a curve, so consecutive
+    samples of a curve are contacts too (the handle tree and the joint repair count them)."""
+    curve = setup.ref_samples.curve
+    edges = setup.ref_edges
+    along = edges[curve[edges[:, 0]] == curve[edges[:, 1]]]
+    return replace(setup, contacts=np.concatenate([setup.contacts, along]),
+                   contact_mid=np.concatenate([setup.contact_mid,
+                                               0.5 * (setup.p[along[:, 0]]
+                                                      + setup.p[along[:, 1]])]))

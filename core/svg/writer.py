@@ -19,9 +19,11 @@ import contextlib
 import os
 import re
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..atomic import atomic_write_bytes
 from ..config import DEFAULT_CONFIG, Config
@@ -66,7 +68,8 @@ LENGTH = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([a-zA-Z]
 
 
 def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG,
-              viewbox: Array | None = None, grow: Array | None = None) -> bytes:
+              viewbox: Array | None = None, grow: Array | None = None,
+              pieces: Mapping[int, Array] | None = None) -> bytes:
     """The drawing's source document with its geometry replaced by ``curves``.
 
     Parameters
@@ -83,6 +86,11 @@ def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG,
     grow : (2,) float64, optional
         Factors for the root's ``width`` and ``height`` attributes (where they are absolute
         lengths), so a larger ``viewBox`` keeps the drawing's scale on the page.
+    pieces : dict of int to (k, 4, 2) float64, optional
+        Curves written as several cubics (a posed curve subdivided to follow a bend,
+        :mod:`toonrig.core.subdivide`): curve index -> its pieces in root user space, the
+        first starting and the last ending where ``curves[index]`` does. Only elements that
+        are rewritten as path data use them (docs/svg.md).
 
     Returns
     -------
@@ -134,10 +142,12 @@ def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG,
                               config.svg_write_digits)
             continue
         sel = selections[index]
-        local = apply(invert(record.ctm), curves[sel])
+        drawn, starts, closes = _with_pieces(curves, sel, drawing.subpath_start,
+                                             drawing.subpath_closed, pieces)
+        local = apply(invert(record.ctm), drawn)
         lin = np.abs(invert(record.ctm)[:, :2]).max()
-        d = path_data(local, drawing.subpath_start[sel], drawing.subpath_closed[sel],
-                      config.svg_write_digits, config.svg_close_snap * extent * max(lin, 1e-300))
+        d = path_data(local, starts, closes, config.svg_write_digits,
+                      config.svg_close_snap * extent * max(lin, 1e-300))
         node = record.node
         if record.tag != "path":
             ns = node.tag[: node.tag.index("}") + 1] if node.tag.startswith("{") else ""
@@ -164,6 +174,25 @@ def svg_bytes(drawing: Drawing, curves: Array, config: Config = DEFAULT_CONFIG,
                     continue
                 root.set(attr, f"{value:.{config.svg_write_digits}g}{length.group(2)}")
     return serialize(root, namespaces)
+
+
+def _with_pieces(curves: Array, sel: NDArray[np.int64], start: NDArray[np.bool_],
+                 closed: NDArray[np.bool_], pieces: Mapping[int, Array] | None
+                 ) -> tuple[Array, NDArray[np.bool_], NDArray[np.bool_]]:
+    """One element's cubics ``(m, 4, 2)`` and subpath flags, subdivided curves expanded
+    (a curve's pieces continue its subpath; only the last may close it)."""
+    sel = np.asarray(sel, dtype=np.int64)
+    if not pieces or not any(int(c) in pieces for c in sel):
+        return curves[sel], start[sel], closed[sel]
+    drawn, starts, closes = [], [], []
+    for c in sel.tolist():
+        part = pieces.get(c)
+        part = curves[c][None] if part is None else np.asarray(part, dtype=np.float64)
+        k = part.shape[0]
+        drawn.append(part)
+        starts.append(np.r_[bool(start[c]), np.zeros(k - 1, dtype=bool)])
+        closes.append(np.r_[np.zeros(k - 1, dtype=bool), bool(closed[c])])
+    return np.concatenate(drawn), np.concatenate(starts), np.concatenate(closes)
 
 
 def _check_structure(records: list[Record], drawing: Drawing, name: str) -> None:
