@@ -162,16 +162,21 @@ class Config:
     #: thesis's chapter 6 suggestion) instead of every one-way match.
     mutual_pairs_only: bool = True
     #: Give every curve the majority handle of its samples (handles are clusters of whole
-    #: curves). Off: a handle is a set of samples, as in the thesis, so a stroke that bends at
-    #: a joint can belong to two handles — soft held-out cases 0.639 -> 0.758 within 2 %, ARI
-    #: 0.497 -> 0.716, cut-outs 0.994 either way, but Kenney idle -> cheer 0.88 -> 0.62
-    #: (seed 0), so whole curves stay the default (docs/solver.md, "Labels below the curve").
+    #: curves) in the first ``iterations``; ``sample_label_iterations`` more follow with labels
+    #: below the curve. Off: a handle is a set of samples from the first iteration on, as in
+    #: the thesis (docs/solver.md, "Labels below the curve", has the measured trade-off).
     curve_level_clusters: bool = True
-    #: With whole-curve clusters: run this many MORE iterations after ``iterations`` with
-    #: labels below the curve, starting from the whole-curve handles (a hybrid: cut-out parts
-    #: settle as whole curves first, then a curve may split where per-sample data asks for it;
-    #: docs/solver.md, "Labels below the curve"). 0: whole curves throughout.
-    sample_label_iterations: int = 0
+    #: With whole-curve clusters: this many MORE iterations after ``iterations`` with labels
+    #: below the curve, starting from the whole-curve handles (the hybrid: cut-out parts settle
+    #: as whole curves first, then a curve may split where per-sample data clearly asks for
+    #: it). 0: whole curves throughout (the default before issue 12).
+    sample_label_iterations: int = 2
+    #: ... in which every label but a sample's own costs this much more (data units per
+    #: sample): a sample changes handle, and a curve splits, only where that fits clearly better.
+    sample_label_margin: float = 3.0
+    #: ... except samples their own label fits worse than this (data units): free to move.
+    #: Samples of a mirrored handle keep it (``data_cost_cap`` more for any other label).
+    sample_label_free_cost: float = 2.0
     #: Seed of every random choice: the same seed gives the same rig.
     seed: int = 0
 
@@ -332,12 +337,12 @@ class Config:
             problems.append("min_samples_per_curve must be at least 1")
         if self.iterations < 1:
             problems.append("iterations must be at least 1")
-        if self.sample_label_iterations < 0:
-            problems.append("sample_label_iterations must be at least 0")
+        if not 0 <= self.sample_label_iterations <= 100:
+            problems.append("sample_label_iterations must be between 0 and 100")
         for name in ("smooth_weight", "reliable_weight", "unreliable_weight", "label_cost",
                      "weight_smoothness", "data_cost_cap", "tangent_weight", "pin_weight",
                      "pin_radius", "pin_tolerance", "weight_label_prior",
-                     "along_weight"):
+                     "along_weight", "sample_label_margin", "sample_label_free_cost"):
             value = getattr(self, name)
             if not (value >= 0.0) or value != value or value == float("inf"):
                 problems.append(f"{name} must be a finite number >= 0")

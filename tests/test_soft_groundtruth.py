@@ -74,14 +74,15 @@ def test_the_half_way_pose_is_between_the_keys(hand_case):
     assert np.linalg.norm(m - b, axis=1).mean() > 0.01 * d
 
 
-def test_a_leg_drawn_as_one_outline_bends_at_its_knee():
+@pytest.mark.parametrize("labels", ["hybrid (default)", "per sample"])
+def test_a_leg_drawn_as_one_outline_bends_at_its_knee(labels):
     # labels below the curve: one closed outline, two parts cut across its curves
     from toonrig.core.config import Config
     from toonrig.core.rig import build_rig
     from toonrig.core.solver import solve
 
     case = make_soft_case(drawings.limb(), seed=1, n_parts=2)
-    config = Config(curve_level_clusters=False)
+    config = Config() if labels.startswith("hybrid") else Config(curve_level_clusters=False)
     result = solve(case.reference, case.deformed, config)
     s = result.ref_samples
     split = [c for c in np.unique(s.curve) if np.unique(result.ref_labels[s.curve == c]).size > 1]
@@ -91,6 +92,7 @@ def test_a_leg_drawn_as_one_outline_bends_at_its_knee():
     err = np.linalg.norm(drawn - case.points_at(s.curve, s.t), axis=1)
     assert np.mean(err < 0.02 * diagonal(case.reference.curves)) >= 0.9
     # whole-curve clusters cannot split the outline's curves
-    whole = solve(case.reference, case.deformed, config.replace(curve_level_clusters=True))
+    whole = solve(case.reference, case.deformed,
+                  config.replace(curve_level_clusters=True, sample_label_iterations=0))
     for c in np.unique(s.curve):
         assert np.unique(whole.ref_labels[whole.ref_samples.curve == c]).size == 1

@@ -95,12 +95,15 @@ def iter_solve(
     for it in range(runs):
         setup, config = ((fine_setup, fine_config) if it >= coarse.iterations
                          else (coarse_setup, coarse))
+        hook = constraints.cost_hook(active, config)
+        if it >= coarse.iterations:  # a sample leaves its handle only for a clearly better fit
+            hook = stages.stay_hook(state, config.sample_label_margin,
+                                    config.sample_label_free_cost, config.data_cost_cap, hook)
         yield snap(state, "candidates", it, float("nan"))
         for index, direction in enumerate(("forward", "reverse"), start=1):
             if enter(direction, it, index):
                 return None
-            step = stages.unidirectional(setup, state, direction, config, watch,
-                                         constraints.cost_hook(active, config))
+            step = stages.unidirectional(setup, state, direction, config, watch, hook)
             clock.tick(direction)
             if step is None or stopped(watch):
                 return None

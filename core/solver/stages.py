@@ -179,6 +179,41 @@ def unidirectional(setup: Setup, state: State, direction: str, config: Config,
     return state.but(d_rev=costs, rev_labels=run.labels, def_ids=run.labels), run.energy
 
 
+def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
+              keep_flipped: float = 0.0, then: CostHook | None = None) -> CostHook | None:
+    """Data costs that make a sample keep its label unless another is clearly better.
+
+    For the iterations with labels below the curve that follow whole-curve ones
+    (``Config.sample_label_iterations``): every label but a sample's own in ``state``
+    (``ref_ids`` forward, ``def_ids`` reverse) costs ``margin`` more per sample, so a curve
+    splits, or a sample changes handle, only where the fit gains more than that — a cut-out
+    part that whole curves explain stays whole. Samples that their own label fits worse than
+    ``free_cost`` (data units) pay no margin: they are free to move. Samples of a mirrored
+    label pay ``keep_flipped`` instead, whatever their fit: a part symmetric about its long
+    axis fits its mirror and a rotation about equally sample by sample, and the whole-curve
+    vote that chose the mirror (Kenney's arms) is the better judge. ``then`` (the pins' hook)
+    is applied first.
+    """
+    if margin <= 0:
+        return then
+    ref_ids, def_ids = state.ref_ids, state.def_ids
+
+    def adjust(costs: Array, labels: cand.Candidates, reverse: bool) -> Array:
+        if then is not None:
+            costs = then(costs, labels, reverse)
+        own = def_ids if reverse else ref_ids
+        rows = np.flatnonzero((own >= 0) & (own < costs.shape[1]))
+        flipped = np.linalg.det(labels.matrices()[own[rows], :, :2]) < 0.0
+        out = costs.copy()
+        for keep, extra in ((rows[flipped], keep_flipped),
+                            (rows[~flipped & (costs[rows, own[rows]] < free_cost)], margin)):
+            out[keep] += extra
+            out[keep, own[keep]] -= extra
+        return out
+
+    return adjust
+
+
 def bidirectional(setup: Setup, state: State, config: Config,
                   cancel: threading.Event | None) -> tuple[State, float] | None:
     """Eqs. 4.6-4.9 and Algorithm 4 over both frames, then clusters tidied (whole curves when
