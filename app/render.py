@@ -139,11 +139,11 @@ def export_gif(rig: Rig, path: str | os.PathLike[str], inbetweens: int,
     total = inbetweens + 2
     frames = []
     cuts = bend_cuts(rig, easing, target)
-    pad = motion_padding(rig, easing, target, cuts)
+    pad = motion_padding(rig, easing, target, cuts=cuts)
     for index, t, curves in iter_frames(rig, inbetweens, easing, target):
         if cancel is not None and cancel():
             return None
-        data = frame_document(rig, curves, t, easing, pad, cuts, target)
+        data = frame_document(rig, curves, t, easing, pad, cuts=cuts, target=target)
         image = render_svg(data, size, rig.reference.name)
         frames.append(to_pil(image))
         if progress is not None:

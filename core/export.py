@@ -114,75 +114,48 @@ def frame_viewbox(rig: Rig, t: float, easing: str | None = None,
     return box + np.array([-left, -top, left + right, top + bottom])
 
 
-<<<<<<< HEAD
-def motion_padding(rig: Rig, easing: str = "linear", target: Pose | None = None,
-                   cuts: dict[int, Array] | None = None) -> Array:
-=======
 def motion_padding(rig: Rig, easing: str | None = None, target: Pose | None = None,
-                   loop: bool | None = None) -> Array:
->>>>>>> main
+                   loop: bool | None = None, cuts: dict[int, Array] | None = None) -> Array:
     """How much to widen every frame's camera so that the whole motion stays in the picture.
 
     A limb swinging between two tightly framed keys (a sprite's arms rising from its sides to
     above its head) reaches out of the canvas mid-way. The padding ``(left, top, right,
-<<<<<<< HEAD
-    bottom)`` is how far any in-between's control points (at ``config.motion_frames`` times)
-    stick out of their camera beyond what the keys themselves do; every frame gets the same,
-    so the frames keep one size. Keys that fit their canvases and in-betweens that stay inside
-    them give zeros: the frames are framed exactly as the keys. The pieces of curves cut to
-    follow a bend (``cuts``, :func:`toonrig.core.subdivide.bend_cuts`) count too.
-=======
     bottom)`` is how far any in-between's control points (at ``config.motion_frames`` times
     per segment) stick out of their camera beyond what the keys themselves do; every frame
     gets the same, so the frames keep one size. Keys that fit their canvases and in-betweens
-    that stay inside them give zeros: the frames are framed exactly as the keys.
->>>>>>> main
+    that stay inside them give zeros: the frames are framed exactly as the keys. The pieces of
+    curves cut to follow a bend (``cuts``, :func:`toonrig.core.subdivide.bend_cuts`) count too.
 
     Returns
     -------
     (4,) float64
     """
-<<<<<<< HEAD
     from .subdivide import frame_pieces
 
     def overflow(t: float, cut: bool = True) -> Array:
-        posed = rig.frame(t, easing, target)
-        pieces = (list(frame_pieces(rig, cuts, t, easing, target, posed).values())
+        posed = rig.frame(t, easing, target, loop)
+        pieces = (list(frame_pieces(rig, cuts, t, easing, target, posed, loop).values())
                   if cuts and cut else [])
         points = np.concatenate([posed.reshape(-1, 2)] + [p.reshape(-1, 2) for p in pieces])
-        x, y, w, h = frame_viewbox(rig, t, easing)
-=======
-    def overflow(t: float) -> Array:
-        points = rig.frame(t, easing, target, loop).reshape(-1, 2)
         x, y, w, h = frame_viewbox(rig, t, easing, loop=loop)
->>>>>>> main
         if points.size == 0:
             return np.zeros(4)
         lo, hi = points.min(0), points.max(0)
         return np.array([x - lo[0], y - lo[1], hi[0] - (x + w), hi[1] - (y + h)])
 
-<<<<<<< HEAD
-    # the keys as drawn (uncut); the frames as exported (cut)
-    keys = np.maximum(np.maximum(overflow(0.0, False), overflow(1.0, False)), 0.0)
-    times = np.linspace(0.0, 1.0, max(rig.config.motion_frames, 2))
-=======
     segments = 1 if target is not None else int(rig.t_max(loop))
-    keys = np.maximum(np.max([overflow(float(k)) for k in range(segments + 1)], axis=0), 0.0)
+    # the keys as drawn (uncut); the frames as exported (cut)
+    keys = np.maximum(np.max([overflow(float(k), False) for k in range(segments + 1)], axis=0),
+                      0.0)
     times = np.linspace(0.0, float(segments), (max(rig.config.motion_frames, 2) - 1) * segments
                         + 1)
->>>>>>> main
     worst = np.max([overflow(float(t)) for t in times], axis=0)
     return np.maximum(worst - keys, 0.0)
 
 
-<<<<<<< HEAD
-def frame_document(rig: Rig, curves: Array, t: float, easing: str = "linear",
-                   pad: Array | None = None, cuts: dict[int, Array] | None = None,
-                   target: Pose | None = None) -> bytes:
-=======
 def frame_document(rig: Rig, curves: Array, t: float, easing: str | None = None,
-                   pad: Array | None = None, loop: bool | None = None) -> bytes:
->>>>>>> main
+                   pad: Array | None = None, loop: bool | None = None,
+                   cuts: dict[int, Array] | None = None, target: Pose | None = None) -> bytes:
     """The reference document with the frame's curves ``(n, 4, 2)`` and the camera at ``t``.
 
     With ``pad`` the camera is widened (and the document's ``width``/``height`` with it).
@@ -195,7 +168,7 @@ def frame_document(rig: Rig, curves: Array, t: float, easing: str | None = None,
     box = frame_viewbox(rig, t, easing, pad, loop)
     plain = frame_viewbox(rig, t, easing, loop=loop)[2:]
     grow = None if pad is None else np.divide(box[2:], plain, out=np.ones(2), where=plain > 0)
-    pieces = frame_pieces(rig, cuts, t, easing, target, curves) if cuts else None
+    pieces = frame_pieces(rig, cuts, t, easing, target, curves, loop) if cuts else None
     return svg_bytes(rig.reference, curves, rig.config, viewbox=box, grow=grow, pieces=pieces)
 
 
@@ -205,16 +178,12 @@ def frame_svg(rig: Rig, t: float, easing: str | None = None, target: Pose | None
 
     Framed as every exported frame is: widened to hold the whole motion (:func:`motion_padding`).
     """
-<<<<<<< HEAD
     from .subdivide import bend_cuts
 
-    cuts = bend_cuts(rig, easing, target)
-    pad = motion_padding(rig, easing, target, cuts)
-    return frame_document(rig, rig.frame(t, easing, target), t, easing, pad, cuts, target)
-=======
-    pad = motion_padding(rig, easing, target, loop)
-    return frame_document(rig, rig.frame(t, easing, target, loop), t, easing, pad, loop)
->>>>>>> main
+    cuts = bend_cuts(rig, easing, target, loop)
+    pad = motion_padding(rig, easing, target, loop, cuts)
+    return frame_document(rig, rig.frame(t, easing, target, loop), t, easing, pad, loop, cuts,
+                          target)
 
 
 def export_svg_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int | None,
@@ -265,24 +234,14 @@ def write_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int | Non
 
     total = len(export_times(rig, inbetweens, target, loop))
     written: list[Path] = []
-<<<<<<< HEAD
-    cuts = bend_cuts(rig, easing, target)
-    pad = motion_padding(rig, easing, target, cuts)
-    with frame_set(folder, ext, (rig.reference.source, rig.deformed.source)) as out:
-        for index, t, curves in iter_frames(rig, inbetweens, easing, target):
-            if cancel is not None and cancel():
-                out.abandon()
-                return []
-            data = encode(frame_document(rig, curves, t, easing, pad, cuts, target))
-=======
-    pad = motion_padding(rig, easing, target, loop)
+    cuts = bend_cuts(rig, easing, target, loop)
+    pad = motion_padding(rig, easing, target, loop, cuts)
     with frame_set(folder, ext, tuple(d.source for d in rig.drawings)) as out:
         for index, t, curves in iter_frames(rig, inbetweens, easing, target, loop):
             if cancel is not None and cancel():
                 out.abandon()
                 return []
-            data = encode(frame_document(rig, curves, t, easing, pad, loop))
->>>>>>> main
+            data = encode(frame_document(rig, curves, t, easing, pad, loop, cuts, target))
             written.append(out.write(frame_name(index, ext, total), data))
             if progress is not None:
                 progress(index + 1, total)

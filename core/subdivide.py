@@ -179,16 +179,8 @@ def tolerance_of(curves: Array, fraction: float) -> float:
     return fraction * diagonal(curves)
 
 
-#: Times of the motion at which :func:`bend_cuts` checks the posed curves.
+#: Times within each segment of the motion at which :func:`bend_cuts` checks the posed curves.
 CHECK_TIMES = (0.25, 0.5, 0.75, 1.0)
-
-
-def _transforms_at(rig: Rig, t: float, easing: str, target: Pose | None) -> Array:
-    from .interpolate import ease, interpolate_handles
-
-    goal = rig.solved_pose if target is None else target
-    return interpolate_handles(goal.transforms, rig.pivots, ease(t, easing), rig.parents,
-                               rig.axes)
 
 
 def _profiles(rig: Rig) -> list[tuple[Array, Array]]:
@@ -196,32 +188,37 @@ def _profiles(rig: Rig) -> list[tuple[Array, Array]]:
     return weight_profiles(s.curve, s.t, rig.weights, rig.control_weights)
 
 
-def bend_cuts(rig: Rig, easing: str = "linear", target: Pose | None = None) -> dict[int, Array]:
+def bend_cuts(rig: Rig, easing: str | None = None, target: Pose | None = None,
+              loop: bool | None = None) -> dict[int, Array]:
     """Where to cut each posed curve of a motion so it follows its bend (:func:`breakpoints`).
 
-    Checked at :data:`CHECK_TIMES` (and the easing's) with ``Config.export_bend_tolerance`` of
-    the diagonal and at most ``Config.export_max_pieces`` pieces per curve; ``{}`` when
-    ``export_max_pieces`` is 1 or the rig has fewer than two handles.
+    Checked at :data:`CHECK_TIMES` of every segment of the timeline (of the one segment to
+    ``target``) with ``Config.export_bend_tolerance`` of the diagonal and at most
+    ``Config.export_max_pieces`` pieces per curve; ``{}`` when ``export_max_pieces`` is 1 or
+    the rig has fewer than two handles.
     """
     config = rig.config
     if config.export_max_pieces < 2 or rig.n_handles < 2:
         return {}
     curves = rig.reference.curves
-    frames = [(_transforms_at(rig, t, easing, target), rig.frame(t, easing, target))
-              for t in CHECK_TIMES]
+    segments = 1 if target is not None else max(int(rig.t_max(loop)), 1)
+    times = [k + t for k in range(segments) for t in CHECK_TIMES]
+    frames = [(rig.transforms_at(t, easing, target, loop), rig.frame(t, easing, target, loop))
+              for t in times]
     return breakpoints(curves, _profiles(rig), frames,
                        tolerance_of(curves, config.export_bend_tolerance),
                        config.export_max_pieces)
 
 
-def frame_pieces(rig: Rig, cuts: dict[int, Array], t: float, easing: str = "linear",
-                 target: Pose | None = None, posed: Array | None = None) -> dict[int, Array]:
+def frame_pieces(rig: Rig, cuts: dict[int, Array], t: float, easing: str | None = None,
+                 target: Pose | None = None, posed: Array | None = None,
+                 loop: bool | None = None) -> dict[int, Array]:
     """The pieces of the cut curves in the frame at ``t`` (root user space).
 
-    ``posed`` is ``rig.frame(t, easing, target)`` if already computed.
+    ``posed`` is ``rig.frame(t, easing, target, loop)`` if already computed.
     """
     if not cuts:
         return {}
-    posed = rig.frame(t, easing, target) if posed is None else posed
+    posed = rig.frame(t, easing, target, loop) if posed is None else posed
     return subdivided(rig.reference.curves, _profiles(rig),
-                      _transforms_at(rig, t, easing, target), posed, cuts)
+                      rig.transforms_at(t, easing, target, loop), posed, cuts)
