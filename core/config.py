@@ -186,6 +186,14 @@ class Config:
     #: A root handle that fits turned half a circle within this many data units per sample of
     #: its own fit, and turns less that way, takes the half-turn (no spinning torso).
     root_flip_tolerance: float = 3.0
+    #: A child handle that fits turned half a circle within this many data units per sample of
+    #: its own fit, and turns less that way relative to its parent, takes the half-turn (a
+    #: capsule limb matched end for end; negative: off).
+    child_flip_tolerance: float = 3.0
+    #: An element (path, circle …) whose samples all belong to one handle moves with that
+    #: handle alone (one-hot control weights): a part rigid in both keys stays rigid in every
+    #: in-between (endpoints shared with another element keep their shared weights).
+    rigid_elements: bool = True
     #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
     joint_radius: float = 2.0
     #: ... or this many median sample spacings, if more (sparse samples on long curves).

@@ -156,5 +156,12 @@ def build_rig(reference: Drawing, deformed: Drawing, result: SolveResult, config
     notes: list[str] = []
     weights = solve_weights(result, reference.curves, config, notes)
     cweights = control_weights(result.ref_samples, weights, reference.curves, config)
+    if config.rigid_elements:
+        from .rigidity import rigid_elements
+        from .weights import user_tolerance
+
+        cweights = rigid_elements(cweights, result.ref_samples, result.ref_labels,
+                                  reference.curve_element, reference.curves,
+                                  user_tolerance(result.ref_samples.xy, config))
     return Rig(reference, deformed, config, result, weights, cweights, None,
                corrections=corrections, warnings=tuple(notes))

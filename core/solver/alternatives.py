@@ -10,8 +10,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config import Config
-from ..geometry import Array, compose, rigid
-from .joints import handle_tree, long_axes
+from ..geometry import IDENTITY, Array, compose, invert, rigid
+from .joints import depth_order, handle_tree, long_axes
 
 
 def flipped(handles: Array, points: Array, labels: NDArray[np.int64],
@@ -117,4 +117,64 @@ def upright_roots(handles: Array, parents: NDArray[np.int64], points: Array,
         cost = costs_of(both, rows).sum(0)
         if cost[1] <= cost[0] + tolerance * rows.size:
             out[root] = turned
+    return out
+
+
+def interpolated_turns(matrices: Array, axis: float) -> Array:
+    """The turn (radians, in (-π, π]) the in-betweens give each of ``matrices`` (K, 2, 3):
+    its rotation angle, or ``θ - 2α`` for a mirrored one (it turns, then flips across its long
+    axis ``α``; see :func:`toonrig.core.interpolate.interpolate_handles`)."""
+    angle = np.arctan2(matrices[:, 1, 0], matrices[:, 0, 0])
+    mirrored = np.linalg.det(matrices[:, :, :2]) < 0.0
+    angle = np.where(mirrored, angle - 2.0 * axis, angle)
+    return np.angle(np.exp(1j * angle))
+
+
+def upright_children(handles: Array, parents: NDArray[np.int64], points: Array,
+                     labels: NDArray[np.int64], costs_of, tolerance: float) -> Array:
+    """Undo needless half-turns of child handles: the smaller turn relative to the parent.
+
+    A capsule or oval limb fits its place turned half a circle about its centre just as well
+    (end for end). Both cover the target at t = 1, but the half-turned one puts every point on
+    the wrong end and swings the limb through a half circle in the in-betweens. An animator
+    draws the smaller turn: parents first (:func:`~.joints.depth_order`), each child whose
+    half-turn about its cluster fits within ``tolerance`` data units per sample of its own fit
+    and turns less *relative to its (already settled) parent* takes the half-turn, as
+    :func:`upright_roots` does for the roots.
+
+    Parameters
+    ----------
+    handles : (H, 2, 3) float64
+    parents : (H,) int64
+        The handle tree (``-1``: root; roots are left to :func:`upright_roots`).
+    points : (n, 2) float64
+        Reference samples; ``labels`` (n,) their handles.
+    costs_of : callable
+        ``costs_of(matrices (k, 2, 3), rows) -> (len(rows), k)`` forward data costs.
+    tolerance : float
+
+    Returns
+    -------
+    (H, 2, 3) float64
+    """
+    out = handles.copy()
+    for h in depth_order(parents).tolist():
+        parent = int(parents[h])
+        rows = np.flatnonzero(labels == h)
+        if parents[h] < 0 or rows.size == 0:
+            continue
+        centre = points[rows].mean(0)
+        both = np.stack([out[h], compose(out[h], rigid(np.pi, np.zeros(2), pivot=centre))])
+        axis = long_axes(points[rows], np.zeros(rows.size, np.int64), 1)[0]
+        # a flipping ancestor (a mirrored handle) says little about which way is up
+        while parent >= 0 and np.linalg.det(out[parent, :, :2]) < 0.0:
+            parent = int(parents[parent])
+        base = IDENTITY if parent < 0 else invert(out[parent])
+        relative = compose(base[None], both)
+        turn = np.abs(interpolated_turns(relative, axis))
+        if turn[1] >= turn[0]:
+            continue
+        cost = costs_of(both, rows).sum(0)
+        if cost[1] <= cost[0] + tolerance * rows.size:
+            out[h] = both[1]
     return out

@@ -21,7 +21,7 @@ from ..corrections import Corrections
 from ..geometry import Array
 from . import candidates as cand
 from . import constraints
-from .alternatives import flipped, kinematic, tree, upright_roots
+from .alternatives import flipped, kinematic, tree, upright_children, upright_roots
 from .distance import NearestField, mirror_contexts
 from .graphcut import expand
 from .joints import handle_tree
@@ -377,6 +377,9 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
 
         handles_units = upright_roots(handles_units, parents_now, p, ref_ids, costs_of,
                                       config.root_flip_tolerance)
+        if config.child_flip_tolerance >= 0:
+            handles_units = upright_children(handles_units, parents_now, p, ref_ids, costs_of,
+                                             config.child_flip_tolerance)
         handles_units = constraints.keep_locked(handles_units, ref_ids, active)
     handles = setup.norm.transforms_to_root(handles_units)
     moved = _moved(handles_units, ref_ids, p)

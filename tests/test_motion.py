@@ -1,0 +1,123 @@
+"""In-betweens that move as an animator would draw them (issue 12): the smaller turn for
+symmetric parts, rigid parts rigid at every t."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toonrig.core.config import Config
+from toonrig.core.geometry import IDENTITY, bezier_points, compose, diagonal, rigid
+from toonrig.core.rig import build_rig
+from toonrig.core.solver import solve
+from toonrig.core.solver.alternatives import interpolated_turns, upright_children
+from toonrig.core.testing.turns import lamp_case, rigidity_error, symmetric_figure, turn_case
+
+
+def _square(centre, size=2.0):
+    c = np.asarray(centre, dtype=np.float64)
+    return np.array([c + [-size, -size], c + [size, -size], c + [size, size], c + [-size, size]])
+
+
+def _equal_costs(matrices, rows):
+    return np.zeros((len(rows), len(matrices)))
+
+
+def test_child_matched_end_for_end_takes_the_smaller_turn():
+    points = np.concatenate([_square((0, 0)), _square((10, 0))])
+    labels = np.array([0] * 4 + [1] * 4)
+    parents = np.array([-1, 0])
+    centre = np.array([10.0, 0.0])
+    true_child = rigid(np.radians(20.0), np.zeros(2), pivot=(6.0, 0.0))
+    wrong = compose(true_child, rigid(np.pi, np.zeros(2), pivot=centre))  # end for end
+    handles = np.stack([IDENTITY, wrong])
+    out = upright_children(handles, parents, points, labels, _equal_costs, 3.0)
+    np.testing.assert_allclose(out[1], true_child, atol=1e-9)
+    np.testing.assert_allclose(out[0], IDENTITY)
+
+
+def test_child_keeps_its_turn_when_the_half_turn_fits_worse():
+    points = np.concatenate([_square((0, 0)), _square((10, 0))])
+    labels = np.array([0] * 4 + [1] * 4)
+    wrong = rigid(np.radians(160.0), np.zeros(2), pivot=(10.0, 0.0))
+    handles = np.stack([IDENTITY, wrong])
+
+    def costs(matrices, rows):  # the half-turn costs 5 per sample more
+        return np.tile([0.0, 5.0], (len(rows), 1))
+
+    out = upright_children(handles, np.array([-1, 0]), points, labels, costs, 3.0)
+    np.testing.assert_allclose(out, handles)
+
+
+def test_turn_is_measured_past_a_mirrored_parent():
+    # the parent flipped (det -1) and half-turned: relative to it, the wrong child looks right;
+    # relative to the grandparent (the identity) the half-turn is the smaller turn
+    points = np.concatenate([_square((0, 0)), _square((10, 0)), _square((20, 0))])
+    labels = np.repeat([0, 1, 2], 4)
+    flip = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    mirrored = compose(rigid(np.pi, np.zeros(2), pivot=(10.0, 0.0)), flip)
+    child = rigid(np.radians(170.0), np.zeros(2), pivot=(20.0, 0.0))
+    handles = np.stack([IDENTITY, mirrored, child])
+    out = upright_children(handles, np.array([-1, 0, 1]), points, labels, _equal_costs, 3.0)
+    assert abs(np.degrees(interpolated_turns(out[2:3], 0.0)[0])) == pytest.approx(10.0)
+
+
+def test_interpolated_turn_of_a_mirror_is_relative_to_its_axis():
+    # R(θ) F_0 = R(θ - 2α) F_α: a flip across a vertical axis, no turn left
+    flip_vertical = np.array([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    assert interpolated_turns(flip_vertical[None], np.pi / 2)[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_symmetric_figure_is_one_closed_path_per_part():
+    drawing, skeleton = symmetric_figure()
+    assert drawing.curve_element.max() + 1 == skeleton.parent.size == 12
+    assert drawing.subpath_closed.sum() == 12
+    case = turn_case(0)
+    angles = np.degrees(np.abs(case.angles[case.skeleton.parent >= 0]))
+    assert np.all((angles <= 30.0) & ((angles >= 8.0) | (angles <= 6.0)))
+
+
+def test_sword_swings_the_short_way_at_half_time():
+    """symmetric#0's sword fits its place end for end as well as the right way round; at
+    t = 1/2 it must be half-way along the small turn, not swung through horizontal."""
+    config = Config()
+    case = turn_case(0, config=config)
+    result = solve(case.reference, case.deformed, config)
+    assert result is not None
+    rig = build_rig(case.reference, case.deformed, result, config)
+    s = result.ref_samples
+    sword = case.true_parts(s.curve) == 6
+    true = case.true_positions(s.xy, s.curve, 0.5)
+    drawn = bezier_points(rig.frame(0.5)[s.curve], s.t[:, None])[:, 0]
+    error = np.linalg.norm(drawn - true, axis=1)[sword] / diagonal(case.reference.curves)
+    assert np.mean(error < 0.02) >= 0.9
+
+
+def test_rigid_parts_stay_rigid_in_every_inbetween():
+    """A lamp of rigid parts: every part of every in-between is rigid (issue 12's lamp bowed
+    at t = 0.2 and its post skewed), and t = 1 still lands on the deformed key."""
+    config = Config()
+    case = lamp_case(config=config)
+    result = solve(case.reference, case.deformed, config)
+    assert result is not None
+    rig = build_rig(case.reference, case.deformed, result, config)
+    diag = diagonal(case.reference.curves)
+    element = case.reference.curve_element
+    for t in np.linspace(0.0, 1.0, 11):
+        error = rigidity_error(case.reference.curves, rig.frame(float(t)), element)
+        assert error.max() <= 1e-6 * diag, (t, error)
+    s = result.ref_samples
+    true = case.true_positions(s.xy, s.curve, 1.0)
+    drawn = bezier_points(rig.frame(1.0)[s.curve], s.t[:, None])[:, 0]
+    assert np.mean(np.linalg.norm(drawn - true, axis=1) < 0.02 * diag) >= 0.95
+
+
+def test_blended_weights_bow_the_lamp_without_rigid_elements():
+    """The same lamp with ``rigid_elements`` off bows: the test above can fail."""
+    config = Config(rigid_elements=False)
+    case = lamp_case(config=config)
+    result = solve(case.reference, case.deformed, config)
+    assert result is not None
+    rig = build_rig(case.reference, case.deformed, result, config)
+    error = rigidity_error(case.reference.curves, rig.frame(0.5), case.reference.curve_element)
+    assert error.max() > 1e-3 * diagonal(case.reference.curves)
