@@ -6,6 +6,8 @@ those of the current run, so a cancelled or superseded run can never repaint the
 
 from __future__ import annotations
 
+from typing import Any
+
 from PySide6.QtCore import QObject, Signal
 
 from toonrig.core.config import Config

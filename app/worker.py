@@ -9,6 +9,7 @@ from __future__ import annotations
 import threading
 import traceback
 from collections.abc import Callable, Generator
+from typing import Any
 
 from PySide6.QtCore import QObject, QThread, Signal
 
