@@ -13,6 +13,8 @@ from PySide6.QtCore import QObject, Signal
 from toonrig.core.config import Config
 from toonrig.core.corrections import Corrections
 from toonrig.core.drawing import Drawing
+from toonrig.core.solver.progress import Progress
+from toonrig.core.solver.result import Snapshot, SolveResult
 from toonrig.core.solver.reuse import Reuse
 
 from .worker import SolverFn, SolveThread
@@ -61,14 +63,16 @@ class SolveController(QObject):
         return self._active is not None
 
     def start(self, reference: Drawing, deformed: Drawing, config: Config,
-              corrections: Corrections | None = None) -> int:
+              corrections: Corrections | None = None,
+              more_keys: tuple[Drawing, ...] = (), known: Any = None) -> int:
         """Start a run (cancelling the current one); returns its id.
 
         ``corrections`` (a :class:`~toonrig.core.corrections.Corrections`) constrain it."""
         self.cancel(emit=False)
         self.run_id += 1
         thread = SolveThread(self.run_id, reference, deformed, config, self.solver,
-                             parent=self, corrections=corrections, reuse=self.reuse)
+                             parent=self, corrections=corrections, reuse=self.reuse,
+                             more_keys=more_keys, known=known)
         thread.snapshot.connect(self._on_snapshot)
         thread.progressed.connect(self._on_progressed)
         thread.solved.connect(self._on_solved)
@@ -103,15 +107,15 @@ class SolveController(QObject):
             self._threads.remove(thread)
         thread.deleteLater()
 
-    def _on_snapshot(self, run_id: int, snap: Any) -> None:
+    def _on_snapshot(self, run_id: int, snap: Snapshot) -> None:
         if self._current(run_id):
             self.snapshot.emit(snap)
 
-    def _on_progressed(self, run_id: int, event: Any) -> None:
+    def _on_progressed(self, run_id: int, event: Progress) -> None:
         if self._current(run_id):
             self.progressed.emit(event)
 
-    def _on_solved(self, run_id: int, result: Any) -> None:
+    def _on_solved(self, run_id: int, result: SolveResult | None) -> None:
         if not self._current(run_id):
             return
         self._active = None

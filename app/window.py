@@ -31,6 +31,7 @@ from .corrections_tool import CorrectionsTool
 from .dialogs import ask_allow_outside, ask_recover, ask_unsaved
 from .files import SVG_FILTER, LoaderFn, add_recent, default_loader, order_pair, recent_entries
 from .help_menu import build_help_menu
+from .keys_ui import KeysUi, order_keys
 from .latency import LatencyProbe
 from .menus import build_menus, refresh_recent_menu
 from .pane import DrawingPane
@@ -118,6 +119,7 @@ class MainWindow(QMainWindow):
             if action.text().replace("&", "") == "Edit" and action.menu() is not None:
                 action.menu().addAction(self.corrections.mode_action)  # type: ignore
         build_help_menu(self)
+        self.keys_ui = KeysUi(self)  # many keys (issue 14): the key strip, open / solve hooks
         self._restore_settings()
         self.update_title()
         self.resize(1280, 720)
@@ -226,10 +228,13 @@ class MainWindow(QMainWindow):
         for drawing in loaded.values():
             if drawing.warnings:
                 self.statusBar().showMessage(drawing.warnings[0], 8000)  # names the file
+        self.keys_ui.pair_opened()
         return ok
 
     def _dropped(self, paths: list[str], pane: str) -> None:
-        if len(paths) >= 2:
+        if len(paths) >= 3:  # several keys at once
+            self.keys_ui.open_paths(order_keys(paths))
+        elif len(paths) >= 2:
             self.open_pair(*order_pair(paths))
         elif pane == "reference":
             self.open_reference(paths[0])
@@ -244,6 +249,8 @@ class MainWindow(QMainWindow):
                                                     start, SVG_FILTER)
             if len(paths) == 1:
                 self.open_reference(paths[0])
+            elif len(paths) >= 3:  # several keys chosen: one rig over all of them
+                self.keys_ui.open_paths(order_keys(paths))
             elif len(paths) >= 2:
                 self.open_pair(*order_pair(paths))
             chosen = paths[0] if paths else ""
