@@ -149,3 +149,13 @@ def test_the_app_worker_moves_the_kept_state_through_its_solver_process(arm, qtb
     kept = controller.reuse.kept
     assert kept is not first_kept and kept.key == first_kept.key
     np.testing.assert_array_equal(kept.fwd, first_kept.fwd)
+
+
+def test_ensure_makes_what_a_solve_would_keep(arm):
+    """A rig opened from a file: the candidates made for Next alternative are the solve's."""
+    box = Reuse()
+    kept = box.ensure(*arm, FAST)
+    assert kept.fwd is None and box.ensure(*arm, FAST) is kept  # made once
+    fast = solve(*arm, FAST, reuse=box)
+    same(fast, solve(*arm, FAST))
+    assert box.stats["setup"] == 1 and box.kept.fwd is not None
