@@ -341,7 +341,7 @@ def test_next_alternative_offers_the_other_arms_place(qtbot, tmp_path, monkeypat
 
 
 def test_disc_labels_of_handles_on_one_spot_do_not_overlap() -> None:
-    from toonrig.app.corrections_tool import label_offsets
+    from toonrig.app.markers import label_offsets
 
     points = np.array([[100.0, 100.0], [102.0, 101.0], [300.0, 100.0], [101.0, 140.0]])
     widths = np.full(4, 60.0)
