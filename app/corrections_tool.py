@@ -21,6 +21,7 @@ Widgets here render the model and forward gestures to it; the state lives in the
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -47,12 +48,15 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from toonrig.core.corrections import curve_name
+from toonrig.core.corrections import CurveRef, curve_name
 from toonrig.core.geometry import apply, bezier_points
+from toonrig.core.rig import Rig
 
 from .alternatives import alternatives
 from .corrections_model import CorrectionsModel, curves_in_lasso, describe, preview_rig
 from .markers import SELECT_COLOUR, Marker, label_offsets
+from .pane import DrawingPane
+from .style import curves_path
 
 if TYPE_CHECKING:
     from .window import MainWindow
@@ -127,7 +131,7 @@ class CorrectionsTool(QObject):
             solve_dock.raise_()
         self.dock.hide()  # shown by Edit ▸ Corrections Mode (C): the panes keep their size
         self.active = False
-        self.base: Any = None  # the rig as solved (before previewed corrections)
+        self.base: Rig | None = None  # the rig as solved (before previewed corrections)
         self.selected_handle: int | None = None
         self.selected_pin: int | None = None
         self._alternative: dict[int, int] = {}
@@ -136,7 +140,8 @@ class CorrectionsTool(QObject):
         self._def_markers: list[Marker] = []
         self._discs: list[Marker] = []
         self._pending_marker: Marker | None = None
-        self._selection = QGraphicsRectItem()
+        self._selection = QGraphicsPathItem()  # the selected curves on the reference
+        self._selection_placed = QGraphicsPathItem()  # ... and as the rig places them
         self._lasso = QGraphicsRectItem()  # the box being dragged
         self._freehand = QGraphicsPathItem()  # the lasso being drawn
         self._press: dict[str, Any] | None = None
@@ -191,11 +196,11 @@ class CorrectionsTool(QObject):
 
     # --- the rig ---------------------------------------------------------------------------
     @property
-    def rig(self) -> Any:
+    def rig(self) -> Rig | None:
         """The rig on screen (with the previewed corrections)."""
-        return self.window.studio.editor.rig
+        return self.window.model.rig
 
-    def rig_ready(self, rig: Any) -> None:
+    def rig_ready(self, rig: Rig | None) -> None:
         """A rig was solved or opened: it is the new base; its corrections are the model's."""
         self.base = rig.with_pose(None) if rig is not None else None
         if rig is not None and rig.corrections != self.model.corrections:
@@ -331,21 +336,32 @@ class CorrectionsTool(QObject):
 
     def _on_selection_changed(self) -> None:
         w = self.window
-        if self._selection.scene() is not None:
-            self._selection.scene().removeItem(self._selection)
-        from PySide6.QtWidgets import QGraphicsPathItem
-
-        from .style import curves_path
-
-        if self.active and self.model.selected and w.reference is not None:
-            item = QGraphicsPathItem(curves_path(w.reference.curves[list(self.model.selected)]))
-            pen = QPen(QColor(SELECT_COLOUR), 4.0)
-            pen.setCosmetic(True)
-            item.setPen(pen)
-            item.setZValue(15.0)
-            w.ref_pane.scene().addItem(item)
-            self._selection = item  # type: ignore[assignment]
+        for old in (self._selection, self._selection_placed):
+            if old.scene() is not None:
+                old.scene().removeItem(old)
+        sel = list(self.model.selected)
+        if self.active and sel and w.reference is not None:
+            self._selection = self._outline(w.reference.curves[sel], w.ref_pane, solid=True)
+            rig = self.rig
+            if rig is not None and w.def_pane.drawing is rig.deformed:
+                # ... and where the solved rig puts them on the deformed key: a wrong match
+                # shows at a glance (dashed, over the deformed drawing)
+                self._selection_placed = self._outline(rig.frame(1.0)[sel], w.def_pane,
+                                                       solid=False)
         self._hint()
+
+    @staticmethod
+    def _outline(curves: np.ndarray, pane: DrawingPane, solid: bool) -> QGraphicsPathItem:
+        """The selected curves ``(k, 4, 2)`` outlined on ``pane`` (above the clusters)."""
+        item = QGraphicsPathItem(curves_path(curves))
+        pen = QPen(QColor(SELECT_COLOUR), 4.0 if solid else 2.5)
+        if not solid:
+            pen.setStyle(Qt.PenStyle.DashLine)
+        pen.setCosmetic(True)
+        item.setPen(pen)
+        item.setZValue(15.0)
+        pane.scene().addItem(item)
+        return item
 
     def _hint(self) -> None:
         if not self.active:
@@ -371,13 +387,14 @@ class CorrectionsTool(QObject):
         """Show the locks, tree and names at once (no solve needed for those)."""
         if self.base is None:
             return
-        editor = self.window.studio.editor
-        if editor.rig is None:
+        session = self.window.model
+        if session.rig is None:
             return
-        rig = preview_rig(self.base, self.model.corrections).with_pose(editor.pose)
+        rig = preview_rig(self.base, self.model.corrections).with_pose(session.pose)
         if self.active:
-            editor.rig = rig  # what Save writes; the posed pane is redrawn on leaving the mode
+            session.rig = rig  # what Save writes; the posed pane is redrawn on leaving the mode
         else:
+            editor = self.window.studio.editor
             editor.set_rig(rig, editor.colours)
 
     def _refresh_panel(self) -> None:
@@ -497,7 +514,7 @@ class CorrectionsTool(QObject):
             self.model.finish_pin((float(xy[0]), float(xy[1])))
         return True
 
-    def _pick(self, items: list[Marker], pane: Any, xy: np.ndarray,
+    def _pick(self, items: list[Marker], pane: DrawingPane, xy: np.ndarray,
               exclude: int | None = None) -> int | None:
         """The item whose centre is nearest ``xy`` within ``PICK_PX`` (predictable picking)."""
         scale = pane.transform().m11() or 1.0
@@ -518,7 +535,7 @@ class CorrectionsTool(QObject):
                                   if ref is not None else np.zeros((0, 17, 2)))
         return self._curve_points
 
-    def curve_at(self, xy: np.ndarray, pane: Any) -> int | None:
+    def curve_at(self, xy: np.ndarray, pane: DrawingPane) -> int | None:
         """The reference curve nearest ``xy`` within ``PICK_PX`` screen pixels."""
         pts = self._points()
         if pts.size == 0:
@@ -542,8 +559,9 @@ class CorrectionsTool(QObject):
                                  text=f"Lasso {len(chosen)} curve{'s' if len(chosen) != 1 else ''}")
 
     # --- actions ----------------------------------------------------------------------------
-    def _names(self, curves: Any) -> list[Any]:
+    def _names(self, curves: Iterable[int]) -> list[CurveRef]:
         ref = self.window.reference
+        assert ref is not None
         return [curve_name(ref, int(c)) for c in curves]
 
     def merge(self) -> bool:
@@ -568,15 +586,21 @@ class CorrectionsTool(QObject):
                 rest = [int(others[int(np.argmin(dist))])]
         return self.model.split(self._names(sel), self._names(rest))
 
-    def _handle_curve(self, h: int) -> Any:
-        """A curve that stands for handle ``h`` (its heaviest one)."""
+    def _solved_rig(self) -> Rig:
+        """The rig on screen (the gestures that need one run only when there is one)."""
         rig = self.rig
+        assert rig is not None
+        return rig
+
+    def _handle_curve(self, h: int) -> CurveRef:
+        """A curve that stands for handle ``h`` (its heaviest one)."""
+        rig = self._solved_rig()
         weight = rig.control_weights[:, :, h].mean(1)
         return curve_name(rig.reference, int(np.argmax(weight)))
 
     def set_parent(self, child: int, parent: int) -> None:
         """Hang handle ``child`` from handle ``parent`` (dragged disc onto disc)."""
-        rig = self.rig
+        rig = self._solved_rig()
         self.model.set_parent(self._handle_curve(child), self._handle_curve(parent),
                               f"Hang {rig.handle_label(child)} from {rig.handle_label(parent)}")
 
@@ -587,7 +611,7 @@ class CorrectionsTool(QObject):
 
     def name_handle(self, h: int) -> None:
         """Double-click: name handle ``h``."""
-        rig = self.rig
+        rig = self._solved_rig()
         current = rig.names[h] or ""
         name = self.ask_text("Name handle", f"Part name for {rig.handle_label(h)}:", current)
         if name is None or name.strip() == current:
@@ -599,6 +623,7 @@ class CorrectionsTool(QObject):
         """Handle ``h``'s solved transform and its look-alikes (root user space), named:
         half-turn, mirror image and the other places its cluster fits (the other arm's),
         ranked by the data costs the last solve kept (:mod:`.alternatives`)."""
+        assert self.base is not None
         box = getattr(getattr(self.window, "solver", None), "reuse", None)
         if h not in self._options:  # the candidates are ranked once per handle and rig
             self._options[h] = alternatives(self.base, h, box)
