@@ -96,9 +96,11 @@ def iter_solve(
         return None
     done = reuse.finished_state(corrections) if reuse is not None else None
     if reuse is not None and done is not None:
-        # only parents or names changed since that solve: finish it again
-        yield stages.snapshot(setup, done, "refit", config.iterations - 1, config, float("nan"),
-                              clock.elapsed(), with_samples=True)
+        # only parents or names changed since that solve: finish it again, with the set-up and
+        # settings of its last iteration (below the curve when ``fine``)
+        setup, config = (fine_setup, fine_config) if fine else (coarse_setup, coarse)
+        yield stages.snapshot(setup, done, "refit", runs - 1, config.replace(iterations=runs),
+                              float("nan"), clock.elapsed(), with_samples=True)
         result = stages.finish(setup, done, config, clock.timings, active, corrections)
         clock.tick("final")
         reuse.keep_state(corrections, done)
