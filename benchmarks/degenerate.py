@@ -26,6 +26,33 @@ def _doc(body: str, box: str = "0 0 100 100") -> str:
     return f'<svg {NS} viewBox="{box}">{body}</svg>'
 
 
+def _rays(n: int, radius: float, turn: float = 0.0, through: bool = False) -> str:
+    """``n`` straight rays from the origin (``through``: lines through it), turned by ``turn``."""
+    parts = []
+    for i in range(n):
+        a = 2 * math.pi * i / n + turn
+        x, y = radius * math.cos(a), radius * math.sin(a)
+        start = f"{-x:.5f} {-y:.5f}" if through else "0 0"
+        parts.append(f'<path d="M{start} L {x:.5f} {y:.5f}"/>')
+    return "".join(parts)
+
+
+def _ordinary(n_curves: int, turn: float) -> str:
+    """``benchmarks/limits.py``'s short strokes (an ordinary drawing), half of them turned."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    import numpy as np
+    from limits import strokes
+
+    from toonrig.core.geometry import apply, rigid
+
+    curves = strokes(n_curves)
+    left = curves[..., 0].mean(1) < 0.5 * (curves[..., 0].min() + curves[..., 0].max())
+    if turn:
+        curves[left] = apply(rigid(turn, np.array([5.0, -3.0])), curves[left])
+    return "".join('<path d="M{:.4f} {:.4f} C {:.4f} {:.4f} {:.4f} {:.4f} {:.4f} {:.4f}"/>'
+                   .format(*c.ravel()) for c in curves)
+
+
 def files() -> dict[str, tuple[str, str]]:
     """name -> (reference text, deformed text)."""
     arcs = "".join(f'<path d="M{i} 0 A 1e14 1e14 0 1 1 {i + 0.001} 0"/>' for i in range(200))
@@ -35,6 +62,19 @@ def files() -> dict[str, tuple[str, str]]:
     near = "".join(f'<circle cx="50" cy="50" r="{20 + i * 1e-3:.4f}"/>' for i in range(300))
     star = "".join(f'<path d="M0 0 L {40 * math.cos(i * 0.00628):.5f} '
                    f'{40 * math.sin(i * 0.00628):.5f}"/>' for i in range(1000))
+    # Relatives of the star (issue 20): each must cost what an ordinary drawing of its size
+    # costs (``ordinary_625_strokes``: about as many samples) or be refused early.
+    mesh = "".join(f'<path d="M{i} {j} l 1 0"/><path d="M{i} {j} l 0 1"/>'
+                   for i in range(35) for j in range(35))
+    zigzag = '<path d="M0 0 ' + "l1 1 l1 -1 " * 500 + '"/>'
+    nested = "".join(f'<circle cx="0" cy="0" r="{10 + 0.3 * i:.1f}"/>' for i in range(300))
+    tiny = '<path d="M0 0 L 1e9 0"/>' + "".join(f'<path d="M{i * 1e-3:.3f} 1 l 0 1e-3"/>'
+                                                 for i in range(500))
+    comb = '<path d="M0 0 L 1000 0"/>' + "".join(f'<path d="M{i} 0 L {i} 10"/>'
+                                                  for i in range(1000))
+    melon = "".join(f'<path d="M0 0 Q 50 {h:.3f} 100 0"/>' for h in
+                    [-50 + 100 * k / 499 for k in range(500)])
+    box = "-110 -110 220 220"
     return {
         "giant_arcs": (_doc(arcs, "0 0 300 100"),) * 2,
         "coincident_circles": (_doc(circles), _doc(circles.replace('cx="50"', 'cx="52"'))),
@@ -42,6 +82,24 @@ def files() -> dict[str, tuple[str, str]]:
         "empty_groups_12M": (_doc(groups),) * 2,
         "near_coincident_circles": (_doc(near), _doc(near.replace('cx="50"', 'cx="52"'))),
         "star_1000_rays": (_doc(star, "-50 -50 100 100"),) * 2,
+        "ordinary_625_strokes": (_doc(_ordinary(625, 0.0), "0 0 260 260"),
+                                 _doc(_ordinary(625, 0.3), "0 0 260 260")),
+        "star_1000_rays_turned": (_doc(_rays(1000, 100), box), _doc(_rays(1000, 100, 0.02), box)),
+        "lines_1000_through_one_point": (_doc(_rays(1000, 100, through=True), box),
+                                         _doc(_rays(1000, 100, 0.02, through=True), box)),
+        "mesh_2450_tiny_segments": (_doc(mesh, "0 0 36 36"),
+                                    _doc(mesh, "0 0 36 36").replace("<path", '<path transform='
+                                                                    '"translate(0.3 0.2)"')),
+        "zigzag_1000_segments": (_doc(zigzag, "0 -1 1000 3"),
+                                 _doc(zigzag.replace("M0 0", "M2 1"), "0 -1 1000 3")),
+        "nested_circles_300": (_doc(nested, box), _doc(nested.replace('cx="0"', 'cx="2"'), box)),
+        "huge_line_500_tiny_curves": (_doc(tiny, "0 0 1e9 10"),) * 2,
+        "comb_1000_teeth_on_one_line": (_doc(comb, "0 -1 1000 12"),
+                                        _doc(comb, "0 -1 1000 12").replace(
+                                            "<path", '<path transform="rotate(2)"')),
+        "melon_500_curves_two_ends": (_doc(melon, "0 -30 100 60"),
+                                      _doc(melon, "0 -30 100 60").replace(
+                                          "<path", '<path transform="rotate(3)"')),
     }
 
 

@@ -162,6 +162,12 @@ class Config:
     curve_level_clusters: bool = True
     #: Seed of every random choice: the same seed gives the same rig.
     seed: int = 0
+    #: Draw the ``score_points`` samples that rank the candidates and the ``random_labels``
+    #: put back each iteration at random with ``seed`` (thesis 4.8). Off (the default): an
+    #: evenly spread choice, the same for every seed, so the rig does not depend on the seed
+    #: (with random draws, seeds 0-7 of the bundled person gave 10-12 handles and control
+    #: points up to 39 % of the diagonal apart; docs/solver.md, "Seeds").
+    random_choices: bool = False
 
     #: Also propose mirrored motions: a part the artist drew flipped between the keys (Kenney's
     #: arms) then matches its own place, not its mirror twin's; its handle flips half-way.

@@ -385,6 +385,16 @@ def spread(index: NDArray[np.int64], where: Array, score: Array, most: int
     return index[np.sort(pick)]
 
 
+def spread_choice(n: int, k: int, offset: float = 0.5) -> NDArray[np.int64]:
+    """``k <= n`` distinct indices of ``range(n)``, sorted and evenly spread.
+
+    Index ``floor((i + offset) n / k)`` for ``i < k`` (``0 <= offset < 1``): samples, which run
+    along the curves, are chosen all over the drawing, and a pool's labels all over its order.
+    No seed enters: the deterministic choice of ``Config.random_choices = False``.
+    """
+    return np.floor((np.arange(k) + offset) * (n / max(k, 1))).astype(np.int64).clip(0, n - 1)
+
+
 def prune(
     pool: Candidates, p: Array, v: Array, field: NearestField, config: Config,
     rng: np.random.Generator, component: NDArray[np.int64], cancel=None,
@@ -404,7 +414,9 @@ def prune(
     local = local_scores(pool, p, field, config, component, sub(cancel, 0.0, 0.25))
     if local is None:
         return None
-    subset = np.sort(rng.choice(n, size=min(n, config.score_points), replace=False))
+    k = min(n, config.score_points)
+    subset = (np.sort(rng.choice(n, size=k, replace=False)) if config.random_choices
+              else spread_choice(n, k))
     score = np.empty(len(pool))
     gain = gain_grid(field, config.data_cost_cap)
     step = max(1, config.chunk_elements // subset.size)

@@ -20,7 +20,8 @@ from ..sampling import Samples
 
 def touching_pairs(points: Array, tolerance: float, most: int) -> NDArray[np.int64]:
     """Pairs ``(i, j)``, ``i < j``, of points within ``tolerance``, each point paired with at
-    most its ``most`` nearest: bounded work even when thousands of points coincide.
+    most its ``most`` nearest, and no point in more than ``3 * most`` pairs: bounded work
+    even when thousands of points coincide (:func:`bounded_degree`).
 
     Returns
     -------
@@ -35,7 +36,45 @@ def touching_pairs(points: Array, tolerance: float, most: int) -> NDArray[np.int
     ok = np.isfinite(dist) & (idx != rows) & (idx < points.shape[0])
     pairs = np.stack([rows[ok], idx[ok]], 1)
     pairs.sort(axis=1)
-    return np.unique(pairs, axis=0).astype(np.int64) if pairs.size else pairs.astype(np.int64)
+    if not pairs.size:
+        return pairs.astype(np.int64)
+    return bounded_degree(points, np.unique(pairs, axis=0).astype(np.int64), most)
+
+
+def bounded_degree(points: Array, pairs: NDArray[np.int64], most: int) -> NDArray[np.int64]:
+    """``pairs`` ``(k, 2)`` with the pairs around crowded points rewired to a bounded degree.
+
+    Each point choosing its ``most`` nearest bounds what it chooses, not how often it is
+    chosen: at the centre of a star of 1,000 strokes every end chose the same few ends, which
+    then had a thousand neighbours each, and each max-flow of the graph cut on that hub cost
+    25 times one of an ordinary drawing of its size. Where no point is in more than
+    ``2 * most`` pairs, ``pairs`` is returned unchanged (the most in the real drawings of
+    ``../shared/data`` is 22, in the 720-curve boy.svg; 10 in Kenney's, 2 in the bundled
+    examples). Otherwise the pairs that touch a crowded point are replaced by a chain: the
+    points they join, grouped by the connected pieces those pairs form and sorted by
+    position, each joined to the next ``most // 2`` of its piece. The pieces stay connected
+    (the strokes do not change) and no point is in more than ``3 * most`` pairs.
+    """
+    n = points.shape[0]
+    degree = np.bincount(pairs.ravel(), minlength=n)
+    if degree.max(initial=0) <= 2 * most:
+        return pairs
+    crowded = degree > 2 * most
+    hit = crowded[pairs[:, 0]] | crowded[pairs[:, 1]]
+    members, local = np.unique(pairs[hit], return_inverse=True)
+    local = local.reshape(-1, 2)
+    size = members.size
+    piece = connected_components(coo_matrix((np.ones(len(local)), (local[:, 0], local[:, 1])),
+                                            shape=(size, size)), directed=False)[1]
+    order = np.lexsort((members, points[members, 1], points[members, 0], piece))
+    chain, chain_piece = members[order], piece[order]
+    links = [pairs[~hit]]
+    for step in range(1, max(1, most // 2) + 1):
+        same = chain_piece[:-step] == chain_piece[step:]
+        links.append(np.stack([chain[:-step][same], chain[step:][same]], 1))
+    out = np.concatenate(links).astype(np.int64)
+    out.sort(axis=1)
+    return np.unique(out, axis=0)
 
 
 def shared_endpoints(curves: Array, tolerance: float,

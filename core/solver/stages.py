@@ -281,12 +281,32 @@ def refit(setup: Setup, state: State, config: Config) -> State:
                      def_ids=remap[def_ids])
 
 
+def _hopeful_labels(state: State, size: int, k: int) -> tuple[State, IntArray]:
+    """The ``k`` labels of the initial pool (its first ``size`` labels) that would fit the
+    reference samples this iteration's forward labelling fits worst: by ``Σ_s max(0, D(s,
+    l_s) - D0(s, l))``, the data cost they could save, ties in pool order. No seed enters
+    (``Config.random_choices`` off); the initial pool's costs ``D0`` are those of the first
+    iteration, whose pool it was, kept in the state."""
+    d_fwd, labels, initial = state.d_fwd, state.fwd_labels, state.initial_costs
+    assert d_fwd is not None and labels is not None
+    if initial is None:
+        initial = d_fwd[:, :size]
+        state = state.but(initial_costs=initial)
+    now = d_fwd[np.arange(labels.size), labels]
+    gain = np.maximum(now[:, None] - initial, 0.0).sum(0)
+    return state, np.sort(np.argsort(-gain, kind="stable")[:k])
+
+
 def next_pool(setup: Setup, state: State, initial: cand.Candidates, config: Config,
               rng: np.random.Generator) -> State:
     """Termination criteria (4.8): the labels in use plus random labels from the initial
     (pruned) pool, each handle's half-turn and joint-keeping alternatives."""
     k = min(config.random_labels, len(initial))
-    extra = initial.take(rng.choice(len(initial), size=k, replace=False))
+    if config.random_choices:
+        chosen = rng.choice(len(initial), size=k, replace=False)
+    else:
+        state, chosen = _hopeful_labels(state, len(initial), k)
+    extra = initial.take(chosen)
     pools = [state.pool, extra]
     parents, pivots = tree(state.handles, setup.p, state.ref_ids, setup.touch, config,
                            _along(setup, config))

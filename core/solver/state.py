@@ -108,6 +108,9 @@ class State:
         Data costs of the forward and reverse labellings of this iteration.
     fwd_labels, rev_labels : (n,), (m,) int64 or None
         Their labellings.
+    initial_costs : (n, L0) float64 or None
+        Forward data costs of the initial pool (kept from the first iteration): which of its
+        labels to put back (``stages.next_pool``).
     """
 
     pool: cand.Candidates
@@ -119,6 +122,7 @@ class State:
     d_rev: Array | None = None
     fwd_labels: IntArray | None = None
     rev_labels: IntArray | None = None
+    initial_costs: Array | None = None
 
     def but(self, **changes) -> State:  # type: ignore[no-untyped-def]
         """A copy with some fields changed."""
