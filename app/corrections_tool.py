@@ -5,27 +5,41 @@ Widgets here render the model and forward gestures to it; the state lives in the
 * Click a point on the reference pane (it also selects the curve under it; Shift adds), then
   the point it should match on the deformed pane: a **pin**, drawn as a numbered pair of
   markers. Drag a marker to move that end; select one (click it) and press Delete.
-* Drag on empty reference space: a **lasso** rectangle selects the curves inside it.
+* Drag on empty reference space: a box selects the curves inside it; ``Ctrl``-drag (or any
+  drag with the panel's **Lasso** on) draws a freehand **lasso** and selects the curves most of
+  whose points fall inside it (``Shift`` adds to the selection; each is an undo step).
   **Merge** makes the selection one handle; **Split** splits it off its handle.
 * On the deformed pane (the deformed key with each handle's disc at its solved pivot): drag a
   disc onto another to hang it from that one; double-click a disc to **name** it; the disc
   nearest the cursor is picked (predictable where two handles sit together).
 * **Next alternative** (Tab) on the selected handle cycles the solver's usual ambiguities
-  (its half-turn, its mirror image) as a lock, re-skinned at once.
+  (its half-turn, its mirror image, the other places its candidates fit: the other arm's) as
+  a lock, re-skinned at once.
 * **Re-solve** solves again with every correction.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from PySide6.QtCore import QEvent, QObject, QPointF, QRectF, Qt
-from PySide6.QtGui import QAction, QColor, QFont, QKeySequence, QPainter, QPen
+from PySide6.QtGui import (
+    QAction,
+    QColor,
+    QFont,
+    QKeySequence,
+    QPainter,
+    QPainterPath,
+    QPen,
+    QPolygonF,
+)
 from PySide6.QtWidgets import (
     QDockWidget,
     QGraphicsItem,
+    QGraphicsPathItem,
     QGraphicsRectItem,
     QGridLayout,
     QInputDialog,
@@ -38,10 +52,14 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from toonrig.core.corrections import curve_name
-from toonrig.core.geometry import apply, bezier_points, compose, reflection, rigid
+from toonrig.core.corrections import CurveRef, curve_name
+from toonrig.core.geometry import apply, bezier_points
+from toonrig.core.rig import Rig
 
-from .corrections_model import CorrectionsModel, describe, preview_rig
+from .alternatives import alternatives
+from .corrections_model import CorrectionsModel, curves_in_lasso, describe, preview_rig
+from .pane import DrawingPane
+from .style import curves_path
 
 if TYPE_CHECKING:
     from .window import MainWindow
@@ -53,6 +71,35 @@ CLICK_PX = 4.0
 REF_COLOUR, DEF_COLOUR, SELECT_COLOUR = "#1f6fd1", "#d1601f", "#111111"
 
 
+def _polygon_path(points: list[np.ndarray]) -> QPainterPath:
+    """A closed path through ``points`` (the lasso as drawn so far)."""
+    path = QPainterPath()
+    path.addPolygon(QPolygonF([QPointF(float(p[0]), float(p[1])) for p in points]))
+    path.closeSubpath()
+    return path
+
+
+def label_offsets(points: np.ndarray, widths: np.ndarray, height: float) -> np.ndarray:
+    """How far down to move each disc's label so no two overlap on screen (pixels).
+
+    ``points`` ``(H, 2)`` are the discs' screen positions, ``widths`` ``(H,)`` their labels'
+    widths; labels are placed top to bottom, each moved down by whole ``height`` steps until
+    it clears every label placed before it (two handles of one hand stay readable).
+    """
+    order = np.lexsort((points[:, 0], points[:, 1]))
+    placed: list[tuple[float, float, float]] = []  # (x, y, width) of the labels placed
+    out = np.zeros(len(points))
+    for k in order.tolist():
+        x, y = float(points[k, 0]), float(points[k, 1])
+        dy = 0.0
+        while any(abs(y + dy - py) < height and x < px + pw and px < x + widths[k]
+                  for px, py, pw in placed):
+            dy += height
+        placed.append((x, y + dy, float(widths[k])))
+        out[k] = dy
+    return out
+
+
 class Marker(QGraphicsItem):
     """A numbered disc in screen pixels (a pin end, or a handle disc with its name)."""
 
@@ -60,12 +107,14 @@ class Marker(QGraphicsItem):
         super().__init__()
         self.colour, self.text, self.radius, self.label = QColor(colour), text, radius, label
         self.selected = False
+        self.label_dy = 0.0  # the label moved down, off another disc's label (pixels)
         self.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
         self.setZValue(20.0)
 
     def boundingRect(self) -> QRectF:  # noqa: N802 (Qt API)
         r = self.radius + 3.0
-        return QRectF(-r, -r, 2 * r + (8.0 * len(self.label) + 6 if self.label else 0), 2 * r)
+        return QRectF(-r, -r, 2 * r + (8.0 * len(self.label) + 6 if self.label else 0),
+                      2 * r + self.label_dy)
 
     def paint(self, painter: QPainter, option: QStyleOptionGraphicsItem,
               widget: QWidget | None = None) -> None:
@@ -83,7 +132,7 @@ class Marker(QGraphicsItem):
         painter.drawText(QRectF(-r, -r, 2 * r, 2 * r), Qt.AlignmentFlag.AlignCenter, self.text)
         if self.label:
             painter.setPen(QColor("#202020"))
-            painter.drawText(QPointF(r + 4.0, r * 0.4), self.label)
+            painter.drawText(QPointF(r + 4.0, r * 0.4 + self.label_dy), self.label)
 
     def set_selected(self, on: bool) -> None:
         self.selected = on
@@ -108,8 +157,12 @@ class CorrectionsPanel(QWidget):
             "Re-solve")
         self.undo, self.redo = QPushButton("Undo"), QPushButton("Redo")
         self.delete = QPushButton("Delete")
+        self.lasso = QPushButton("Lasso")
+        self.lasso.setCheckable(True)
+        self.lasso.setToolTip("Drag a freehand lasso around curves to select them (or Ctrl-drag "
+                              "with this off); Shift adds to the selection.")
         for k, b in enumerate((self.merge, self.split, self.next_alt, self.resolve, self.undo,
-                               self.redo, self.delete)):
+                               self.redo, self.delete, self.lasso)):
             grid.addWidget(b, k // 2, k % 2)
         lay.addLayout(grid)
         self.hint = QLabel("")
@@ -141,25 +194,30 @@ class CorrectionsTool(QObject):
             solve_dock.raise_()
         self.dock.hide()  # shown by Edit ▸ Corrections Mode (C): the panes keep their size
         self.active = False
-        self.base: Any = None  # the rig as solved (before previewed corrections)
+        self.base: Rig | None = None  # the rig as solved (before previewed corrections)
         self.selected_handle: int | None = None
         self.selected_pin: int | None = None
         self._alternative: dict[int, int] = {}
+        self._options: dict[int, list[tuple[str, np.ndarray]]] = {}
         self._ref_markers: list[Marker] = []
         self._def_markers: list[Marker] = []
         self._discs: list[Marker] = []
         self._pending_marker: Marker | None = None
-        self._selection = QGraphicsRectItem()
-        self._lasso = QGraphicsRectItem()
+        self._selection = QGraphicsPathItem()  # the selected curves on the reference
+        self._selection_placed = QGraphicsPathItem()  # ... and as the rig places them
+        self._lasso = QGraphicsRectItem()  # the box being dragged
+        self._freehand = QGraphicsPathItem()  # the lasso being drawn
         self._press: dict[str, Any] | None = None
         self._curve_points: np.ndarray | None = None
         self._saved_shortcuts: dict[str, list[QKeySequence]] = {}
         pen = QPen(QColor("#333333"), 1.0, Qt.PenStyle.DashLine)
         pen.setCosmetic(True)
-        self._lasso.setPen(pen)
-        self._lasso.setZValue(30.0)
-        self._lasso.setVisible(False)
-        window.ref_pane.scene().addItem(self._lasso)
+        for item in (self._lasso, self._freehand):
+            item.setPen(pen)
+            item.setZValue(30.0)
+            item.setVisible(False)
+            window.ref_pane.scene().addItem(item)
+        self._freehand.setBrush(QColor(40, 40, 40, 25))
         p = self.panel
         p.mode.toggled.connect(self.set_active)
         p.merge.clicked.connect(self.merge)
@@ -201,16 +259,17 @@ class CorrectionsTool(QObject):
 
     # --- the rig ---------------------------------------------------------------------------
     @property
-    def rig(self) -> Any:
+    def rig(self) -> Rig | None:
         """The rig on screen (with the previewed corrections)."""
-        return self.window.studio.editor.rig
+        return self.window.model.rig
 
-    def rig_ready(self, rig: Any) -> None:
+    def rig_ready(self, rig: Rig | None) -> None:
         """A rig was solved or opened: it is the new base; its corrections are the model's."""
         self.base = rig.with_pose(None) if rig is not None else None
         if rig is not None and rig.corrections != self.model.corrections:
             self.model.reset(rig.corrections)
         self._alternative.clear()
+        self._options.clear()
         self._curve_points = None
         self.selected_handle = None
         self._preview()
@@ -278,9 +337,7 @@ class CorrectionsTool(QObject):
         if editor.rig is not None:
             editor.set_time(1.0)
         w.def_pane.set_drawing(w.deformed)
-        if w.result is not None:
-            res = w.result
-            w._paint_labels(res.ref_samples, res.def_samples, res.ref_labels, res.def_labels)
+        w.clusters.paint()  # the colouring model's picture on the bare deformed key
         for item in editor.handles:
             item.setVisible(False)
 
@@ -317,6 +374,13 @@ class CorrectionsTool(QObject):
                 disc.set_selected(h == self.selected_handle)
                 w.def_pane.scene().addItem(disc)
                 self._discs.append(disc)
+            px = np.array([[w.def_pane.mapFromScene(float(x), float(y)).x(),
+                            w.def_pane.mapFromScene(float(x), float(y)).y()] for x, y in where])
+            widths = np.array([8.0 * len(d.label) + 6 for d in self._discs])
+            for disc, dy in zip(self._discs, label_offsets(px.reshape(-1, 2), widths,
+                                                           1.6 * DISC_PX), strict=True):
+                disc.prepareGeometryChange()
+                disc.label_dy = float(dy)
         self._on_pending_changed()
         self._on_selection_changed()
 
@@ -335,21 +399,32 @@ class CorrectionsTool(QObject):
 
     def _on_selection_changed(self) -> None:
         w = self.window
-        if self._selection.scene() is not None:
-            self._selection.scene().removeItem(self._selection)
-        from PySide6.QtWidgets import QGraphicsPathItem
-
-        from .style import curves_path
-
-        if self.active and self.model.selected and w.reference is not None:
-            item = QGraphicsPathItem(curves_path(w.reference.curves[list(self.model.selected)]))
-            pen = QPen(QColor(SELECT_COLOUR), 4.0)
-            pen.setCosmetic(True)
-            item.setPen(pen)
-            item.setZValue(15.0)
-            w.ref_pane.scene().addItem(item)
-            self._selection = item  # type: ignore[assignment]
+        for old in (self._selection, self._selection_placed):
+            if old.scene() is not None:
+                old.scene().removeItem(old)
+        sel = list(self.model.selected)
+        if self.active and sel and w.reference is not None:
+            self._selection = self._outline(w.reference.curves[sel], w.ref_pane, solid=True)
+            rig = self.rig
+            if rig is not None and w.def_pane.drawing is rig.deformed:
+                # ... and where the solved rig puts them on the deformed key: a wrong match
+                # shows at a glance (dashed, over the deformed drawing)
+                self._selection_placed = self._outline(rig.frame(1.0)[sel], w.def_pane,
+                                                       solid=False)
         self._hint()
+
+    @staticmethod
+    def _outline(curves: np.ndarray, pane: DrawingPane, solid: bool) -> QGraphicsPathItem:
+        """The selected curves ``(k, 4, 2)`` outlined on ``pane`` (above the clusters)."""
+        item = QGraphicsPathItem(curves_path(curves))
+        pen = QPen(QColor(SELECT_COLOUR), 4.0 if solid else 2.5)
+        if not solid:
+            pen.setStyle(Qt.PenStyle.DashLine)
+        pen.setCosmetic(True)
+        item.setPen(pen)
+        item.setZValue(15.0)
+        pane.scene().addItem(item)
+        return item
 
     def _hint(self) -> None:
         if not self.active:
@@ -375,13 +450,14 @@ class CorrectionsTool(QObject):
         """Show the locks, tree and names at once (no solve needed for those)."""
         if self.base is None:
             return
-        editor = self.window.studio.editor
-        if editor.rig is None:
+        session = self.window.model
+        if session.rig is None:
             return
-        rig = preview_rig(self.base, self.model.corrections).with_pose(editor.pose)
+        rig = preview_rig(self.base, self.model.corrections).with_pose(session.pose)
         if self.active:
-            editor.rig = rig  # what Save writes; the posed pane is redrawn on leaving the mode
+            session.rig = rig  # what Save writes; the posed pane is redrawn on leaving the mode
         else:
+            editor = self.window.studio.editor
             editor.set_rig(rig, editor.colours)
 
     def _refresh_panel(self) -> None:
@@ -427,7 +503,9 @@ class CorrectionsTool(QObject):
         pos = event.position()  # type: ignore[attr-defined]
         scene = pane.mapToScene(pos.toPoint())
         xy = np.array([scene.x(), scene.y()])
-        shift = bool(event.modifiers() & Qt.KeyboardModifier.ShiftModifier)  # type: ignore[attr-defined]
+        mods = event.modifiers()  # type: ignore[attr-defined]
+        shift = bool(mods & Qt.KeyboardModifier.ShiftModifier)
+        lasso = bool(mods & Qt.KeyboardModifier.ControlModifier) or self.panel.lasso.isChecked()
         side = "ref" if pane is w.ref_pane else "deformed"
         if kind == QEvent.Type.MouseButtonDblClick:
             if side == "deformed":
@@ -440,7 +518,8 @@ class CorrectionsTool(QObject):
             pin = self._pick(markers, pane, xy)
             disc = self._pick(self._discs, pane, xy) if side == "deformed" else None
             self._press = {"side": side, "xy": xy, "px": (pos.x(), pos.y()), "pin": pin,
-                           "disc": disc, "moved": False, "shift": shift}
+                           "disc": disc, "moved": False, "shift": shift,
+                           "lasso": [xy] if lasso and side == "ref" else None}
             return True
         press = self._press
         if press is None or press["side"] != side:
@@ -455,6 +534,10 @@ class CorrectionsTool(QObject):
                 markers[press["pin"]].setPos(*xy)
             elif press["disc"] is not None:
                 self._discs[press["disc"]].setPos(*xy)
+            elif press["lasso"] is not None:
+                press["lasso"].append(xy)
+                self._freehand.setPath(_polygon_path(press["lasso"]))
+                self._freehand.setVisible(True)
             elif side == "ref":
                 a = press["xy"]
                 self._lasso.setRect(QRectF(QPointF(min(a[0], xy[0]), min(a[1], xy[1])),
@@ -464,6 +547,7 @@ class CorrectionsTool(QObject):
         # release
         self._press = None
         self._lasso.setVisible(False)
+        self._freehand.setVisible(False)
         if press["pin"] is not None:
             self.selected_pin = press["pin"]
             if press["moved"]:
@@ -481,7 +565,9 @@ class CorrectionsTool(QObject):
                 self._refresh()
             return True
         if side == "ref":
-            if press["moved"]:
+            if press["moved"] and press["lasso"] is not None:
+                self.select_in_lasso(np.array(press["lasso"] + [xy]), press["shift"])
+            elif press["moved"]:
                 self.select_in_box(press["xy"], xy, press["shift"])
             else:
                 curve = self.curve_at(xy, pane)
@@ -491,7 +577,7 @@ class CorrectionsTool(QObject):
             self.model.finish_pin((float(xy[0]), float(xy[1])))
         return True
 
-    def _pick(self, items: list[Marker], pane: Any, xy: np.ndarray,
+    def _pick(self, items: list[Marker], pane: DrawingPane, xy: np.ndarray,
               exclude: int | None = None) -> int | None:
         """The item whose centre is nearest ``xy`` within ``PICK_PX`` (predictable picking)."""
         scale = pane.transform().m11() or 1.0
@@ -512,7 +598,7 @@ class CorrectionsTool(QObject):
                                   if ref is not None else np.zeros((0, 17, 2)))
         return self._curve_points
 
-    def curve_at(self, xy: np.ndarray, pane: Any) -> int | None:
+    def curve_at(self, xy: np.ndarray, pane: DrawingPane) -> int | None:
         """The reference curve nearest ``xy`` within ``PICK_PX`` screen pixels."""
         pts = self._points()
         if pts.size == 0:
@@ -526,11 +612,19 @@ class CorrectionsTool(QObject):
         lo, hi = np.minimum(a, b), np.maximum(a, b)
         pts = self._points()
         inside = np.all((pts >= lo) & (pts <= hi), axis=(1, 2))
-        self.model.select(np.flatnonzero(inside).tolist(), add=add)
+        self.model.select_region(np.flatnonzero(inside).tolist(), add=add)
+
+    def select_in_lasso(self, polygon: np.ndarray, add: bool) -> None:
+        """Select the reference curves most of whose points lie inside the freehand
+        ``polygon`` ``(M, 2)`` (scene units; closed from its last point to its first)."""
+        chosen = curves_in_lasso(self._points(), polygon)
+        self.model.select_region(chosen.tolist(), add=add,
+                                 text=f"Lasso {len(chosen)} curve{'s' if len(chosen) != 1 else ''}")
 
     # --- actions ----------------------------------------------------------------------------
-    def _names(self, curves: Any) -> list[Any]:
+    def _names(self, curves: Iterable[int]) -> list[CurveRef]:
         ref = self.window.reference
+        assert ref is not None
         return [curve_name(ref, int(c)) for c in curves]
 
     def merge(self) -> bool:
@@ -555,15 +649,21 @@ class CorrectionsTool(QObject):
                 rest = [int(others[int(np.argmin(dist))])]
         return self.model.split(self._names(sel), self._names(rest))
 
-    def _handle_curve(self, h: int) -> Any:
-        """A curve that stands for handle ``h`` (its heaviest one)."""
+    def _solved_rig(self) -> Rig:
+        """The rig on screen (the gestures that need one run only when there is one)."""
         rig = self.rig
+        assert rig is not None
+        return rig
+
+    def _handle_curve(self, h: int) -> CurveRef:
+        """A curve that stands for handle ``h`` (its heaviest one)."""
+        rig = self._solved_rig()
         weight = rig.control_weights[:, :, h].mean(1)
         return curve_name(rig.reference, int(np.argmax(weight)))
 
     def set_parent(self, child: int, parent: int) -> None:
         """Hang handle ``child`` from handle ``parent`` (dragged disc onto disc)."""
-        rig = self.rig
+        rig = self._solved_rig()
         self.model.set_parent(self._handle_curve(child), self._handle_curve(parent),
                               f"Hang {rig.handle_label(child)} from {rig.handle_label(parent)}")
 
@@ -574,7 +674,7 @@ class CorrectionsTool(QObject):
 
     def name_handle(self, h: int) -> None:
         """Double-click: name handle ``h``."""
-        rig = self.rig
+        rig = self._solved_rig()
         current = rig.names[h] or ""
         name = self.ask_text("Name handle", f"Part name for {rig.handle_label(h)}:", current)
         if name is None or name.strip() == current:
@@ -582,17 +682,15 @@ class CorrectionsTool(QObject):
         self.model.set_name(self._handle_curve(h), name.strip()[:200],
                             f"Name {rig.handle_label(h)} “{name.strip()}”")
 
-    def alternatives(self, h: int) -> list[np.ndarray]:
-        """The solved transform of handle ``h`` and its usual look-alikes (root user space):
-        turned half a circle about its cluster's centre, and mirrored across its long axis."""
-        base = self.base.result
-        labels = base.ref_labels
-        pts = base.ref_samples.xy[labels == h]
-        centre = pts.mean(0) if pts.size else base.pivots[h]
-        solved = base.handles[h]
-        half = compose(solved, rigid(np.pi, np.zeros(2), pivot=centre))
-        mirror = compose(solved, reflection(base.axes[h], centre))
-        return [solved, half, mirror]
+    def alternatives(self, h: int) -> list[tuple[str, np.ndarray]]:
+        """Handle ``h``'s solved transform and its look-alikes (root user space), named:
+        half-turn, mirror image and the other places its cluster fits (the other arm's),
+        ranked by the data costs the last solve kept (:mod:`.alternatives`)."""
+        assert self.base is not None
+        box = getattr(getattr(self.window, "solver", None), "reuse", None)
+        if h not in self._options:  # the candidates are ranked once per handle and rig
+            self._options[h] = alternatives(self.base, h, box)
+        return self._options[h]
 
     def next_alternative(self) -> bool:
         """Tab: the selected handle (or the selected curves' handle) takes its next
@@ -611,8 +709,10 @@ class CorrectionsTool(QObject):
         k = (self._alternative.get(h, 0) + 1) % len(options)
         self._alternative[h] = k
         curves = self._names(np.flatnonzero(self.base.curve_handles() == h))
-        labels = ("solved", "half-turn", "mirrored")
-        self.model.lock(curves, options[k], f"{rig.handle_label(h)}: {labels[k]} alternative")
+        name, matrix = options[k]
+        self.model.lock(curves, matrix, f"{rig.handle_label(h)}: {name} alternative")
+        self.window.statusBar().showMessage(
+            f"{rig.handle_label(h)}: {name} ({k + 1} of {len(options)}; Tab for the next)", 4000)
         return True
 
     def delete_selected(self) -> bool:

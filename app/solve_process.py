@@ -6,7 +6,9 @@ GIL for tens of milliseconds at a time, which a thread-based solve shows as a st
 generator and sends every message down a pipe; nothing here imports Qt.
 
 Messages (tuples) from the child: ``("snapshot", Snapshot)``, ``("progress", Progress)`` (from
-inside a stage, at most 5 a second), ``("result", SolveResult|None)``,
+inside a stage, at most 5 a second), ``("kept", Kept)`` (what the next solve of the same
+drawings reuses, :mod:`toonrig.core.solver.reuse`; just before the result),
+``("result", SolveResult|None)``,
 ``("error", is_user_error, one_line_message, traceback)``.
 """
 
@@ -22,8 +24,11 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from toonrig.core.config import Config
+from toonrig.core.corrections import Corrections
 from toonrig.core.drawing import Drawing, DrawnElement
 from toonrig.core.errors import ToonrigError
+from toonrig.core.solver.progress import Progress
+from toonrig.core.solver.reuse import Kept
 
 #: Start method: a fork server forks clean children from a process that has already imported
 #: the solver (fast starts, and no fork of the multi-threaded GUI process).
@@ -101,19 +106,39 @@ def _send(conn: Connection, message: tuple[Any, ...]) -> bool:
 
 
 def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Drawing,
-               config: Config, corrections: Any = None) -> None:
-    """Body of the child process: iterate the solver and report through ``conn``."""
+               config: Config, corrections: Corrections | None = None,
+               kept: Kept | None = None, more_keys: tuple[Drawing, ...] = (),
+               known: Any = None) -> None:
+    """Body of the child process: iterate the solver and report through ``conn``.
+
+    ``kept`` is what the parent's previous solve of these drawings left (a
+    :class:`~toonrig.core.solver.reuse.Kept`); the new one is sent back before the result.
+    ``more_keys`` (keys 2 ... N-1) make it a solve over many keys (issue 14), reusing the
+    pairwise solves ``known`` instead."""
     try:
         with contextlib.suppress(OSError, AttributeError):
             os.nice(CHILD_NICENESS)
         from toonrig.core.solver import iter_solve
+        from toonrig.core.solver.reuse import Reuse
 
-        gen = iter_solve(reference, deformed, config, cancel, corrections,
-                         progress=lambda event: _send(conn, ("progress", event)))
+        def progress(event: Progress) -> None:
+            _send(conn, ("progress", event))
+
+        reuse = Reuse(kept)
+        if more_keys:  # one rig over many keys (issue 14), reusing earlier pairwise solves
+            from toonrig.core.solver.keys import iter_solve_keys
+
+            gen = iter_solve_keys(reference, (deformed, *more_keys), config, cancel,
+                                  corrections, progress, known=known or ())
+        else:
+            gen = iter_solve(reference, deformed, config, cancel, corrections,
+                             progress=progress, reuse=reuse)
         while True:
             try:
                 snap = next(gen)
             except StopIteration as stop:
+                if stop.value is not None and reuse.kept is not None and reuse.kept is not kept:
+                    _send(conn, ("kept", reuse.kept))
                 _send(conn, ("result", stop.value))
                 break
             if not _send(conn, ("snapshot", snap)) or cancel.is_set():

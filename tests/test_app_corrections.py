@@ -153,12 +153,86 @@ def test_merge_split_and_lasso(qtbot, arm_window) -> None:
     qtbot.mouseClick(tool.panel.split, Qt.MouseButton.LeftButton)
     apart = tool.model.corrections.apart
     assert len(apart) == 1 and apart[0][0] == f"{UPPER}:0" and apart[0][1].startswith(UPPER)
-    # lasso the whole drawing from empty space
+    # a box around the whole drawing from empty space (an undo step of its own)
     box = w.reference.bbox()
     drag(qtbot, w.ref_pane, ref_point(w, box[:2] - 20), ref_point(w, box[2:] + 20))
     assert sorted(tool.model.selected) == list(range(w.reference.n_curves))
     qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    assert len(tool.model.selected) == 1  # the selection before the box
+    qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
     assert len(tool.model.corrections.apart) == 0 and len(tool.model.corrections.together) == 1
+
+
+#: A Z-shaped freehand lasso over the arm (scene units): the upper arm's top curve and the
+#: forearm's bottom curve lie inside, the other two mostly outside. No box selects just those.
+Z_LASSO = [(70, 195), (230, 195), (230, 229), (340, 229), (340, 258), (190, 258), (190, 231),
+           (70, 231)]
+
+
+def lasso(qtbot, pane, points: list[QPoint], mods=Qt.KeyboardModifier.ControlModifier) -> None:
+    vp = pane.viewport()
+    QTest.mousePress(vp, Qt.MouseButton.LeftButton, mods, points[0])
+    for a, b in zip(points, points[1:] + points[:1], strict=True):  # around, back to the start
+        for k in range(1, 5):
+            QTest.mouseMove(vp, QPoint(a.x() + (b.x() - a.x()) * k // 4,
+                                       a.y() + (b.y() - a.y()) * k // 4))
+    QTest.mouseRelease(vp, Qt.MouseButton.LeftButton, mods, points[0])
+
+
+def test_model_lasso_takes_curves_mostly_inside() -> None:
+    from toonrig.app.corrections_model import curves_in_lasso, points_in_polygon
+
+    square = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], float)
+    pts = np.array([[5, 5], [15, 5], [-1, 5], [5, 9.9], [9.9, 0.1]])
+    assert points_in_polygon(pts, square).tolist() == [True, False, False, True, True]
+    curves = np.stack([np.linspace([1, 1], [9, 9], 9),      # inside
+                       np.linspace([5, 5], [25, 5], 9),     # a third inside
+                       np.linspace([2, 5], [14, 5], 9)])    # two thirds inside
+    assert curves_in_lasso(curves, square).tolist() == [0, 2]
+    assert curves_in_lasso(curves, square[:2]).tolist() == []  # no area, nothing
+    model = CorrectionsModel()
+    assert model.select_region([2, 0], text="Lasso 2 curves") and model.selected == (2, 0)
+    assert not model.select_region([0, 2])  # the same set: no step
+    assert model.select_region([1], add=True) and model.selected == (2, 0, 1)
+    assert model.undo() and model.selected == (2, 0)
+    assert model.undo() and model.selected == () and not model.can_undo
+    assert model.redo() and model.selected == (2, 0)
+
+
+def test_freehand_lasso_selects_and_undoes(qtbot, arm_window) -> None:
+    w = arm_window
+    tool = w.corrections
+    pts = [ref_point(w, xy) for xy in Z_LASSO]
+    lasso(qtbot, w.ref_pane, pts)
+    assert sorted(tool.model.selected) == [0, 3]
+    assert tool.model.corrections.pins == () and tool.model.pending is None  # no pin begun
+    # the deformed pane outlines where the rig puts them: over the deformed key (the arm is
+    # raised there), not where they sit in the reference
+    placed = tool._selection_placed
+    assert placed.scene() is w.def_pane.scene()
+    r = placed.path().boundingRect()
+    box = np.array([r.left(), r.top(), r.right(), r.bottom()])
+    d, span = w.deformed.bbox(), float(np.ptp(w.deformed.curves.reshape(-1, 2), axis=0).max())
+    assert np.all(box[:2] >= d[:2] - 0.05 * span) and np.all(box[2:] <= d[2:] + 0.05 * span)
+    ref = w.reference.curves[[0, 3]].reshape(-1, 2)
+    assert np.abs(box - np.r_[ref.min(0), ref.max(0)]).max() > 0.1 * span
+    assert not tool._freehand.isVisible()
+    assert tool.model.undo_text() == "Lasso 2 curves"
+    # Shift adds (toggles) what a second lasso takes: the upper arm's top curve goes
+    top = [ref_point(w, xy) for xy in [(70, 195), (230, 195), (230, 229), (70, 229)]]
+    lasso(qtbot, w.ref_pane, top, Qt.KeyboardModifier.ControlModifier
+          | Qt.KeyboardModifier.ShiftModifier)
+    assert sorted(tool.model.selected) == [3]
+    qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    assert sorted(tool.model.selected) == [0, 3]
+    qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    assert tool.model.selected == ()
+    # the panel's Lasso tool: a plain drag lassos; Merge then makes the two one handle
+    tool.panel.lasso.setChecked(True)
+    lasso(qtbot, w.ref_pane, pts, Qt.KeyboardModifier.NoModifier)
+    assert sorted(tool.model.selected) == [0, 3]
+    qtbot.mouseClick(tool.panel.merge, Qt.MouseButton.LeftButton)
+    assert tool.model.corrections.together == ((f"{UPPER}:0", f"{LOWER}:1"),)
 
 
 def test_reparent_by_dragging_a_disc_and_naming(qtbot, arm_window, monkeypatch) -> None:
@@ -237,3 +311,55 @@ def test_resolve_uses_the_corrections(qtbot, tmp_path, monkeypatch) -> None:
     assert tool.model.can_undo  # the history survives the re-solve
     assert w.def_pane.drawing is w.deformed and len(tool._discs) == rig.n_handles
     w.wait_for_threads(10000)
+
+
+def test_next_alternative_offers_the_other_arms_place(qtbot, tmp_path, monkeypatch) -> None:
+    """Tab past the half-turn and the mirror: the cluster goes where its twin part is."""
+    w = pk.make_window(qtbot, tmp_path, monkeypatch)
+    rig = pk.solve_example(qtbot, w, "person", samples=5)
+    qtbot.keyClick(w, Qt.Key.Key_C)
+    tool = w.corrections
+    res = rig.result
+    left, right = (int(resolve_curve(f"lower-arm-{s}-outline:0", w.reference)[0])
+                   for s in ("left", "right"))
+    ch = rig.curve_handles()
+    h, twin = int(ch[left]), int(ch[right])
+    assert h != twin
+    click(qtbot, w.def_pane, w.def_pane.mapFromScene(tool._discs[h].pos()))
+    assert tool.selected_handle == h
+    names = [name for name, _ in tool.alternatives(h)]
+    assert names[:3] == ["solved", "half-turn", "mirrored"] and "other place 1" in names
+    pts = res.ref_samples.xy[res.ref_labels == h]
+    centre = pts.mean(0)
+    radius = float(np.sqrt(((pts - centre) ** 2).sum(1).mean()))
+    twin_pts = res.ref_samples.xy[res.ref_samples.curve == right]
+    # where the twin's own handle puts it: the place the left forearm is offered
+    goal = apply(res.handles[twin], twin_pts).mean(0)
+    for _ in range(3):
+        qtbot.keyClick(w, Qt.Key.Key_Tab)
+    assert "other place 1" in w.statusBar().currentMessage()
+    moved = tool.rig.result.handles[h]  # re-skinned at once, as a lock
+    assert np.linalg.norm(apply(moved, centre) - goal) < radius
+    assert np.linalg.norm(apply(res.handles[h], centre) - goal) > 3 * radius
+    assert len(tool.model.corrections.lock) == 1
+    np.testing.assert_allclose(tool.model.corrections.lock[0].matrix, moved)
+    # the candidates ranked for it are kept: the next re-solve reuses them
+    assert w.solver.reuse.matches(w.reference, w.deformed, rig.config)
+    for _ in range(3):  # each alternative was one undo step
+        qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    np.testing.assert_allclose(tool.rig.result.handles[h], res.handles[h])
+
+
+def test_disc_labels_of_handles_on_one_spot_do_not_overlap() -> None:
+    from toonrig.app.corrections_tool import label_offsets
+
+    points = np.array([[100.0, 100.0], [102.0, 101.0], [300.0, 100.0], [101.0, 140.0]])
+    widths = np.full(4, 60.0)
+    dy = label_offsets(points, widths, 16.0)
+    assert dy[0] == 0.0 and dy[2] == 0.0  # alone in its row / the first one
+    assert dy[1] == 16.0  # under the first
+    tops = points[:, 1] + dy
+    for a in range(4):
+        for b in range(a + 1, 4):
+            side = abs(points[a, 0] - points[b, 0]) < 60.0
+            assert not (side and abs(tops[a] - tops[b]) < 16.0), (a, b)

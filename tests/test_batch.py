@@ -29,7 +29,8 @@ HEADER = "reference,deformed,rig,export,inbetweens,format,set\n"
 
 
 def make_scene(folder: Path, names=("simple", "arm", "fish", "person")) -> Path:
-    """The bundled examples plus one bad file and one many-key row, in a manifest."""
+    """The bundled examples plus one bad file and one many-key row (with an unrelated key), in
+    a manifest."""
     keys = folder / "keys"
     keys.mkdir(parents=True)
     for ref, de in example_pairs().values():
@@ -81,7 +82,10 @@ def check_scene(folder: Path, report: Path, names) -> dict:
     assert jobs["bad"]["status"] == "failed"
     assert "bad_ref.svg" in jobs["bad"]["error"] and "\n" not in jobs["bad"]["error"]
     assert not (folder / "out" / "bad.rig.json").exists()
-    assert jobs["many"]["status"] == "failed" and "many-key" in jobs["many"]["error"]
+    # a many-key row is one rig over all its keys; this one's second key (a fish, for an arm)
+    # shares nothing plausible with the reference, and the job says so by name
+    assert jobs["many"]["status"] == "failed"
+    assert "fish_def.svg: key 2 shares nothing plausible" in jobs["many"]["error"]
     assert not list(folder.rglob("*.tmp"))
     return jobs
 
@@ -110,7 +114,11 @@ def test_csv_manifest_rows_become_jobs_and_bad_rows_fail_alone(tmp_path) -> None
     assert good.format == "png" and good.settings == ("seed=4", "label_cost=300")
     assert good.config().seed == 4 and good.config().label_cost == 300.0
     assert good.rig_argv()[-4:] == ["--set", "seed=4", "--set", "label_cost=300"]
-    assert "many-key rigs are not built yet" in many.error and many.row == "m.csv:5"
+    # many keys (issue 14): one rig over the reference and both keys
+    assert many.error is None and many.row == "m.csv:5"
+    assert many.deformed == (tmp_path / "b.svg", tmp_path / "c.svg")
+    assert many.rig_argv()[:4] == ["rig", str(tmp_path / "a.svg"), str(tmp_path / "b.svg"),
+                                   str(tmp_path / "c.svg")]
     assert "inbetweens must be a whole number" in lots.error
     assert "export needs inbetweens" in no_k.error
     assert "nosuch" in unknown.error and "iterations must be at least 1" in invalid.error
@@ -157,7 +165,8 @@ def test_toml_manifest_with_defaults_and_a_csv(tmp_path) -> None:
     config = job.config()
     assert (config.label_cost, config.iterations, config.adaptive_samples, config.seed) == \
         (5.0, 2, False, 3)
-    assert "many-key" in many.error
+    assert many.deformed == (tmp_path / "b.svg", tmp_path / "c.svg")  # one rig over 3 keys
+    assert "inbetweens given but no export folder" in many.error  # the default's K again
 
 
 def test_keys_follow_inputs_settings_and_version(tmp_path) -> None:
