@@ -417,6 +417,55 @@ def test_thousand_curve_ends_at_one_point_stay_bounded() -> None:
     assert len(shared_endpoints(few, 0.5)) == len(expected) == 10 * 9 // 2
 
 
+def _star(n: int, radius: float = 40.0) -> np.ndarray:
+    angles = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    tips = np.stack([np.cos(angles), np.sin(angles)], 1) * radius
+    return np.stack([np.zeros_like(tips), tips / 3, 2 * tips / 3, tips], 1)
+
+
+def test_no_curve_end_joins_a_thousand_others() -> None:
+    """The graph cut's cost at a star's centre: each end chose its 16 nearest, but all chose
+    the same few, which then had ~1,000 neighbours; now no end is in more than 3 x 16 pairs,
+    and the star stays one stroke."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from toonrig.core.sampling import sample_curves
+    from toonrig.core.solver.neighbors import neighbor_edges, touching_pairs
+
+    curves = _star(1000)
+    touch = shared_endpoints(curves, 0.5, max_touching=16)
+    ends = np.concatenate([touch[:, :2], touch[:, 2:]])
+    per_end = np.unique(ends, axis=0, return_counts=True)[1]
+    assert per_end.max() <= 3 * 16
+    graph = coo_matrix((np.ones(len(touch)), (touch[:, 0], touch[:, 2])), shape=(1000, 1000))
+    assert connected_components(graph, directed=False)[0] == 1
+    samples = sample_curves(curves, Config(samples_per_curve=5, adaptive_samples=False))
+    edges = neighbor_edges(samples, curves, 0.5)
+    assert np.bincount(edges.ravel()).max() <= 3 * 16 + 2
+    # two coincident piles far apart stay two pieces, each bounded
+    piles = np.concatenate([np.zeros((500, 2)), np.full((500, 2), 10.0)])
+    pairs = touching_pairs(piles, 0.5, 8)
+    assert np.bincount(pairs.ravel()).max() <= 3 * 8
+    assert not np.any((pairs[:, 0] < 500) & (pairs[:, 1] >= 500))
+
+
+def test_ordinary_joints_keep_every_pair() -> None:
+    """Below the crowding bound the pairs are exactly those within the tolerance (so ordinary
+    drawings' neighbour graphs, and results, are unchanged)."""
+    from scipy.spatial import cKDTree
+
+    from toonrig.core.solver.neighbors import touching_pairs
+
+    rng = np.random.default_rng(4)
+    points = np.concatenate([rng.uniform(0, 100, (400, 2)),
+                             np.repeat(rng.uniform(0, 100, (20, 2)), 12, axis=0)])  # 12-joints
+    got = touching_pairs(points, 0.5, 16)
+    expected = np.unique(np.sort(cKDTree(points).query_pairs(0.5, output_type="ndarray"),
+                                 axis=1), axis=0)
+    np.testing.assert_array_equal(got, expected)
+
+
 def test_manifests_and_corrections_files_are_read_only_if_regular(tmp_path) -> None:
     """Relatives of the rig-file FIFO: the other untrusted inputs must not block either."""
     script = ("import sys\nfrom toonrig.core.batch.manifest import load_manifest\n"

@@ -130,6 +130,37 @@ def test_same_seed_same_result_and_different_curve_counts():
     assert len(a.def_samples) != len(a.ref_samples) or ref.n_curves != dfm.n_curves
 
 
+def test_different_seeds_give_the_same_rig():
+    """Issue 20: no seed enters the default solve (Config.random_choices off): the bundled
+    person, whose seeds 0-7 gave 10-12 handles with random choices, gives one rig."""
+    from toonrig.core.svg import read_svg
+    from toonrig.resources import example_pairs
+
+    ref_path, def_path = example_pairs()["person"]
+    ref, dfm = read_svg(ref_path), read_svg(def_path)
+    config = Config(iterations=3)
+    a, b = solve(ref, dfm, config.replace(seed=0)), solve(ref, dfm, config.replace(seed=5))
+    np.testing.assert_array_equal(a.ref_labels, b.ref_labels)
+    np.testing.assert_array_equal(a.def_labels, b.def_labels)
+    np.testing.assert_array_equal(a.handles, b.handles)
+    assert a.energies == b.energies
+    # the thesis's random draws stay available, and then the seed does enter
+    draws = [solve(ref, dfm, config.replace(seed=s, random_choices=True)) for s in (0, 5)]
+    assert any(not np.array_equal(d.handles, a.handles) for d in draws) or \
+        not np.array_equal(draws[0].handles, draws[1].handles)
+
+
+def test_spread_choice_is_even_distinct_and_seedless():
+    from toonrig.core.solver.candidates import spread_choice
+
+    for n, k in ((234, 64), (64, 64), (1000, 200), (5, 1)):
+        for offset in (0.0, 0.5, 0.99):
+            got = spread_choice(n, k, offset)
+            assert got.size == k == np.unique(got).size
+            assert got.min() >= 0 and got.max() < n
+            assert np.all(np.diff(got) >= n // k)  # evenly spread, none bunched up
+
+
 def test_snapshots_arrive_in_stage_order_and_are_immutable_copies():
     curves, part = figure(6)
     transforms = [geo.rigid(0.2 * k, [0.0, 5.0 * k]) for k in range(3)]
