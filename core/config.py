@@ -190,10 +190,21 @@ class Config:
     #: its own fit, and turns less that way relative to its parent, takes the half-turn (a
     #: capsule limb matched end for end; negative: off).
     child_flip_tolerance: float = 3.0
+    #: ... and one that fits another handle's transform (its parent's, a neighbour's) within
+    #: this many data units per sample, turning less that way, moves with it (a face detail
+    #: that does not move gets no turn of its own; negative: off).
+    child_merge_tolerance: float = 1.0
     #: An element (path, circle …) whose samples all belong to one handle moves with that
     #: handle alone (one-hot control weights): a part rigid in both keys stays rigid in every
     #: in-between (endpoints shared with another element keep their shared weights).
     rigid_elements: bool = True
+    #: ... provided its handle alone lands it within this fraction of the diagonal as close to
+    #: the deformed key as the blend does (a part rigid in both keys; where the blend fits a
+    #: bending stroke better, the blend stays).
+    rigid_element_slack: float = 0.002
+    #: Warn when some element of the rig's t = 1 frame lies farther than this fraction of the
+    #: diagonal from the deformed key (blended handles distort it; 0: never warn).
+    distortion_warning: float = 0.03
     #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
     joint_radius: float = 2.0
     #: ... or this many median sample spacings, if more (sparse samples on long curves).

@@ -290,7 +290,18 @@ def build_rig(reference: Drawing, deformed: Drawing, result: SolveResult, config
 
         cweights = rigid_elements(cweights, result.ref_samples, result.ref_labels,
                                   reference.curve_element, reference.curves,
-                                  user_tolerance(result.ref_samples.xy, config))
+                                  user_tolerance(result.ref_samples.xy, config),
+                                  result.handles, deformed.curves, config.rigid_element_slack)
+    if config.distortion_warning > 0.0 and result.n_handles:
+        from .rigidity import distortion_warning
+
+        names = [el.id or f"<{el.tag}> #{k + 1}" for k, el in enumerate(reference.elements)]
+        note = distortion_warning(reference.curves,
+                                  Skinner(reference.curves, cweights).skin(result.handles),
+                                  reference.curve_element, names, deformed.curves,
+                                  config.distortion_warning)
+        if note:
+            notes.append(note)
     return Rig(reference, deformed, config, result, weights, cweights, None,
                corrections=corrections, warnings=tuple(notes))
 

@@ -121,3 +121,18 @@ def test_blended_weights_bow_the_lamp_without_rigid_elements():
     rig = build_rig(case.reference, case.deformed, result, config)
     error = rigidity_error(case.reference.curves, rig.frame(0.5), case.reference.curve_element)
     assert error.max() > 1e-3 * diagonal(case.reference.curves)
+
+
+def test_distortion_warning_names_an_element_far_from_the_key():
+    from toonrig.core.rigidity import distortion_warning
+
+    square = np.array([[[0, 0], [1, 0], [2, 0], [3, 0]], [[3, 0], [3, 1], [3, 2], [3, 3]],
+                       [[10, 10], [11, 10], [12, 10], [13, 10]]], dtype=np.float64)
+    element = np.array([0, 0, 1])
+    names = ["arm", "hand"]
+    assert distortion_warning(square, square, element, names, square, 0.03) is None
+    ballooned = square.copy()
+    ballooned[2, 1:3] += [0.0, 4.0]  # the hand's middle control points pulled out
+    note = distortion_warning(square, ballooned, element, names, square, 0.03)
+    assert note is not None and "1 element(s)" in note and "first: hand" in note
+    assert distortion_warning(square, ballooned, element, names, square, 0.0) is None

@@ -131,7 +131,8 @@ def interpolated_turns(matrices: Array, axis: float) -> Array:
 
 
 def upright_children(handles: Array, parents: NDArray[np.int64], points: Array,
-                     labels: NDArray[np.int64], costs_of, tolerance: float) -> Array:
+                     labels: NDArray[np.int64], costs_of, tolerance: float,
+                     merge_tolerance: float = -1.0) -> Array:
     """Undo needless half-turns of child handles: the smaller turn relative to the parent.
 
     A capsule or oval limb fits its place turned half a circle about its centre just as well
@@ -152,6 +153,11 @@ def upright_children(handles: Array, parents: NDArray[np.int64], points: Array,
     costs_of : callable
         ``costs_of(matrices (k, 2, 3), rows) -> (len(rows), k)`` forward data costs.
     tolerance : float
+    merge_tolerance : float
+        A child that fits *another handle's* transform (its parent's, a neighbour's) within
+        this many data units per sample of its own fit, and turns less that way, takes it
+        (negative: never): a small handle that does not move relative to its neighbours (a
+        face detail) moves with one of them instead of turning on its own.
 
     Returns
     -------
@@ -161,22 +167,31 @@ def upright_children(handles: Array, parents: NDArray[np.int64], points: Array,
     for h in depth_order(parents).tolist():
         parent = int(parents[h])
         rows = np.flatnonzero(labels == h)
-        if parents[h] < 0 or rows.size == 0:
+        if parent < 0 or rows.size == 0:
             continue
         centre = points[rows].mean(0)
-        both = np.stack([out[h], compose(out[h], rigid(np.pi, np.zeros(2), pivot=centre))])
+        options = [out[h], compose(out[h], rigid(np.pi, np.zeros(2), pivot=centre))]
+        slack = [0.0, tolerance]
+        if merge_tolerance >= 0.0:  # move with a neighbour (the parent: no turn of its own)
+            others = [k for k in range(len(out)) if k != h]
+            options += [out[k] for k in others]
+            slack += [merge_tolerance] * len(others)
+        both = np.stack(options)
         axis = long_axes(points[rows], np.zeros(rows.size, np.int64), 1)[0]
         # a flipping ancestor (a mirrored handle) says little about which way is up
-        while parent >= 0 and np.linalg.det(out[parent, :, :2]) < 0.0:
-            parent = int(parents[parent])
-        base = IDENTITY if parent < 0 else invert(out[parent])
-        relative = compose(base[None], both)
-        turn = np.abs(interpolated_turns(relative, axis))
-        if turn[1] >= turn[0]:
+        base_h = parent
+        while base_h >= 0 and np.linalg.det(out[base_h, :, :2]) < 0.0:
+            base_h = int(parents[base_h])
+        base = IDENTITY if base_h < 0 else invert(out[base_h])
+        turn = np.abs(interpolated_turns(compose(base[None], both), axis))
+        if turn[1:].min() >= turn[0]:
             continue
         cost = costs_of(both, rows).sum(0)
-        if cost[1] <= cost[0] + tolerance * rows.size:
-            out[h] = both[1]
+        allowed = cost <= cost[0] + np.asarray(slack) * rows.size
+        allowed[0] = True
+        pick = int(np.flatnonzero(allowed)[np.argmin(turn[allowed])])
+        if turn[pick] < turn[0]:
+            out[h] = both[pick]
     return out
 
 
