@@ -14,7 +14,7 @@ import time
 import traceback
 from dataclasses import asdict, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from PySide6.QtCore import QObject, Qt, QThread, QTimer, Signal
 from PySide6.QtGui import QGuiApplication, QUndoStack
@@ -44,15 +44,25 @@ class RigThread(QThread):
     built = Signal(int, object)
     failed = Signal(int, str, str)
 
-    def __init__(self, run_id: int, model: SessionModel, result: SolveResult) -> None:
+    def __init__(self, run_id: int, model: SessionModel, result: SolveResult,
+                 keys: tuple[Any, Any] | None = None) -> None:
         super().__init__()
         self.run_id = run_id
         assert model.reference is not None and model.deformed is not None
         self.args = (model.reference, model.deformed, result, model.config,
                      model.solve_corrections)
+        #: keys 1 ... N-1 and their combined solve, for a rig over many keys (issue 14)
+        self.keys = keys
 
     def run(self) -> None:
         try:
+            if self.keys is not None:
+                from toonrig.core.rig import build_key_rig
+
+                keys, solved = self.keys
+                self.built.emit(self.run_id, build_key_rig(
+                    self.args[0], keys, solved, self.args[3], self.args[4]))
+                return
             self.built.emit(self.run_id, build_rig(*self.args))
         except Exception as error:  # noqa: BLE001 (becomes a dialog)
             self.failed.emit(self.run_id, f"{type(error).__name__}: {error}",
@@ -118,6 +128,7 @@ class Studio(QObject):
         tl.easing_changed.connect(self.editor.set_easing)
         tl.target_changed.connect(self.editor.set_target_posed)
         tl.onion_changed.connect(self.editor.set_onion)
+        tl.loop_changed.connect(self.editor.set_loop)
         tl.inbetweens_changed.connect(lambda k: setattr(self.export_settings, "inbetweens", k))
         self.undo.cleanChanged.connect(self._clean_changed)
         for name in ("path", "dirty"):
@@ -146,12 +157,15 @@ class Studio(QObject):
         self.model.drop_rig()
         self.timeline.set_playing(False)
         self.timeline.setEnabled(False)
+        self.timeline.set_keys(2)
         self.update_titles()
 
     def solved(self, result: SolveResult) -> None:
         """A solve finished: build its rig in a worker thread."""
         self._build_id += 1
-        thread = RigThread(self._build_id, self.model, result)
+        keys_ui = getattr(self.window, "keys_ui", None)  # a rig over many keys (issue 14)
+        thread = RigThread(self._build_id, self.model, result,
+                           keys_ui.rig_inputs() if keys_ui is not None else None)
         thread.built.connect(self._built)
         thread.failed.connect(self._build_failed)
         thread.finished.connect(lambda t=thread: self._threads.remove(t)
@@ -199,7 +213,11 @@ class Studio(QObject):
         """Show ``rig`` on the posed pane with its handles (and its saved pose)."""
         colours = [PALETTE[c] for c in rig_colours(rig)]
         self.undo.clear()
+        n_keys = getattr(rig, "n_keys", 2)
+        self.editor.loop = n_keys > 2 and self.timeline.loop.isChecked()
         self.editor.set_rig(rig, colours)
+        self.timeline.set_keys(n_keys)  # over many keys: 0 ... N-1, a tick per key
+        self.timeline.target.setEnabled(n_keys <= 2)  # the keys are the targets
         self._sync_dirty()
         self.timeline.setEnabled(True)
         self.timeline.set_time(1.0, emit=False)
@@ -223,6 +241,9 @@ class Studio(QObject):
         w.colouring.show_rig(rig)
         w.update_title()
         w.panel.progress.setFormat(f"Rig — {rig.n_handles} handles")
+        keys_ui = getattr(w, "keys_ui", None)
+        if keys_ui is not None:  # the strip shows every key of the rig
+            keys_ui.rig_opened(rig)
         self.set_rig(rig)
 
     def mark_recovered(self) -> None:
@@ -264,7 +285,10 @@ class Studio(QObject):
         s.inbetweens = self.timeline.inbetweens.value()
         s.easing = self.timeline.easing.currentText()
         s.folder = ExportDialog.default_folder(s.folder, rig)
-        target = rig.target(ed.target_posed)
+        # over many keys the export runs through every key (target None: the keys' timeline)
+        target = None if ed.keys_mode else rig.target(ed.target_posed)
+        if ed.keys_mode and rig.timing.loop != ed.loop:  # the timeline's Loop: a cycle
+            rig = replace(rig, timing=replace(rig.timing, loop=ed.loop))
         dialog = ExportDialog(rig, target, s, self.window.show_error, self.window)
         dialog.finished_export.connect(lambda files: self._exported(dialog, files))
         if run:

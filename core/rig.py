@@ -99,6 +99,7 @@ class Rig:
     corrections: Corrections = field(default=EMPTY)
     more_keys: tuple[Key, ...] = ()
     timing: Timing = field(default=DEFAULT_TIMING)
+    colours: tuple[str, ...] = ()
 
     @property
     def n_keys(self) -> int:
@@ -164,7 +165,6 @@ class Rig:
         end = target if target is not None else self.key_pose(k + 1)
         return interpolate_between(start.transforms, end.transforms, self.pivots, s,
                                    self.parents, self.axes)
-    colours: tuple[str, ...] = ()
 
     @property
     def n_handles(self) -> int:
