@@ -39,7 +39,7 @@ class Config:
     #: reference curve blended point by point by its samples' weights) by more than this
     #: fraction of the diagonal is cut into pieces that follow the bend (core/subdivide.py,
     #: docs/svg.md "Curves that bend") ...
-    export_bend_tolerance: float = 0.001
+    export_bend_tolerance: float = 0.005
     #: ... into at most this many pieces per curve (1: never cut).
     export_max_pieces: int = 8
     #: Significant digits of coordinates in Lottie and animated-SVG exports.

@@ -2,11 +2,11 @@
 
 Skinning moves a cubic's four control points, each by its own blend of the handles
 (:func:`~toonrig.core.weights.control_weights`). Where one cubic spans a joint inside a
-stroke, the *skinned stroke* — every point of the reference curve blended by the weights of
-the samples around it, ``S(u) = Σ_h w_h(u) (A_h x(u) + t_h)`` with ``w(u)`` piecewise linear
-in the Bézier parameter through the curve's samples (and the control points' own weights at
-its two ends) — bends at the joint, while the cubic through the four skinned control points
-can only follow it approximately (a crease at a knee).
+stroke, the *skinned stroke* — every point of the reference curve blended by its own
+weights, ``S(u) = Σ_h w_h(u) (A_h x(u) + t_h)`` with ``w(u)`` the Bernstein blend of the
+control points' weights (which come from the curve's samples) — bends at the joint, while
+the cubic through the four skinned control points can only follow it approximately (a
+crease at a knee).
 
 For export, each curve whose posed cubic strays from ``S`` by more than
 ``Config.export_bend_tolerance`` of the drawing's diagonal (at any of a few times of the
@@ -41,38 +41,31 @@ if TYPE_CHECKING:
 
 #: Parameters where a piece is compared with the skinned stroke (interior of the piece).
 _PROBE = np.linspace(0.0, 1.0, 9)[1:-1]
-#: Step of the numerical derivative of the skinned stroke (Bézier parameter).
-_STEP = 1e-4
+#: Half-width of the central difference for the skinned stroke's tangent (Bézier parameter):
+#: wide enough to average over the kinks of the piecewise-linear weights between samples.
+_STEP = 0.02
 
 
 def weight_profiles(sample_curve: NDArray[np.int64], sample_t: Array, sample_weights: Array,
-                    control_weights: Array) -> list[tuple[Array, Array]]:
+                    control_weights: Array, knots: int = 33) -> list[tuple[Array, Array]]:
     """Knots ``(u (K,), w (K, H))`` of each curve's weight profile ``w(u)``.
 
-    The curve's samples at their parameters, between its first and last control point's
-    weights at ``u = 0`` and ``u = 1`` (shared at joints, so ``S`` ends where the posed cubic
-    does).
+    ``w(u)`` is the Bernstein blend of the curve's four control-point weights (which come
+    from its samples, :func:`~toonrig.core.weights.control_weights`, shared at joints), at
+    ``knots`` parameters: smooth along the curve, equal to the control points' weights at its
+    two ends. (Interpolating the samples' own weights instead followed their noise: the
+    pieces wobbled at every sample.)
 
     Parameters
     ----------
-    sample_curve : (N,) int64
-    sample_t : (N,) float64
-    sample_weights : (N, H) float64
+    sample_curve, sample_t, sample_weights
+        The samples (kept for the signature; the control weights already come from them).
     control_weights : (n, 4, H) float64
     """
-    order = np.lexsort((sample_t, sample_curve))
-    curve, t, w = sample_curve[order], sample_t[order], sample_weights[order]
-    n = control_weights.shape[0]
-    start = np.searchsorted(curve, np.arange(n), side="left")
-    stop = np.searchsorted(curve, np.arange(n), side="right")
-    out = []
-    for c in range(n):
-        inner = slice(start[c], stop[c])
-        keep = (t[inner] > 0.0) & (t[inner] < 1.0)
-        u = np.concatenate([[0.0], t[inner][keep], [1.0]])
-        k = np.concatenate([control_weights[c, :1], w[inner][keep], control_weights[c, 3:]])
-        out.append((u, k))
-    return out
+    u = np.linspace(0.0, 1.0, max(int(knots), 2))
+    s = 1.0 - u
+    basis = np.stack([s**3, 3 * s * s * u, 3 * s * u * u, u**3], 1)  # (K, 4)
+    return [(u, basis @ control_weights[c]) for c in range(control_weights.shape[0])]
 
 
 def skinned_stroke(curve: Array, profile: tuple[Array, Array], transforms: Array, u: Array
