@@ -147,11 +147,18 @@ class ColouringModel(EventedModel):
 
     def show_labels(self, ref_labels: np.ndarray, def_labels: np.ndarray,
                     n_ref_curves: int, n_def_curves: int,
-                    fixed: np.ndarray | None = None) -> None:
+                    fixed: np.ndarray | None = None, per_frame: bool = True,
+                    as_base: bool = True) -> None:
         """Colour a labelling of :attr:`ref_samples` / :attr:`def_samples`.
 
         Labels take the colours of the clusters they overlap in the last picture; with
         ``fixed`` (palette index per label, e.g. a rig's stored colours) they take those.
+        ``per_frame`` (a solver snapshot): two labels never in the same frame may share a
+        colour (mid-iteration one frame carries new candidate labels, the other the old ones:
+        the same cluster keeps its colour in both panes); a finished solve gives every handle
+        its own colour. ``as_base=False`` (a one-sided stage's picture): later pictures are
+        still matched against the last picture shown with ``as_base``, so the colours of a
+        coherent labelling never drift through the one-sided ones in between.
         """
         ref, dfm = self.ref_samples, self.def_samples
         if ref is None or dfm is None:
@@ -167,13 +174,17 @@ class ColouringModel(EventedModel):
             if len(colour_of) < n_labels:
                 colour_of = np.r_[colour_of, np.full(n_labels - len(colour_of), -1)]
         else:
-            colour_of = assign_colours(labels, self._previous_per_sample(), len(PALETTE))
+            frames = (np.r_[np.zeros(len(ref_labels), np.int64),
+                            np.ones(len(def_labels), np.int64)] if per_frame else None)
+            colour_of = assign_colours(labels, self._previous_per_sample(), len(PALETTE),
+                                       frames)
         per_sample = sample_colours(labels, colour_of)
         n = len(ref_labels)
         ref_curves = curve_majority(ref.curve, per_sample[:n], n_ref_curves)
         def_curves = curve_majority(dfm.curve, per_sample[n:], n_def_curves)
         curve = np.concatenate([ref.curve, dfm.curve]).astype(np.int64)
-        self._previous = (curve, per_sample, ref_curves, def_curves)
+        if as_base or self._previous is None:
+            self._previous = (curve, per_sample, ref_curves, def_curves)
         self.update(label_colours=colour_of, ref_curves=ref_curves, def_curves=def_curves,
                     sample_colours=per_sample)
         self.redraw.emit()
@@ -183,7 +194,7 @@ class ColouringModel(EventedModel):
         """Colour a finished solve (or a rig's result; ``fixed``: its handle colours)."""
         self.set_samples(result.ref_samples, result.def_samples)
         self.show_labels(result.ref_labels, result.def_labels, n_ref_curves, n_def_curves,
-                         fixed)
+                         fixed, per_frame=False)
 
     def show_rig(self, rig: Rig) -> None:
         """Colour an opened rig with its own handle colours (:func:`rig_colours`)."""

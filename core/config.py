@@ -203,6 +203,14 @@ class Config:
     #: A root handle that fits turned half a circle within this many data units per sample of
     #: its own fit, and turns less that way, takes the half-turn (no spinning torso).
     root_flip_tolerance: float = 3.0
+    #: A child handle that fits turned half a circle within this many data units per sample of
+    #: its own fit, and turns less that way relative to its parent, takes the half-turn (a
+    #: capsule limb matched end for end; negative: off).
+    child_flip_tolerance: float = 3.0
+    #: An element (path, circle …) whose samples all belong to one handle moves with that
+    #: handle alone (one-hot control weights): a part rigid in both keys stays rigid in every
+    #: in-between (endpoints shared with another element keep their shared weights).
+    rigid_elements: bool = True
     #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
     joint_radius: float = 2.0
     #: ... or this many median sample spacings, if more (sparse samples on long curves).
@@ -290,8 +298,9 @@ class Config:
     max_curves: int = 5000
     #: Samples per frame the solver accepts. Measured (benchmarks/limits.py, 2 shared cores):
     #: 5000 samples 49 s / 0.5 GB peak RSS; 10000 took 181 s / 1.4 GB, so 20000 was lowered.
-    #: Not raised yet (issue 16): the candidate stages now grow about linearly, but the data
-    #: costs and cuts of ~2000 first-iteration labels still make 10000 samples minutes long.
+    #: Not raised yet (issue 16): the candidate stages grow about linearly and the data costs
+    #: are compiled, but the graph cuts of ~2000 first-iteration labels still make 10000
+    #: samples minutes long.
     max_samples: int = 5000
     #: A drawing over ``max_samples`` is sampled more coarsely, down to this many per curve,
     #: before it is refused.
@@ -337,8 +346,8 @@ class Config:
     #: Fragments of the intersected labellings smaller than this many samples join the
     #: touching handle that fits them best.
     key_min_fragment: int = 3
-    #: Two touching fragments become one handle while one rigid motion per key fits their
-    #: union within this much (RMS, units) of the worse of the two alone, in every key.
+    #: Two touching fragments become one handle while one rigid motion per key fitted to both
+    #: moves each within this much (RMS, units) of its own best fit, in every key.
     key_merge_tolerance: float = 0.5
 
     def replace(self, **changes: Any) -> Config:

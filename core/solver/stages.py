@@ -21,7 +21,7 @@ from ..corrections import Corrections
 from ..geometry import Array
 from . import candidates as cand
 from . import constraints
-from .alternatives import flipped, kinematic, tree, upright_roots
+from .alternatives import flipped, kinematic, tree, upright_children, upright_roots
 from .distance import NearestField, mirror_contexts
 from .graphcut import expand
 from .joints import handle_tree
@@ -262,7 +262,7 @@ def bidirectional(setup: Setup, state: State, config: Config,
     ref_ids, def_ids = used[local[:n]], used[local[n:]]
     if config.repair_sweeps > 0:
         repaired = repair_joints(ref_ids, state.d_fwd, mats, setup.contacts, setup.contact_mid,
-                                 config, setup.p, setup.def_field)
+                                 config, setup.p, setup.def_field, cancel)
         if not np.array_equal(repaired, ref_ids):
             def_ids = follow_repair(ref_ids, repaired, def_ids, state.d_rev,
                                     setup.def_samples.curve, setup.n_def_curves,
@@ -417,6 +417,9 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
 
         handles_units = upright_roots(handles_units, parents_now, p, ref_ids, costs_of,
                                       config.root_flip_tolerance)
+        if config.child_flip_tolerance >= 0:
+            handles_units = upright_children(handles_units, parents_now, p, ref_ids, costs_of,
+                                             config.child_flip_tolerance)
         handles_units = constraints.keep_locked(handles_units, ref_ids, active)
     handles = setup.norm.transforms_to_root(handles_units)
     moved = _moved(handles_units, ref_ids, p)
