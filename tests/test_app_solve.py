@@ -12,6 +12,7 @@ from PySide6.QtGui import QDropEvent
 import toonrig.app.main as app_main
 from toonrig.app.palette import PALETTE
 from toonrig.app.window import MainWindow
+from toonrig.core.config import DEFAULT_CONFIG
 from toonrig.core.solver.result import STAGES
 from toonrig.resources import example_pairs
 
@@ -38,8 +39,11 @@ def test_real_solve_on_a_bundled_example(qtbot, settings, errors) -> None:
     assert errors == []
     # Snapshots arrive in the solver's order: stages in order within each iteration.
     keys = [(s.iteration, STAGES.index(s.stage)) for s in got]
-    assert keys == sorted(keys) and keys[-1] == (1, len(STAGES) - 1)
-    assert len(got) == 2 * len(STAGES)
+    # 2 whole-curve iterations, then the hybrid's iterations with labels below the curve
+    runs = 2 + DEFAULT_CONFIG.sample_label_iterations
+    assert got[-1].iterations == runs
+    assert keys == sorted(keys) and keys[-1] == (runs - 1, len(STAGES) - 1)
+    assert len(got) == runs * len(STAGES)
     # Both panes are coloured by handle; each handle keeps one colour across the two frames.
     assert result.n_handles >= 1
     ref_c = window.ref_pane.curve_colours

@@ -51,7 +51,8 @@ def test_every_stage_reports_and_overall_progress_only_grows() -> None:
     assert all(0.0 <= e.fraction <= 1.0 for e in events)
     # the events sit between the snapshots on the same scale
     assert overall[-1] <= snaps[-1].progress + 1e-12
-    assert {e.iteration for e in events} == {0, 1}
+    # 2 whole-curve iterations and the hybrid's iterations with labels below the curve
+    assert {e.iteration for e in events} == set(range(2 + config.sample_label_iterations))
 
 
 def test_cancel_from_inside_a_stage_stops_before_its_snapshot() -> None:

@@ -147,7 +147,9 @@ def test_snapshots_arrive_in_stage_order_and_are_immutable_copies():
         assert snap.ref_labels.shape == (len(sample_curves(curves, FAST)),)
         assert snap.ref_labels.max() < max(1, len(snap.handles))
         assert 0.0 < snap.progress <= 1.0
-    assert seen == [(it, st) for it in range(FAST.iterations) for st in STAGES]
+    # the whole-curve iterations, then the hybrid's iterations with labels below the curve
+    runs = FAST.iterations + FAST.sample_label_iterations
+    assert seen == [(it, st) for it in range(runs) for st in STAGES]
     assert result is not None and result.n_handles >= 1
 
 
