@@ -169,8 +169,8 @@ class Config:
     #: With whole-curve clusters: this many MORE iterations after ``iterations`` with labels
     #: below the curve, starting from the whole-curve handles (the hybrid: cut-out parts settle
     #: as whole curves first, then a curve may split where per-sample data clearly asks for
-    #: it). 0: whole curves throughout (the default before issue 12).
-    sample_label_iterations: int = 2
+    #: it). 0: whole curves throughout (the default; 2 is the hybrid measured in docs/solver.md).
+    sample_label_iterations: int = 0
     #: ... in which every label but a sample's own costs this much more (data units per
     #: sample): a sample changes handle, and a curve splits, only where that fits clearly better.
     sample_label_margin: float = 3.0

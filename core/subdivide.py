@@ -187,20 +187,32 @@ def bend_cuts(rig: Rig, easing: str | None = None, target: Pose | None = None,
 
     Checked at :data:`CHECK_TIMES` of every segment of the timeline (of the one segment to
     ``target``) with ``Config.export_bend_tolerance`` of the diagonal and at most
-    ``Config.export_max_pieces`` pieces per curve; ``{}`` when ``export_max_pieces`` is 1 or
-    the rig has fewer than two handles.
+    ``Config.export_max_pieces`` pieces per curve. Only curves whose samples belong to two
+    or more handles (a bend inside a stroke, labels below the curve) are cut: ``{}`` for a
+    cut-out rig of whole curves, when ``export_max_pieces`` is 1, or with fewer than two
+    handles.
     """
     config = rig.config
     if config.export_max_pieces < 2 or rig.n_handles < 2:
         return {}
     curves = rig.reference.curves
+    s = rig.result.ref_samples
+    labels = rig.result.ref_labels
+    split = np.zeros(curves.shape[0], dtype=bool)
+    if labels.size:
+        first = np.full(curves.shape[0], -1, np.int64)
+        first[s.curve[::-1]] = labels[::-1]
+        split[np.unique(s.curve[labels != first[s.curve]])] = True
+    if not split.any():
+        return {}  # no curve belongs to two handles: a cut-out rig is exported as it is
     segments = 1 if target is not None else max(int(rig.t_max(loop)), 1)
     times = [k + t for k in range(segments) for t in CHECK_TIMES]
     frames = [(rig.transforms_at(t, easing, target, loop), rig.frame(t, easing, target, loop))
               for t in times]
-    return breakpoints(curves, _profiles(rig), frames,
+    cuts = breakpoints(curves, _profiles(rig), frames,
                        tolerance_of(curves, config.export_bend_tolerance),
                        config.export_max_pieces)
+    return {c: u for c, u in cuts.items() if split[c]}
 
 
 def frame_pieces(rig: Rig, cuts: dict[int, Array], t: float, easing: str | None = None,

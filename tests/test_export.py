@@ -39,7 +39,7 @@ def test_svg_frames_are_the_reference_document_with_new_geometry(rig, tmp_path) 
     from toonrig.core.subdivide import bend_cuts, frame_pieces
 
     cuts = bend_cuts(rig, "ease-in-out")
-    assert cuts, "the elbow's curves bend: their posed cubics are cut (docs/svg.md)"
+    assert cuts == {}, "a rig of whole curves is exported uncut (docs/svg.md)"
     for i, path in enumerate(written):
         frame = read_svg(path)
         t = i / 3

@@ -74,7 +74,7 @@ def test_the_half_way_pose_is_between_the_keys(hand_case):
     assert np.linalg.norm(m - b, axis=1).mean() > 0.01 * d
 
 
-@pytest.mark.parametrize("labels", ["hybrid (default)", "per sample"])
+@pytest.mark.parametrize("labels", ["hybrid", "per sample"])
 def test_a_leg_drawn_as_one_outline_bends_at_its_knee(labels):
     # labels below the curve: one closed outline, two parts cut across its curves
     from toonrig.core.config import Config
@@ -82,7 +82,8 @@ def test_a_leg_drawn_as_one_outline_bends_at_its_knee(labels):
     from toonrig.core.solver import solve
 
     case = make_soft_case(drawings.limb(), seed=1, n_parts=2)
-    config = Config() if labels.startswith("hybrid") else Config(curve_level_clusters=False)
+    config = (Config(sample_label_iterations=2) if labels.startswith("hybrid")
+              else Config(curve_level_clusters=False))
     result = solve(case.reference, case.deformed, config)
     s = result.ref_samples
     split = [c for c in np.unique(s.curve) if np.unique(result.ref_labels[s.curve == c]).size > 1]

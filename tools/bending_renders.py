@@ -2,10 +2,10 @@
 
 Makes ``docs/images/bending-hand.png`` and ``docs/images/bending-leg.png`` (docs/solver.md,
 "Labels below the curve"): soft articulated cases of the tuning set (one closed outline each,
-parts cut across its curves, ``core/testing/soft.py``), rigged with the default Config (or
-``--set NAME=VALUE``), exported as SVG frames the way ``toonrig export`` writes them (posed
-curves subdivided where they bend, docs/svg.md) and rendered by the project's PNG export
-(Qt). Run from a checkout::
+parts cut across its curves, ``core/testing/soft.py``), rigged with the hybrid labels
+(``sample_label_iterations=2``; or ``--set NAME=VALUE``), exported as SVG frames the way
+``toonrig export`` writes them (posed curves subdivided where they bend, docs/svg.md) and
+rendered by the project's PNG export (Qt). Run from a checkout::
 
     QT_QPA_PLATFORM=offscreen python tools/bending_renders.py [--out docs/images]
 """
@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     sets: dict[str, object] = {}
     for item in args.set:
         sets.update(parse_setting(item))
-    config = Config(**sets)
+    config = Config(**{"sample_label_iterations": 2, **sets})
     for name, drawing, seed, parts in CASES:
         print(render(name, drawing, seed, parts, config, args.out))
     return 0
