@@ -39,7 +39,7 @@ class Config:
     #: reference curve blended point by point by its samples' weights) by more than this
     #: fraction of the diagonal is cut into pieces that follow the bend (core/subdivide.py,
     #: docs/svg.md "Curves that bend") ...
-    export_bend_tolerance: float = 0.001
+    export_bend_tolerance: float = 0.005
     #: ... into at most this many pieces per curve (1: never cut).
     export_max_pieces: int = 8
     #: Significant digits of coordinates in Lottie and animated-SVG exports.
@@ -169,8 +169,8 @@ class Config:
     #: With whole-curve clusters: this many MORE iterations after ``iterations`` with labels
     #: below the curve, starting from the whole-curve handles (the hybrid: cut-out parts settle
     #: as whole curves first, then a curve may split where per-sample data clearly asks for
-    #: it). 0: whole curves throughout (the default before issue 12).
-    sample_label_iterations: int = 2
+    #: it). 0: whole curves throughout (the default; 2 is the hybrid measured in docs/solver.md).
+    sample_label_iterations: int = 0
     #: ... in which every label but a sample's own costs this much more (data units per
     #: sample): a sample changes handle, and a curve splits, only where that fits clearly better.
     sample_label_margin: float = 3.0
