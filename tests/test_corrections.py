@@ -308,7 +308,7 @@ def test_cli_bad_corrections_are_one_line(tmp_path, capsys, make, words) -> None
 def test_cli_rig_needs_files_or_from(tmp_path, capsys) -> None:
     ref, _ = example_pairs()["arm"]
     assert cli.main(["rig", "-o", str(tmp_path / "o.json")]) == 2
-    assert "REF.svg DEF.svg" in capsys.readouterr().err
+    assert "REF.svg KEY.svg" in capsys.readouterr().err  # one or more keys (issue 14)
     assert cli.main(["rig", str(ref), str(ref), "--from", "x.rig.json", "-o", "o.json"]) == 2
     assert "not both" in capsys.readouterr().err
 
