@@ -27,6 +27,10 @@ if TYPE_CHECKING:
     from .window import MainWindow
 
 
+#: Solver stages that label one frame with new candidate labels (the other keeps the last).
+ONE_SIDED_STAGES = frozenset({"forward", "reverse"})
+
+
 class SolveView(QObject):
     """Run / Cancel, the progress bar and status, and the throttled live colouring."""
 
@@ -76,8 +80,12 @@ class SolveView(QObject):
         m.solve_corrections = w.corrections.model.corrections
         self.throttle.reset(self.panel.step_delay.value() / 1000.0)
         assert m.reference is not None and m.deformed is not None
-        self.controller.start(m.reference, m.deformed, config,
-                              corrections=m.solve_corrections)
+        keys = w.keys_ui  # many keys (issue 14): keys 2 ... N-1, reusable pairwise solves
+        more = keys.more_keys()
+        known = keys.reusable(config, m.solve_corrections) if more else None
+        self.controller.start(keys.model.reference if more else m.reference,
+                              keys.model[1] if more else m.deformed, config,
+                              corrections=m.solve_corrections, more_keys=more, known=known)
         return True
 
     def cancel(self, quiet: bool = False) -> None:
@@ -116,6 +124,9 @@ class SolveView(QObject):
             f"{event.stage} {event.fraction:.0%} — iteration {event.iteration + 1}  (%p%)")
 
     def _on_snapshot(self, snap: Snapshot) -> None:
+        if self.window.keys_ui.intercept_snapshot(snap):  # a key the right pane does not show
+            self.window.snapshot_received.emit(snap)
+            return
         if snap.ref_samples is not None and snap.def_samples is not None:
             # the solver's own samples (first snapshot): the labels of every later one
             self.colouring.set_samples(snap.ref_samples, snap.def_samples)
@@ -152,12 +163,16 @@ class SolveView(QObject):
         if snap is None or self.colouring.ref_samples is None or m.reference is None \
                 or m.deformed is None:
             return
+        # forward / reverse label one frame anew while the other keeps the last labels: they
+        # are shown, but colours are matched against the last coherent (two-sided) picture
         self.colouring.show_labels(snap.ref_labels, snap.def_labels, m.reference.n_curves,
-                                   m.deformed.n_curves)
+                                   m.deformed.n_curves,
+                                   as_base=snap.stage not in ONE_SIDED_STAGES)
 
     def show_solved(self, result: SolveResult) -> None:
         """A completed solve: its colours, summary and rig (also for a solve made elsewhere)."""
         m, w = self.model, self.window
+        result = w.keys_ui.finished(result)  # many keys: the shown key's result
         self._drop_waiting()  # the result is the last picture
         m.result = result
         self._run_ended(f"Done — {result.n_handles} handles")

@@ -105,6 +105,17 @@ for stage, names in hooks.items():
         if mod in mods and hasattr(mods[mod], attr):
             setattr(mods[mod], attr, wrap(stage, getattr(mods[mod], attr)))
 rig_mod.solve_weights = wrap("weights", rig_mod.solve_weights)
+# Gaps between cancel checks / progress events (every check goes through Watch._stopped).
+checks = []
+try:
+    import toonrig.core.solver.progress as progress_mod
+    _stopped = progress_mod.Watch._stopped
+    def _record(self):
+        checks.append((time.perf_counter(), time.process_time(), self._stage))
+        return _stopped(self)
+    progress_mod.Watch._stopped = _record
+except (ImportError, AttributeError):
+    pass
 boot_cpu, boot_wall = time.process_time() - c_start, time.perf_counter() - t_start
 if spec.get("strokes"):
     sys.path.insert(0, spec["here"])
@@ -129,9 +140,13 @@ else:
     status = cli.main(sys.argv[1:])
     samples = -1
 total_cpu, total_wall = time.process_time() - c_start, time.perf_counter() - t_start
+gaps = {}  # stage where a gap ended -> longest (wall, CPU) seconds since the previous check
+for (w0, c0, _), (w1, c1, stage) in zip(checks, checks[1:]):
+    old_gap = gaps.get(stage, (0.0, 0.0))
+    gaps[stage] = (max(old_gap[0], w1 - w0), max(old_gap[1], c1 - c0))
 print("SCALE " + json.dumps(dict(status=status, cpu=stage_cpu, wall=stage_wall,
       boot_cpu=boot_cpu, boot_wall=boot_wall, total_cpu=total_cpu, total_wall=total_wall,
-      samples=samples)))
+      samples=samples, gaps=gaps, n_checks=len(checks))))
 '''
 
 
@@ -166,7 +181,8 @@ def case_spec(case: str, folder: Path) -> tuple[list[str], dict]:
                 "-q"], {}
     if case == "boy":
         boy = DATA / "pose_animator" / "boy.svg"
-        return ["rig", str(boy), str(boy), "-o", out, "-q", "--set", "max_samples=20000"], {}
+        return ["rig", str(boy), str(boy), "-o", out, "-q", "--allow-same", "--set",
+                "max_samples=20000"], {}
     raise SystemExit(f"unknown case {case!r}")
 
 
@@ -224,6 +240,12 @@ def summarise(runs: list[dict]) -> dict:
             stages[col] = med([r["cpu"].get(col, 0.0) for r in runs])
     out["stages"] = stages
     out["samples"] = runs[0].get("samples", -1)
+    gaps: dict = {}
+    for r in runs:
+        for stage, (w, c) in r.get("gaps", {}).items():
+            old = gaps.get(stage, (0.0, 0.0))
+            gaps[stage] = (max(old[0], w), max(old[1], c))
+    out["gaps"] = gaps
     return out
 
 
@@ -235,7 +257,8 @@ def print_table(title: str, rows: dict[str, dict]) -> None:
         if row.get("timeout"):
             print(f"| {case} | " + " | ".join("-" for _ in COLUMNS) + " | timeout | | | |")
             continue
-        cells = " | ".join(f"{row['stages'][c]:.2f}" for c in COLUMNS)
+        cells = " | ".join(f"{row['stages'][c]:.2f}" if c in row.get("stages", {}) else ""
+                           for c in COLUMNS)
         print(f"| {case} | {cells} | {row['process_cpu']:.2f} | {row['process_wall']:.2f} | "
               f"{row['peak_mb']:.0f} | {row['load']:.1f} |", flush=True)
 
@@ -251,6 +274,8 @@ def growth(rows: dict[str, dict]) -> dict[str, float]:
     n = np.array(sorted(sized), float)
     out = {}
     for col in [*COLUMNS, "total"]:
+        if col != "total" and any(col not in sized[int(k)].get("stages", {}) for k in n):
+            continue  # a row with the total only (an older run)
         t = np.array([sized[int(k)]["process_cpu"] if col == "total"
                       else sized[int(k)]["stages"][col] for k in n])
         if np.all(t > 1e-3):
@@ -320,8 +345,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=1800.0)
     parser.add_argument("--plot", type=Path, help="write the growth plot PNG here")
     parser.add_argument("--json", type=Path, help="write all numbers here")
+    parser.add_argument("--from-json", type=Path, nargs="*", default=[], metavar="PATH",
+                        help="print tables and plot from the --json of earlier runs (merged) "
+                        "instead of running anything")
     args = parser.parse_args(argv)
     series: dict[str, dict[str, dict]] = {}
+    for path in args.from_json:
+        for name, rows in json.loads(path.read_text()).items():
+            series.setdefault(name, {}).update(rows)
+    if args.from_json:
+        args.cases = []
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         sets = [] if args.before_only else [("after", None, args.cases)]
@@ -341,6 +374,8 @@ def main(argv: list[str] | None = None) -> int:
                     runs.append(got)
                 row = summarise(runs) if runs else {"timeout": True}
                 series.setdefault(name, {})[case] = row
+                if args.json:  # after every case: a later failure keeps what was measured
+                    args.json.write_text(json.dumps(series, indent=1))
                 if not row.get("timeout"):
                     print(f"{name:6s} {case:>6s}: CPU {row['process_cpu']:.2f} s, wall "
                           f"{row['process_wall']:.2f} s, peak {row['peak_mb']:.0f} MB, "
@@ -348,11 +383,21 @@ def main(argv: list[str] | None = None) -> int:
                 else:
                     print(f"{name:6s} {case:>6s}: timeout", flush=True)
     for name, rows in series.items():
-        print_table(f"{name}: median of {args.runs} runs, CPU seconds per stage", rows)
+        runs = sorted({row.get("runs", 0) for row in rows.values()})
+        print_table(f"{name}: median of {'/'.join(map(str, runs))} run(s), CPU seconds per "
+                    "stage", rows)
         g = growth(rows)
         if g:
             print("\ngrowth exponents (CPU, over the sample cases): "
                   + ", ".join(f"{k} {v:.2f}" for k, v in g.items()))
+    for name, rows in series.items():
+        print(f"\n{name}: longest gap between cancel checks / progress events, wall (CPU) s, "
+              "by the stage the gap ended in")
+        for case, row in rows.items():
+            gaps = row.get("gaps") or {}
+            if gaps:
+                worst = sorted(gaps.items(), key=lambda kv: -kv[1][1])[:4]
+                print(f"  {case}: " + ", ".join(f"{s} {w:.2f} ({c:.2f})" for s, (w, c) in worst))
     if "before" in series:
         print("\nratios before/after (CPU of the whole run):")
         for case, row in series.get("after", {}).items():

@@ -206,6 +206,16 @@ def test_freehand_lasso_selects_and_undoes(qtbot, arm_window) -> None:
     lasso(qtbot, w.ref_pane, pts)
     assert sorted(tool.model.selected) == [0, 3]
     assert tool.model.corrections.pins == () and tool.model.pending is None  # no pin begun
+    # the deformed pane outlines where the rig puts them: over the deformed key (the arm is
+    # raised there), not where they sit in the reference
+    placed = tool._selection_placed
+    assert placed.scene() is w.def_pane.scene()
+    r = placed.path().boundingRect()
+    box = np.array([r.left(), r.top(), r.right(), r.bottom()])
+    d, span = w.deformed.bbox(), float(np.ptp(w.deformed.curves.reshape(-1, 2), axis=0).max())
+    assert np.all(box[:2] >= d[:2] - 0.05 * span) and np.all(box[2:] <= d[2:] + 0.05 * span)
+    ref = w.reference.curves[[0, 3]].reshape(-1, 2)
+    assert np.abs(box - np.r_[ref.min(0), ref.max(0)]).max() > 0.1 * span
     assert not tool._freehand.isVisible()
     assert tool.model.undo_text() == "Lasso 2 curves"
     # Shift adds (toggles) what a second lasso takes: the upper arm's top curve goes
@@ -338,3 +348,18 @@ def test_next_alternative_offers_the_other_arms_place(qtbot, tmp_path, monkeypat
     for _ in range(3):  # each alternative was one undo step
         qtbot.keyClick(w, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
     np.testing.assert_allclose(tool.rig.result.handles[h], res.handles[h])
+
+
+def test_disc_labels_of_handles_on_one_spot_do_not_overlap() -> None:
+    from toonrig.app.corrections_tool import label_offsets
+
+    points = np.array([[100.0, 100.0], [102.0, 101.0], [300.0, 100.0], [101.0, 140.0]])
+    widths = np.full(4, 60.0)
+    dy = label_offsets(points, widths, 16.0)
+    assert dy[0] == 0.0 and dy[2] == 0.0  # alone in its row / the first one
+    assert dy[1] == 16.0  # under the first
+    tops = points[:, 1] + dy
+    for a in range(4):
+        for b in range(a + 1, 4):
+            side = abs(points[a, 0] - points[b, 0]) < 60.0
+            assert not (side and abs(tops[a] - tops[b]) < 16.0), (a, b)
