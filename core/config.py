@@ -340,7 +340,7 @@ class Config:
     #: A key is unrelated to the reference when its pairwise rig puts fewer than this share of
     #: the reference samples within ``key_fit_distance`` of its curves, or covers less than
     #: this share of its samples (refused among three or more keys, a warning for a pair).
-    key_min_fit: float = 0.5
+    key_min_fit: float = 0.7
     #: Distance (units) within which a moved reference sample counts as on a key's curves.
     key_fit_distance: float = 3.0
     #: Fragments of the intersected labellings smaller than this many samples join the

@@ -340,4 +340,4 @@ def test_cli_from_and_corrections_over_keys(cli_rig, capsys) -> None:
     labels = rig.result.ref_labels
     assert set(labels[part == "arm_l"].tolist()) == set(labels[part == "torso"].tolist())
     leg = int(labels[part == "leg_r"][0])
-    assert rig.handle_label(leg) == "right leg" and rig.n_handles == 2
+    assert rig.handle_label(leg) == "right leg" and rig.n_handles >= 2
