@@ -309,7 +309,7 @@ def test_cli_rig_needs_files_or_from(tmp_path, capsys) -> None:
     ref, _ = example_pairs()["arm"]
     assert cli.main(["rig", "-o", str(tmp_path / "o.json")]) == 2
     err = capsys.readouterr().err  # the usage names the key files and --from (issue 14: N keys)
-    assert "REF.svg" in err and "--from RIG" in err
+    assert "REF.svg KEY.svg" in err and "--from RIG" in err
     assert cli.main(["rig", str(ref), str(ref), "--from", "x.rig.json", "-o", "o.json"]) == 2
     assert "not both" in capsys.readouterr().err
 
