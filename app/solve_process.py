@@ -24,8 +24,11 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from toonrig.core.config import Config
+from toonrig.core.corrections import Corrections
 from toonrig.core.drawing import Drawing, DrawnElement
 from toonrig.core.errors import ToonrigError
+from toonrig.core.solver.progress import Progress
+from toonrig.core.solver.reuse import Kept
 
 #: Start method: a fork server forks clean children from a process that has already imported
 #: the solver (fast starts, and no fork of the multi-threaded GUI process).
@@ -103,8 +106,9 @@ def _send(conn: Connection, message: tuple[Any, ...]) -> bool:
 
 
 def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Drawing,
-               config: Config, corrections: Any = None, kept: Any = None,
-               more_keys: tuple[Drawing, ...] = (), known: Any = None) -> None:
+               config: Config, corrections: Corrections | None = None,
+               kept: Kept | None = None, more_keys: tuple[Drawing, ...] = (),
+               known: Any = None) -> None:
     """Body of the child process: iterate the solver and report through ``conn``.
 
     ``kept`` is what the parent's previous solve of these drawings left (a
@@ -117,17 +121,18 @@ def child_main(conn: Connection, cancel: Any, reference: Drawing, deformed: Draw
         from toonrig.core.solver import iter_solve
         from toonrig.core.solver.reuse import Reuse
 
+        def progress(event: Progress) -> None:
+            _send(conn, ("progress", event))
+
         reuse = Reuse(kept)
         if more_keys:  # one rig over many keys (issue 14), reusing earlier pairwise solves
             from toonrig.core.solver.keys import iter_solve_keys
 
             gen = iter_solve_keys(reference, (deformed, *more_keys), config, cancel,
-                                  corrections, lambda event: _send(conn, ("progress", event)),
-                                  known=known or ())
+                                  corrections, progress, known=known or ())
         else:
             gen = iter_solve(reference, deformed, config, cancel, corrections,
-                             progress=lambda event: _send(conn, ("progress", event)),
-                             reuse=reuse)
+                             progress=progress, reuse=reuse)
         while True:
             try:
                 snap = next(gen)

@@ -35,6 +35,13 @@ class Config:
     #: Exported frames are widened (all alike) to hold the motion at this many times between
     #: the keys, so a limb swinging out of a tight canvas is not cut off (2: the keys only).
     motion_frames: int = 17
+    #: In SVG/PNG/GIF frame exports, a posed curve that strays from its skinned stroke (the
+    #: reference curve blended point by point by its samples' weights) by more than this
+    #: fraction of the diagonal is cut into pieces that follow the bend (core/subdivide.py,
+    #: docs/svg.md "Curves that bend") ...
+    export_bend_tolerance: float = 0.001
+    #: ... into at most this many pieces per curve (1: never cut).
+    export_max_pieces: int = 8
     #: Significant digits of coordinates in Lottie and animated-SVG exports.
     animation_digits: int = 6
     #: An element is exported to Lottie as a rigid part (its handle's transform track) when
@@ -155,11 +162,21 @@ class Config:
     #: thesis's chapter 6 suggestion) instead of every one-way match.
     mutual_pairs_only: bool = True
     #: Give every curve the majority handle of its samples (handles are clusters of whole
-    #: curves). Off: a handle is a set of samples, as in the thesis, so a stroke that bends at
-    #: a joint can belong to two handles — soft held-out cases 0.639 -> 0.758 within 2 %, ARI
-    #: 0.497 -> 0.716, cut-outs 0.994 either way, but Kenney idle -> cheer 0.88 -> 0.62
-    #: (seed 0), so whole curves stay the default (docs/solver.md, "Labels below the curve").
+    #: curves) in the first ``iterations``; ``sample_label_iterations`` more follow with labels
+    #: below the curve. Off: a handle is a set of samples from the first iteration on, as in
+    #: the thesis (docs/solver.md, "Labels below the curve", has the measured trade-off).
     curve_level_clusters: bool = True
+    #: With whole-curve clusters: this many MORE iterations after ``iterations`` with labels
+    #: below the curve, starting from the whole-curve handles (the hybrid: cut-out parts settle
+    #: as whole curves first, then a curve may split where per-sample data clearly asks for
+    #: it). 0: whole curves throughout (the default before issue 12).
+    sample_label_iterations: int = 2
+    #: ... in which every label but a sample's own costs this much more (data units per
+    #: sample): a sample changes handle, and a curve splits, only where that fits clearly better.
+    sample_label_margin: float = 3.0
+    #: ... except samples their own label fits worse than this (data units): free to move.
+    #: Samples of a mirrored handle keep it (``data_cost_cap`` more for any other label).
+    sample_label_free_cost: float = 2.0
     #: Seed of every random choice: the same seed gives the same rig.
     seed: int = 0
 
@@ -186,6 +203,14 @@ class Config:
     #: A root handle that fits turned half a circle within this many data units per sample of
     #: its own fit, and turns less that way, takes the half-turn (no spinning torso).
     root_flip_tolerance: float = 3.0
+    #: A child handle that fits turned half a circle within this many data units per sample of
+    #: its own fit, and turns less that way relative to its parent, takes the half-turn (a
+    #: capsule limb matched end for end; negative: off).
+    child_flip_tolerance: float = 3.0
+    #: An element (path, circle …) whose samples all belong to one handle moves with that
+    #: handle alone (one-hot control weights): a part rigid in both keys stays rigid in every
+    #: in-between (endpoints shared with another element keep their shared weights).
+    rigid_elements: bool = True
     #: Samples of two clusters closer than this (units) touch: the handle tree's joints.
     joint_radius: float = 2.0
     #: ... or this many median sample spacings, if more (sparse samples on long curves).
@@ -273,8 +298,9 @@ class Config:
     max_curves: int = 5000
     #: Samples per frame the solver accepts. Measured (benchmarks/limits.py, 2 shared cores):
     #: 5000 samples 49 s / 0.5 GB peak RSS; 10000 took 181 s / 1.4 GB, so 20000 was lowered.
-    #: Not raised yet (issue 16): the candidate stages now grow about linearly, but the data
-    #: costs and cuts of ~2000 first-iteration labels still make 10000 samples minutes long.
+    #: Not raised yet (issue 16): the candidate stages grow about linearly and the data costs
+    #: are compiled, but the graph cuts of ~2000 first-iteration labels still make 10000
+    #: samples minutes long.
     max_samples: int = 5000
     #: A drawing over ``max_samples`` is sampled more coarsely, down to this many per curve,
     #: before it is refused.
@@ -320,8 +346,8 @@ class Config:
     #: Fragments of the intersected labellings smaller than this many samples join the
     #: touching handle that fits them best.
     key_min_fragment: int = 3
-    #: Two touching fragments become one handle while one rigid motion per key fits their
-    #: union within this much (RMS, units) of the worse of the two alone, in every key.
+    #: Two touching fragments become one handle while one rigid motion per key fitted to both
+    #: moves each within this much (RMS, units) of its own best fit, in every key.
     key_merge_tolerance: float = 0.5
 
     def replace(self, **changes: Any) -> Config:
@@ -346,10 +372,12 @@ class Config:
             problems.append("min_samples_per_curve must be at least 1")
         if self.iterations < 1:
             problems.append("iterations must be at least 1")
+        if not 0 <= self.sample_label_iterations <= 100:
+            problems.append("sample_label_iterations must be between 0 and 100")
         for name in ("smooth_weight", "reliable_weight", "unreliable_weight", "label_cost",
                      "weight_smoothness", "data_cost_cap", "tangent_weight", "pin_weight",
                      "pin_radius", "pin_tolerance", "weight_label_prior",
-                     "along_weight"):
+                     "along_weight", "sample_label_margin", "sample_label_free_cost"):
             value = getattr(self, name)
             if not (value >= 0.0) or value != value or value == float("inf"):
                 problems.append(f"{name} must be a finite number >= 0")
@@ -370,6 +398,10 @@ class Config:
                 problems.append(f"{name} must be in [0, 1)")
         if self.max_handles_per_point is not None and self.max_handles_per_point < 1:
             problems.append("max_handles_per_point must be at least 1")
+        if not 1 <= self.export_max_pieces <= 64:
+            problems.append("export_max_pieces must be between 1 and 64")
+        if not 0.0 < self.export_bend_tolerance < 1.0:
+            problems.append("export_bend_tolerance must be in (0, 1)")
         if not 2 <= self.motion_frames <= 1000:
             problems.append("motion_frames must be between 2 and 1000")
         for name in ("svg_max_tags", "max_coincident_curves", "context_pair_budget",
