@@ -358,6 +358,9 @@ class Config:
     #: the reference samples within ``key_fit_distance`` of its curves, or covers less than
     #: this share of its samples (refused among three or more keys, a warning for a pair).
     key_min_fit: float = 0.7
+    #: A plain pair is never refused; it is warned about when its fit share is below this
+    #: (lower than ``key_min_fit``: a quick one-iteration rig of a real pair fits about half).
+    pair_min_fit: float = 0.3
     #: Distance (units) within which a moved reference sample counts as on a key's curves.
     key_fit_distance: float = 3.0
     #: Fragments of the intersected labellings smaller than this many samples join the
@@ -425,8 +428,9 @@ class Config:
                      "max_touching_ends"):
             if getattr(self, name) < 1:
                 problems.append(f"{name} must be at least 1")
-        if not 0.0 <= self.key_min_fit <= 1.0:
-            problems.append("key_min_fit must be in [0, 1]")
+        for name in ("key_min_fit", "pair_min_fit"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                problems.append(f"{name} must be in [0, 1]")
         for name in ("key_fit_distance", "key_merge_tolerance"):
             value = getattr(self, name)
             if not (value >= 0.0) or value == float("inf"):

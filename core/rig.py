@@ -301,7 +301,7 @@ def build_rig(reference: Drawing, deformed: Drawing, result: SolveResult, config
                                   reference.curve_element, names, deformed.curves,
                                   config.distortion_warning)
         if note:
-            notes.append(note)
+            notes.append(f"{reference.name}: {note}")
     return Rig(reference, deformed, config, result, weights, cweights, None,
                corrections=corrections, warnings=tuple(notes))
 

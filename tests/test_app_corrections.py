@@ -305,9 +305,11 @@ def test_resolve_uses_the_corrections(qtbot, tmp_path, monkeypatch) -> None:
         qtbot.mouseClick(tool.panel.resolve, Qt.MouseButton.LeftButton)
     rig = w.studio.rig
     assert rig.corrections == tool.model.corrections and rig.result.unsatisfied == ()
-    ch = rig.curve_handles()
     a, b = (int(resolve_curve(f"{UPPER}:{k}", w.reference)[0]) for k in (0, 1))
-    assert ch[a] != ch[b]
+    # the split is in the labels (the handles); its two halves may move alike (one rigid
+    # upper arm), so their blended weights can tie
+    labels, curve = rig.result.ref_labels, rig.result.ref_samples.curve
+    assert set(labels[curve == a].tolist()).isdisjoint(labels[curve == b].tolist())
     assert tool.model.can_undo  # the history survives the re-solve
     assert w.def_pane.drawing is w.deformed and len(tool._discs) == rig.n_handles
     w.wait_for_threads(10000)

@@ -341,3 +341,17 @@ def test_cli_from_and_corrections_over_keys(cli_rig, capsys) -> None:
     assert set(labels[part == "arm_l"].tolist()) == set(labels[part == "torso"].tolist())
     leg = int(labels[part == "leg_r"][0])
     assert rig.handle_label(leg) == "right leg" and rig.n_handles >= 2
+
+
+def test_a_plain_pair_is_only_warned_about_below_pair_min_fit(tmp_path, capsys) -> None:
+    import rigkit
+
+    # a real pair whose quick one-iteration rig fits only about half (52 % when measured)
+    ref, de, *_ = rigkit.write_arm(tmp_path)
+    out = tmp_path / "x.rig.json"
+    code, _, err = run(["rig", ref, de, "-o", out, "--iterations", "1", "-q"], capsys)
+    assert code == 0 and err == "" and out.exists()  # no warning below key_min_fit
+    code, _, err = run(["rig", ref, de, "-o", out, "--iterations", "1", "-q",
+                        "--set", "pair_min_fit=0.95"], capsys)
+    assert code == 0 and out.exists()  # never refused, but said
+    assert "shares nothing plausible" in err and "pair_min_fit = 0.95" in err

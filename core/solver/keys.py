@@ -91,12 +91,14 @@ def _name(drawing: Drawing) -> str:
 
 
 def unrelated_message(reference: Drawing, key: Drawing, index: int, share: float,
-                      config: Config) -> str:
-    """The one line saying a key shares nothing plausible with the reference."""
+                      config: Config, pair: bool = False) -> str:
+    """The one line saying a key shares nothing plausible with the reference (``pair``: the
+    warning for a plain pair, against ``pair_min_fit``)."""
+    name, bound = ("pair_min_fit", config.pair_min_fit) if pair else ("key_min_fit",
+                                                                     config.key_min_fit)
     return (f"{_name(key)}: key {index} shares nothing plausible with the reference "
             f"{reference.name} (its best rig fits only {share:.0%} of the two drawings onto "
-            f"each other, less than key_min_fit = {config.key_min_fit:g}); leave it out or "
-            "check the file")
+            f"each other, less than {name} = {bound:g}); leave it out or check the file")
 
 
 def check_plausible(reference: Drawing, key: Drawing, result: SolveResult, config: Config,
@@ -200,8 +202,8 @@ def iter_solve_keys(
         fits.append(check_plausible(reference, key, result, config, index, n_pairs > 1))
         results.append(result)
     if n_pairs == 1:
-        warnings = () if fits[0] >= config.key_min_fit else (
-            unrelated_message(reference, keys[0], 1, fits[0], config),)
+        warnings = () if fits[0] >= config.pair_min_fit else (
+            unrelated_message(reference, keys[0], 1, fits[0], config, pair=True),)
         return KeysResult(tuple(results), tuple(fits), tuple(results), warnings)
     return combine_results(reference, keys, results, config, tuple(fits))
 
