@@ -57,6 +57,8 @@ PARAM_INT_BOUNDS: dict[str, tuple[int, int]] = {
 }
 #: Float ``params`` must be finite and within [0, this].
 PARAM_FLOAT_MAX = 1e15
+#: Float settings where a negative value means "off" (core/config.py says so beside each).
+PARAM_FLOAT_SIGNED = frozenset({"child_flip_tolerance", "child_merge_tolerance"})
 
 
 class RigSchemaError(RigFileError):
@@ -173,7 +175,8 @@ def _params_model() -> type[BaseModel]:
             if default is None:
                 kind = kind | None
         elif isinstance(default, float) or default is None:
-            kind = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0.0,
+            low = -PARAM_FLOAT_MAX if f.name in PARAM_FLOAT_SIGNED else 0.0
+            kind = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=low,
                                           le=PARAM_FLOAT_MAX)]
             if default is None:
                 kind = kind | None

@@ -136,3 +136,13 @@ def test_distortion_warning_names_an_element_far_from_the_key():
     note = distortion_warning(square, ballooned, element, names, square, 0.03)
     assert note is not None and "1 element(s)" in note and "first: hand" in note
     assert distortion_warning(square, ballooned, element, names, square, 0.0) is None
+
+
+def test_rig_files_accept_the_negative_off_settings():
+    """A rig saved with a turn option switched off (negative) must load again."""
+    from toonrig.core.rigschema import Params, RigSchemaError  # noqa: F401
+
+    params = Params.model_validate({"child_flip_tolerance": -1.0, "child_merge_tolerance": -1.0})
+    assert params.child_flip_tolerance == -1.0  # type: ignore[attr-defined]
+    with pytest.raises(Exception):  # noqa: B017 - other floats stay non-negative
+        Params.model_validate({"root_flip_tolerance": -1.0})
