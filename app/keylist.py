@@ -11,32 +11,15 @@ model and forwards gestures to it.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from toonrig.core.drawing import Drawing
 
+from .events import Event
+
 #: The number of edits kept for undo.
 UNDO_LIMIT = 100
-
-
-class Callbacks:
-    """A list of callbacks: ``connect(fn)``, ``disconnect(fn)``, ``emit(*args)``."""
-
-    def __init__(self) -> None:
-        self._callbacks: list[Callable[..., object]] = []
-
-    def connect(self, fn: Callable[..., object]) -> None:
-        if fn not in self._callbacks:
-            self._callbacks.append(fn)
-
-    def disconnect(self, fn: Callable[..., object]) -> None:
-        if fn in self._callbacks:
-            self._callbacks.remove(fn)
-
-    def emit(self, *args: object) -> None:
-        for fn in list(self._callbacks):
-            fn(*args)
 
 
 @dataclass(frozen=True)
@@ -51,12 +34,12 @@ class KeyList:
 
     Attributes
     ----------
-    changed : Callbacks
+    changed : Event
         ``fn(kind)``: ``"keys"`` (the list changed) or ``"selected"``.
     """
 
     def __init__(self, keys: Iterable[Drawing] = ()) -> None:
-        self.changed = Callbacks()
+        self.changed = Event("changed")
         keys = tuple(keys)
         self._state = _State(keys, 1 if len(keys) > 1 else 0, "")
         self._undo: list[_State] = []

@@ -52,7 +52,6 @@ from toonrig.core.geometry import apply, bezier_points, compose, diagonal, inver
 from toonrig.core.rig import build_key_rig, build_rig
 from toonrig.core.solver import solve
 from toonrig.core.solver.keys import solve_keys
-from toonrig.core.testing import drawings as dr
 from toonrig.core.testing.groundtruth import skeleton_from_groups
 from toonrig.core.testing.multikey import (
     MultiKeyCase,
@@ -64,6 +63,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from kenney_cells import DATA, SHEET, WALK_CELLS, cut_cells, default_cache  # noqa: E402
 from quality import adjusted_rand_index  # noqa: E402
+from soft import soft_drawings  # noqa: E402
 
 #: Case seeds of each set.
 SEEDS = {"tuning": (0, 1), "held-out": (100, 101)}
@@ -93,20 +93,9 @@ def cases(split: str, n_keys: int, config: Config) -> list[MultiKeyCase]:
     out: list[MultiKeyCase] = []
     if split == "tuning":
         cut = [("person", _bundled("person", config)), ("simple", _bundled("simple", config))]
-        soft = [("silhouette", dr.hand(config=config)), ("silhouette", dr.limb(config=config)),
-                ("line art", dr.stick_figure(config=config))]
     else:
         cut = [("fish", _bundled("fish", config)), ("arm", _bundled("arm", config))]
-        soft = [("silhouette", dr.hand(fingers=3, palm=(34.0, 36.0), lengths=(24.0, 30.0, 27.0),
-                                       spread=14.0, thumb=(20.0, 150.0), name="mitten",
-                                       config=config)),
-                ("silhouette", dr.limb(joints=((0, 0), (30, -8), (58, 4), (72, 0)),
-                                       widths=(8.0, 6.0, 5.0, 7.0), name="arm", config=config)),
-                ("line art", dr.plant(config=config)),
-                ("line art", dr.stick_figure(torso=40.0, arm=(22.0, 20.0), leg=(26.0, 24.0),
-                                             arm_angles=(-30.0, 10.0),
-                                             leg_angles=(-110.0, -70.0), head=9.0, name="kid",
-                                             config=config))]
+    soft = soft_drawings(split, config)
     for seed in seeds:
         for name, drawing in cut:
             out.append(make_multikey_case(drawing, n_keys, seed,

@@ -26,38 +26,13 @@ import numpy as np
 
 def synthetic_keys(n_curves: int, n_keys: int, seed: int = 0):
     """The reference and ``n_keys - 1`` posed keys of one synthetic character."""
+    from speed import random_pose, synthetic_character
+
     from toonrig.core.drawing import drawing_from_curves
-    from toonrig.core.geometry import apply, rigid
 
     rng = np.random.default_rng(seed)
-    curves, part = [], []
-    per_limb = 8
-    limbs = int(np.ceil(n_curves / per_limb))
-    side = int(np.ceil(np.sqrt(limbs)))
-    for k in range(limbs):
-        centre = np.array([k % side, k // side], float) * 90.0
-        radii = rng.uniform(12, 35, 2)
-        angles = np.linspace(0, 2 * np.pi, per_limb + 1)
-        wobble = 1 + 0.25 * rng.standard_normal(per_limb + 1)
-        wobble[-1] = wobble[0]
-        ring = np.stack([np.cos(angles) * radii[0], np.sin(angles) * radii[1]], 1)
-        pts = centre + ring * wobble[:, None]
-        for i in range(per_limb):
-            a, b = pts[i], pts[i + 1]
-            bend = rng.normal(0, 5, (2, 2))
-            curves.append([a, a + (b - a) / 3 + bend[0], a + 2 * (b - a) / 3 + bend[1], b])
-            part.append(k)
-    curves = np.array(curves[:n_curves])
-    part = np.array(part[:n_curves])
-    keys = []
-    for _ in range(n_keys - 1):
-        motions = [rigid(rng.uniform(-0.7, 0.7), rng.normal(0, 10, 2),
-                         pivot=curves[part == k].reshape(-1, 2).mean(0)) for k in range(limbs)]
-        moved = np.stack([apply(motions[part[i]], c) for i, c in enumerate(curves)])
-        moved = moved[rng.permutation(len(moved))]
-        flip = rng.random(len(moved)) < 0.4
-        moved[flip] = moved[flip][:, ::-1]
-        keys.append(drawing_from_curves(moved))
+    curves, part, limbs = synthetic_character(n_curves, rng)
+    keys = [random_pose(curves, part, limbs, rng) for _ in range(n_keys - 1)]
     return drawing_from_curves(curves), keys
 
 

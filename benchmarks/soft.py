@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from toonrig.core.config import Config, parse_setting
+from toonrig.core.drawing import Drawing
 from toonrig.core.geometry import bezier_points, diagonal
 from toonrig.core.rig import build_rig
 from toonrig.core.solver import solve
@@ -56,23 +57,29 @@ def _bundled(name: str, config: Config):
     return read_svg(example_pairs()[name][0], config)
 
 
-def drawings(split: str, config: Config, kenney: Path = KENNEY) -> list[tuple[str, object]]:
-    """``(style, Drawing)`` of one set."""
+def soft_drawings(split: str, config: Config) -> list[tuple[str, Drawing]]:
+    """``(style, Drawing)`` of the generated (not cut-out) drawings of one set; the many-key
+    benchmark (``keys.py``) poses the same ones."""
     if split == "tuning":
         return [("silhouette", dr.hand(config=config)),
                 ("silhouette", dr.limb(config=config)),
-                ("line art", dr.stick_figure(config=config)),
-                ("cut-out", _bundled("person", config))]
-    out = [("silhouette", dr.hand(fingers=3, palm=(34.0, 36.0), lengths=(24.0, 30.0, 27.0),
-                                  spread=14.0, thumb=(20.0, 150.0), name="mitten",
-                                  config=config)),
-           ("silhouette", dr.limb(joints=((0, 0), (30, -8), (58, 4), (72, 0)),
-                                  widths=(8.0, 6.0, 5.0, 7.0), name="arm", config=config)),
-           ("line art", dr.plant(config=config)),
-           ("line art", dr.stick_figure(torso=40.0, arm=(22.0, 20.0), leg=(26.0, 24.0),
-                                        arm_angles=(-30.0, 10.0), leg_angles=(-110.0, -70.0),
-                                        head=9.0, name="kid", config=config)),
-           ("cut-out", _bundled("fish", config))]
+                ("line art", dr.stick_figure(config=config))]
+    return [("silhouette", dr.hand(fingers=3, palm=(34.0, 36.0), lengths=(24.0, 30.0, 27.0),
+                                   spread=14.0, thumb=(20.0, 150.0), name="mitten",
+                                   config=config)),
+            ("silhouette", dr.limb(joints=((0, 0), (30, -8), (58, 4), (72, 0)),
+                                   widths=(8.0, 6.0, 5.0, 7.0), name="arm", config=config)),
+            ("line art", dr.plant(config=config)),
+            ("line art", dr.stick_figure(torso=40.0, arm=(22.0, 20.0), leg=(26.0, 24.0),
+                                         arm_angles=(-30.0, 10.0), leg_angles=(-110.0, -70.0),
+                                         head=9.0, name="kid", config=config))]
+
+
+def drawings(split: str, config: Config, kenney: Path = KENNEY) -> list[tuple[str, object]]:
+    """``(style, Drawing)`` of one set."""
+    if split == "tuning":
+        return [*soft_drawings("tuning", config), ("cut-out", _bundled("person", config))]
+    out = [*soft_drawings("held-out", config), ("cut-out", _bundled("fish", config))]
     zombie = kenney / "zombie_r0c0.svg"
     if zombie.is_file():
         from toonrig.core.svg import read_svg

@@ -24,12 +24,9 @@ import time
 import numpy as np
 
 
-def synthetic_pair(n_curves: int, seed: int = 0):
-    """A reference and a deformed drawing with ``n_curves`` curves each."""
-    from toonrig.core.drawing import drawing_from_curves
-    from toonrig.core.geometry import apply, rigid
-
-    rng = np.random.default_rng(seed)
+def synthetic_character(n_curves: int, rng: np.random.Generator):
+    """``(curves, part, limbs)``: ``n_curves`` cubics ``(n, 4, 2)`` in limbs of 8 connected
+    cubics, ``part`` the limb of each curve."""
     curves, part = [], []
     per_limb = 8
     limbs = int(np.ceil(n_curves / per_limb))
@@ -47,15 +44,31 @@ def synthetic_pair(n_curves: int, seed: int = 0):
             bend = rng.normal(0, 5, (2, 2))
             curves.append([a, a + (b - a) / 3 + bend[0], a + 2 * (b - a) / 3 + bend[1], b])
             part.append(k)
-    curves = np.array(curves[:n_curves])
-    part = np.array(part[:n_curves])
+    return np.array(curves[:n_curves]), np.array(part[:n_curves]), limbs
+
+
+def random_pose(curves, part, limbs: int, rng: np.random.Generator):
+    """A posed copy of the character: each limb its own rigid motion, the curve order
+    shuffled and some curves reversed (a :class:`~toonrig.core.drawing.Drawing`)."""
+    from toonrig.core.drawing import drawing_from_curves
+    from toonrig.core.geometry import apply, rigid
+
     motions = [rigid(rng.uniform(-0.7, 0.7), rng.normal(0, 10, 2),
                      pivot=curves[part == k].reshape(-1, 2).mean(0)) for k in range(limbs)]
     moved = np.stack([apply(motions[part[i]], c) for i, c in enumerate(curves)])
     moved = moved[rng.permutation(len(moved))]
     flip = rng.random(len(moved)) < 0.4
     moved[flip] = moved[flip][:, ::-1]
-    return drawing_from_curves(curves), drawing_from_curves(moved)
+    return drawing_from_curves(moved)
+
+
+def synthetic_pair(n_curves: int, seed: int = 0):
+    """A reference and a deformed drawing with ``n_curves`` curves each."""
+    from toonrig.core.drawing import drawing_from_curves
+
+    rng = np.random.default_rng(seed)
+    curves, part, limbs = synthetic_character(n_curves, rng)
+    return drawing_from_curves(curves), random_pose(curves, part, limbs, rng)
 
 
 def child(spec: dict) -> dict:
