@@ -33,7 +33,7 @@ from ..geometry import Array, compose, invert, rotation_angle
 from ..sampling import sample_within_budget
 from . import combine
 from .joints import handle_tree
-from .loop import iter_solve
+from .loop import iter_solve, run_to_end
 from .neighbors import neighbor_edges
 from .progress import Progress, ProgressCallback
 from .result import Snapshot, SolveResult
@@ -213,12 +213,8 @@ def solve_keys(reference: Drawing, keys: Sequence[Drawing], config: Config = DEF
                progress: ProgressCallback | None = None,
                known: Sequence[SolveResult | None] = ()) -> KeysResult | None:
     """Run :func:`iter_solve_keys` to the end and return its result (``None`` if cancelled)."""
-    generator = iter_solve_keys(reference, keys, config, cancel, corrections, progress, known)
-    while True:
-        try:
-            next(generator)
-        except StopIteration as stop:
-            return stop.value
+    return run_to_end(iter_solve_keys(reference, keys, config, cancel, corrections, progress,
+                                      known))
 
 
 def combine_results(reference: Drawing, keys: Sequence[Drawing],

@@ -10,6 +10,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Generator
 from dataclasses import replace
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -22,6 +23,8 @@ from .result import STAGES, Snapshot, SolveResult
 from .reuse import Reuse
 from .stages import coverage, cross_pairs, follow_repair
 from .state import Clock, State, below_the_curve, contact_radius, prepare, stopped
+
+T = TypeVar("T")
 
 __all__ = ["contact_radius", "coverage", "cross_pairs", "follow_repair", "iter_solve", "solve"]
 
@@ -166,9 +169,14 @@ def solve(
     progress: ProgressCallback | None = None, reuse: Reuse | None = None,
 ) -> SolveResult | None:
     """Run :func:`iter_solve` to the end and return its result (``None`` if cancelled)."""
-    gen = iter_solve(reference, deformed, config, cancel, corrections, progress, reuse)
+    return run_to_end(iter_solve(reference, deformed, config, cancel, corrections, progress,
+                                 reuse))
+
+
+def run_to_end(generator: Generator[Any, None, T]) -> T:
+    """Drain a solver generator, dropping its snapshots, and return what it returns."""
     while True:
         try:
-            next(gen)
+            next(generator)
         except StopIteration as stop:
-            return stop.value
+            return stop.value  # type: ignore[no-any-return]
