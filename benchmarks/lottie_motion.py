@@ -20,14 +20,18 @@ frame (A + B) / 2 the true in-between. Per case, over the reference samples of t
 * ``oracle@2%`` — the same for the best rigid fit of each true layer (Kabsch on the truth): what
   a rig of rigid handles could reach at best;
 * ``half@2%``, ``half`` — share within 2 % and mean distance (% of the diagonal) of the t = ½
-  frame to the designer's middle frame (the true in-between; under turns about anchors it is not
-  the blend of the keys, so even a perfect rig is not at 0);
+  frame to the true in-between: every layer's parameters (anchor, position, scale, rotation,
+  path vertices) half-way between the keys, composed down the layer tree — each part turned by
+  half its turn about its anchor, which is not the blend of the keys;
+* ``mid@2%`` — the same share against the animation's own frame half-way in *time* (with its
+  easing; where the motion goes out and back between A and B no two-key in-between is it);
 * ``cover`` — mean distance (% diag) from the t = 1 samples to the nearest deformed-key sample:
   small while ``t1@2%`` is poor means the outline covers the target with points in the wrong
   place (parts matched end for end);
 * ``ARI`` — adjusted Rand index of the handles against the layers (layers that move together
   merged);
-* ``wrong`` — layers whose majority handle turns more than 90° away from the layer's true turn.
+* ``wrong`` — layers whose majority handle turns more than 90° away from the layer's true turn
+  (the turn of its best rigid fit: some layers' paths also morph).
 
 Held-out files were never looked at while choosing defaults; the tuning files were.
 """
@@ -92,7 +96,8 @@ FILES = (
     ("dalek", "lottie-web", "package/test/animations/dalek.json", None, "held-out"),
 )
 
-KEYS = ("t1@2%", "oracle@2%", "half@2%", "half", "cover", "ARI", "wrong", "seconds")
+KEYS = ("t1@2%", "oracle@2%", "half@2%", "half", "mid@2%", "cover", "ARI", "wrong",
+        "seconds")
 
 
 class Unavailable(Exception):
@@ -188,27 +193,28 @@ def evaluate(case, config: Config, renders: Path | None = None) -> dict[str, flo
     row: dict[str, float | str] = {"case": case.name, "handles": float(result.n_handles),
                                    "samples": float(len(s)), "seconds": seconds}
     drawn1 = bezier_points(rig.frame(1.0)[s.curve], s.t[:, None])[:, 0]
-    for t, key in ((1.0, "t1"), (0.5, "half")):
+    drawn_half = bezier_points(rig.frame(0.5)[s.curve], s.t[:, None])[:, 0]
+    for t, key in ((1.0, "t1"), (0.5, "half"), ("mid", "mid")):
         true = case.true_points(s.curve, s.t, t)
-        drawn = drawn1 if t == 1.0 else bezier_points(rig.frame(t)[s.curve], s.t[:, None])[:, 0]
-        d = np.linalg.norm(drawn - true, axis=1)
+        d = np.linalg.norm((drawn1 if t == 1.0 else drawn_half) - true, axis=1)
         row[f"{key}@2%"] = float(np.mean(d < tol))
         if key == "half":
             row[key] = 100.0 * float(d.mean() / diag)
     parts = case.true_parts(s.curve)
     true1 = case.true_points(s.curve, s.t, 1.0)
     fitted = np.empty_like(true1)
+    truth = np.zeros(case.n_parts)  # each layer's turn: its best rigid fit's (paths may morph)
     for p in np.unique(parts).tolist():
         m = parts == p
         tf = kabsch(s.xy[m], true1[m])
         fitted[m] = s.xy[m] @ tf[:, :2].T + tf[:, 2]
+        truth[p] = float(rotation_angle(tf[None])[0])
     row["oracle@2%"] = float(np.mean(np.linalg.norm(fitted - true1, axis=1) < tol))
     target = result.def_samples.xy
     near = np.sqrt(((drawn1[:, None, :] - target[None, :, :]) ** 2).sum(-1).min(1))
     row["cover"] = 100.0 * float(near.mean() / diag)
     row["ARI"] = adjusted_rand_index(result.ref_labels,
                                      motion_groups(case, s.xy, parts, 0.005 * diag))
-    truth = rotation_angle(case.layer_motion)
     solved = rotation_angle(result.handles)
     wrong = 0
     for p in np.unique(parts).tolist():
@@ -222,8 +228,8 @@ def evaluate(case, config: Config, renders: Path | None = None) -> dict[str, flo
 
 
 def render_case(case, rig, path: Path, size: int = 240) -> Path:
-    """Panels: the rig at t = 0, ½, 1, then the designer's middle frame and frame B (the
-    truth at ½ and 1, framed by the same camera as the rig's frames)."""
+    """Panels: the rig at t = 0, ½, 1, then the true in-between and frame B (the truth at ½
+    and 1, framed by the same camera as the rig's frames)."""
     from PIL import Image
 
     from toonrig.app.render import ensure_gui, render_svg, to_pil

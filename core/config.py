@@ -268,6 +268,11 @@ class Config:
     repair_claim_radius: float = 2.0
     #: Most clusters re-labelled by the repair per iteration (0 turns it off).
     repair_sweeps: int = 20
+    #: ``child_flip_tolerance`` and ``child_merge_tolerance`` take an option only if it keeps
+    #: the child's joint with its parent at most this many contact radii more open than the
+    #: current transform does (an arm that really turned 150° keeps its shoulder only the right
+    #: way round; negative: no test).
+    child_flip_joint: float = 1.0
 
     # --- corrections (core/solver/constraints.py, issue 13) -----------------------------------
     #: Data cost per unit a label misses a pin by (beyond ``pin_tolerance``), on the samples

@@ -58,7 +58,8 @@ PARAM_INT_BOUNDS: dict[str, tuple[int, int]] = {
 #: Float ``params`` must be finite and within [0, this].
 PARAM_FLOAT_MAX = 1e15
 #: Float settings where a negative value means "off" (core/config.py says so beside each).
-PARAM_FLOAT_SIGNED = frozenset({"child_flip_tolerance", "child_merge_tolerance"})
+PARAM_FLOAT_SIGNED = frozenset({"child_flip_tolerance", "child_merge_tolerance",
+                                "child_flip_joint"})
 
 
 class RigSchemaError(RigFileError):

@@ -98,6 +98,7 @@ def test_truth_is_the_layer_transforms_at_b_and_at_the_middle_frame(case):
     # not the blend of the two keys
     half = _arm_world(local, 5)
     np.testing.assert_allclose(case.half_curves[arm].reshape(-1, 2), half, atol=1e-6)
+    np.testing.assert_allclose(case.mid_curves[arm].reshape(-1, 2), half, atol=1e-6)
     blend = 0.5 * (case.reference.curves[arm] + case.true_curves[arm]).reshape(-1, 2)
     assert np.abs(blend - half).max() > 0.5
     body = case.parts == case.layers.index("body#2")
@@ -138,3 +139,23 @@ def test_a_frame_with_nothing_drawn_is_refused(tmp_path):
     path.write_text(json.dumps(doc), encoding="utf-8")
     with pytest.raises(ValueError, match="no shape is drawn"):
         lottie_case(path, 0, 10)
+
+
+def test_half_way_is_in_the_layer_parameters_not_in_time(tmp_path):
+    """An arm that swings out to 60° and back to 40°: the middle frame in time shows it at 60°,
+    while the in-between of the two keys (0° and 40°) turns it by 20° about its anchor."""
+    doc = _animation()
+    doc["layers"][0]["ks"]["r"] = _keys([(0, [0]), (5, [60]), (10, [40])])
+    path = tmp_path / "swing.json"
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    case = lottie_case(path, 0, 10)
+    arm = case.parts == case.layers.index("arm#0")
+    local = case.reference.curves[arm].reshape(-1, 2) - [120.0, 80.0]
+    np.testing.assert_allclose(case.true_curves[arm].reshape(-1, 2), _arm_world(local, 10),
+                               atol=1e-6)
+    np.testing.assert_allclose(case.half_curves[arm].reshape(-1, 2), _arm_world(local, 5),
+                               atol=1e-6)
+    theta = np.radians(60.0)
+    rot = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+    np.testing.assert_allclose(case.mid_curves[arm].reshape(-1, 2),
+                               local @ rot.T + [20.0, -20.0] + [110.0, 100.0], atol=1e-6)

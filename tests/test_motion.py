@@ -10,7 +10,7 @@ from toonrig.core.config import Config
 from toonrig.core.geometry import IDENTITY, bezier_points, compose, diagonal, rigid
 from toonrig.core.rig import build_rig
 from toonrig.core.solver import solve
-from toonrig.core.solver.alternatives import interpolated_turns, upright_children
+from toonrig.core.solver.alternatives import interpolated_turns, joint_gaps, upright_children
 from toonrig.core.testing.turns import lamp_case, rigidity_error, symmetric_figure, turn_case
 
 
@@ -47,6 +47,57 @@ def test_child_keeps_its_turn_when_the_half_turn_fits_worse():
 
     out = upright_children(handles, np.array([-1, 0]), points, labels, costs, 3.0)
     np.testing.assert_allclose(out, handles)
+
+
+def _raised_arm():
+    """A torso (identity) and an arm hanging from its shoulder at the origin, raised by 150°
+    about the shoulder (bundled person): its half-turn about the arm's centre turns only 30°
+    relative to the torso, but puts the shoulder where the hand is."""
+    torso = np.array([[x, y] for x in (-6.0, -3.0, 0.0) for y in (-6.0, -3.0, 0.0)])
+    arm = np.array([[dx, y] for y in np.arange(0.5, 11.0, 2.0) for dx in (-0.5, 0.5)])
+    points = np.concatenate([torso, arm])
+    labels = np.array([0] * len(torso) + [1] * len(arm))
+    raised = rigid(np.radians(150.0), np.zeros(2), pivot=(0.0, 0.0))
+    return points, labels, np.stack([IDENTITY, raised])
+
+
+def test_joint_gaps_measure_how_far_an_option_opens_the_joint():
+    points, labels, handles = _raised_arm()
+    flipped = compose(handles[1], rigid(np.pi, np.zeros(2), pivot=points[labels == 1].mean(0)))
+    gaps = joint_gaps(np.stack([handles[1], flipped]), handles[0], points[labels == 1],
+                      points[labels == 0], radius=1.0)
+    assert gaps[0] == pytest.approx(np.hypot(0.5, 0.5) * 2 * np.sin(np.radians(75)), rel=1e-6)
+    assert gaps[1] > 8.0  # the shoulder contact lands at the hand's end
+    # no contact within the radius: no evidence either way
+    assert joint_gaps(np.stack([flipped]), handles[0], points[labels == 1] + [50.0, 0.0],
+                      points[labels == 0], radius=1.0).tolist() == [0.0]
+
+
+def test_a_limb_that_really_turned_far_keeps_its_joint():
+    points, labels, handles = _raised_arm()
+    parents = np.array([-1, 0])
+    # without the joint test the half-turn (30° relative to the torso) wins: the arm would
+    # swing up through the body in the in-betweens
+    loose = upright_children(handles, parents, points, labels, _equal_costs, 3.0)
+    assert abs(np.degrees(interpolated_turns(loose[1:], 0.0)[0])) == pytest.approx(30.0)
+    kept = upright_children(handles, parents, points, labels, _equal_costs, 3.0,
+                            radius=1.0, joint_slack=1.0)
+    np.testing.assert_allclose(kept, handles)
+
+
+def test_a_symmetric_part_over_its_parent_still_takes_the_smaller_turn():
+    """An oval eye drawn over the face: contacts all round it, so both ways keep the joint and
+    the smaller turn wins (the end-for-end match is undone)."""
+    face = np.array([[x, y] for x in np.arange(-4.0, 4.5, 1.0) for y in np.arange(-4.0, 4.5, 1.0)])
+    phi = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    eye = np.stack([2.0 * np.cos(phi), 1.0 * np.sin(phi)], 1)
+    points = np.concatenate([face, eye])
+    labels = np.array([0] * len(face) + [1] * len(eye))
+    true_eye = rigid(np.radians(15.0), np.zeros(2), pivot=(0.0, 0.0))
+    wrong = compose(true_eye, rigid(np.pi, np.zeros(2), pivot=(0.0, 0.0)))
+    out = upright_children(np.stack([IDENTITY, wrong]), np.array([-1, 0]), points, labels,
+                           _equal_costs, 3.0, radius=1.0, joint_slack=1.0)
+    np.testing.assert_allclose(out[1], true_eye, atol=1e-9)
 
 
 def test_turn_is_measured_past_a_mirrored_parent():

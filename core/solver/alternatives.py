@@ -130,9 +130,33 @@ def interpolated_turns(matrices: Array, axis: float) -> Array:
     return np.angle(np.exp(1j * angle))
 
 
+def joint_gaps(options: Array, parent: Array, child_points: Array, parent_points: Array,
+               radius: float) -> Array:
+    """How far each option ``(k, 2, 3)`` opens the child's joint with its parent ``(k,)``.
+
+    The contacts are the child's samples ``child_points`` within ``radius`` of one of the
+    parent's ``parent_points``; an option's gap is the least distance, over the contacts, between
+    where it and the parent's transform put one (the joint is the contact the two motions keep
+    together, as :func:`~.joints.handle_tree` picks pivots). No contact: zeros (no evidence).
+    """
+    if child_points.shape[0] == 0 or parent_points.shape[0] == 0:
+        return np.zeros(options.shape[0])
+    near = np.full(child_points.shape[0], np.inf)
+    for lo in range(0, parent_points.shape[0], 512):  # bounded memory for big clusters
+        d = np.linalg.norm(child_points[:, None] - parent_points[None, lo:lo + 512], axis=-1)
+        near = np.minimum(near, d.min(1))
+    contacts = child_points[near <= radius]
+    if contacts.shape[0] == 0:
+        return np.zeros(options.shape[0])
+    held = contacts @ parent[:, :2].T + parent[:, 2]
+    moved = np.einsum("kij,nj->kni", options[:, :, :2], contacts) + options[:, None, :, 2]
+    return np.linalg.norm(moved - held[None], axis=-1).min(1)
+
+
 def upright_children(handles: Array, parents: NDArray[np.int64], points: Array,
                      labels: NDArray[np.int64], costs_of, tolerance: float,
-                     merge_tolerance: float = -1.0) -> Array:
+                     merge_tolerance: float = -1.0, radius: float = 0.0,
+                     joint_slack: float = -1.0) -> Array:
     """Undo needless half-turns of child handles: the smaller turn relative to the parent.
 
     A capsule or oval limb fits its place turned half a circle about its centre just as well
@@ -158,6 +182,15 @@ def upright_children(handles: Array, parents: NDArray[np.int64], points: Array,
         this many data units per sample of its own fit, and turns less that way, takes it
         (negative: never): a small handle that does not move relative to its neighbours (a
         face detail) moves with one of them instead of turning on its own.
+    radius, joint_slack : float
+        Coherence with the handle tree (``joint_slack`` negative: off). An option must keep
+        the child's joint with its parent (:func:`joint_gaps`, contacts within ``radius``) no
+        more than ``joint_slack * radius`` more open than the current transform does. A limb
+        that really turned far (an arm raised from hanging to overhead) keeps its shoulder
+        only the right way round: its half-turn, though a smaller turn relative to the torso,
+        would put the shoulder at the hand's place, and is refused; a symmetric part that
+        turns about its own centre (a ring, an oval eye, a wheel) keeps its contacts both
+        ways, and takes the smaller turn.
 
     Returns
     -------
@@ -188,6 +221,10 @@ def upright_children(handles: Array, parents: NDArray[np.int64], points: Array,
             continue
         cost = costs_of(both, rows).sum(0)
         allowed = cost <= cost[0] + np.asarray(slack) * rows.size
+        if joint_slack >= 0.0:
+            gaps = joint_gaps(both, out[parent], points[rows],
+                              points[labels == parent], radius)
+            allowed &= gaps <= gaps[0] + joint_slack * radius
         allowed[0] = True
         pick = int(np.flatnonzero(allowed)[np.argmin(turn[allowed])])
         if turn[pick] < turn[0]:

@@ -440,7 +440,8 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
         if config.child_flip_tolerance >= 0:
             handles_units = upright_children(handles_units, parents_now, p, ref_ids, costs_of,
                                              config.child_flip_tolerance,
-                                             config.child_merge_tolerance)
+                                             config.child_merge_tolerance, setup.touch,
+                                             config.child_flip_joint)
         handles_units = constraints.keep_locked(handles_units, ref_ids, active)
     handles = setup.norm.transforms_to_root(handles_units)
     moved = _moved(handles_units, ref_ids, p)

@@ -15,7 +15,8 @@ scored on:
    '.[bench]'``; imported only here), which evaluates every property at any frame;
 2. every path of every visible shape layer (``sh`` paths, ``el`` ellipses, ``rc`` rectangles,
    ``sr`` stars, through nested groups and their transforms, parent layers and precomposition
-   layers) becomes cubic segments in document coordinates at frame A, B and the middle frame;
+   layers) becomes cubic segments in document coordinates at frame A, at frame B, half-way in
+   the layer parameters and at the middle frame in time;
    a path whose vertex count changes between the frames, a hidden layer, a track-matte source
    and a layer not shown at both keys are left out (modifiers such as trim paths are not
    applied: the whole path is drawn in both frames, so the truth stays exact);
@@ -25,7 +26,8 @@ scored on:
    reversed, some split, some under a ``transform=``) and read back too.
 
 The case knows, per reference curve, its layer (the true part), its control points at B
-(``true_curves``) and at the middle frame (``half_curves``).
+(``true_curves``), half-way in the layer parameters (``half_curves``: the true in-between of
+the two keys) and at the middle frame in time (``mid_curves``).
 """
 
 from __future__ import annotations
@@ -67,7 +69,13 @@ class LottieCase:
     true_curves : (n, 4, 2) float64
         Every reference curve's control points at frame B.
     half_curves : (n, 4, 2) float64
-        The same at the middle frame (the designer's in-between).
+        The same half-way in the rig's parameters: every layer's anchor, position, scale and
+        rotation (and every path's vertices) half-way between their values at A and B, composed
+        down the layer tree — each part turned by half its turn about its anchor, as an
+        animator's in-between of the two keys is (independent of the animation's easing).
+    mid_curves : (n, 4, 2) float64
+        The same at the frame half-way in *time* (the animation's own in-between: with easing,
+        or a motion that goes out and back between A and B, no two-key in-between is it).
     layer_motion : (P, 2, 3) float64
         Each layer's world transform at B composed with the inverse of its transform at A
         (its true motion; affine, rigid when the layer is not scaled).
@@ -88,6 +96,7 @@ class LottieCase:
     parts: IntArray
     true_curves: Array
     half_curves: Array
+    mid_curves: Array
     layer_motion: Array
     deformed: Drawing
     deformed_svg: bytes
@@ -99,10 +108,12 @@ class LottieCase:
         """Number of layers ``P`` with curves in the drawing."""
         return len(self.layers)
 
-    def true_points(self, curve: IntArray, t: Array, s: float = 1.0) -> Array:
-        """Exact positions ``(N, 2)`` of reference points ``(curve, t)`` at B (``s = 1``), the
-        middle frame (``s = 0.5``) or A (``s = 0``)."""
-        curves = {0.0: self.reference.curves, 0.5: self.half_curves, 1.0: self.true_curves}[s]
+    def true_points(self, curve: IntArray, t: Array, s: float | str = 1.0) -> Array:
+        """Exact positions ``(N, 2)`` of reference points ``(curve, t)`` at B (``s = 1``),
+        half-way in the rig's parameters (``s = 0.5``), at A (``s = 0``) or at the middle frame
+        in time (``s = "mid"``)."""
+        curves = {0.0: self.reference.curves, 0.5: self.half_curves, 1.0: self.true_curves,
+                  "mid": self.mid_curves}[s]
         curve = np.asarray(curve, dtype=np.int64).reshape(-1)
         return bezier_points(curves[curve], np.asarray(t, dtype=np.float64).reshape(-1, 1))[:, 0]
 
@@ -114,8 +125,50 @@ class LottieCase:
 # -- evaluating an animation -------------------------------------------------------------
 
 
-def _matrix(tm: Any) -> Array:
-    """A ``lottie`` TransformMatrix (row vectors) as a ``(3, 3)`` column-vector matrix."""
+#: A time: a frame number, or ``(HALF, a, b)``: every property half-way between its values at
+#: frames ``a`` and ``b`` (the rig's own in-between, see :func:`lottie_case`).
+HALF = "half"
+Time = float | tuple
+
+
+def _get(prop: Any, time: Time) -> Any:
+    """A property's value at ``time`` (a frame, or half-way between two)."""
+    if isinstance(time, tuple):
+        a, b = _get(prop, time[1]), _get(prop, time[2])
+        return (a + b) * 0.5
+    return prop.get_value(time)
+
+
+def _transform_matrix(tr: Any, time: Time) -> Array:
+    """A Lottie transform ``(3, 3)`` (column vectors) at ``time``: translate by −anchor,
+    scale, skew, rotate (clockwise on screen), translate by the position — the ``lottie``
+    package's ``Transform.to_matrix`` order, with the property values from :func:`_get`."""
+    anchor = _get(tr.anchor_point, time) if tr.anchor_point else None
+    scale = _get(tr.scale, time) if tr.scale else None
+    skew = float(_get(tr.skew, time)) if tr.skew else 0.0
+    axis = float(_get(tr.skew_axis, time)) if tr.skew_axis else 0.0
+    rot = float(_get(tr.rotation, time)) if tr.rotation else 0.0
+    pos = _get(tr.position, time) if tr.position else None
+    m = np.eye(3)
+    if anchor is not None:
+        m[:2, 2] = [-float(anchor[0]), -float(anchor[1])]
+    if scale is not None:
+        m = np.diag([float(scale[0]) / 100.0, float(scale[1]) / 100.0, 1.0]) @ m
+    if skew:
+        m = _skew(-np.radians(skew), np.radians(axis)) @ m
+    c, s_ = np.cos(np.radians(rot)), np.sin(np.radians(rot))
+    m = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]]) @ m
+    if pos is not None:
+        m = np.array([[1.0, 0.0, float(pos[0])], [0.0, 1.0, float(pos[1])], [0, 0, 1.0]]) @ m
+    return m
+
+
+def _skew(skew: float, axis: float) -> Array:
+    """``TransformMatrix.skew_from_axis`` as a column-vector matrix."""
+    from lottie.utils.transform import TransformMatrix
+
+    tm = TransformMatrix()
+    tm.skew_from_axis(skew, axis)
     return np.array([[tm.a, tm.c, tm.tx], [tm.b, tm.d, tm.ty], [0.0, 0.0, 1.0]])
 
 
@@ -132,15 +185,20 @@ def _bezier_cubics(bez: Any) -> Array:
     return np.stack([v[a], v[a] + o[a], v[b] + i[b], v[b]], 1)
 
 
-def _shape_cubics(shape: Any, frame: float) -> Array | None:
-    """The cubics of one drawable shape item at ``frame`` (its own coordinates)."""
+def _shape_cubics(shape: Any, time: Time) -> Array | None:
+    """The cubics of one drawable shape item at ``time`` (its own coordinates); ``None`` for
+    an item that draws nothing itself (a fill, a modifier)."""
     from lottie.objects import shapes as ls
 
+    if isinstance(time, tuple):
+        a, b = _shape_cubics(shape, time[1]), _shape_cubics(shape, time[2])
+        if a is None or b is None or a.shape != b.shape:
+            return None
+        return 0.5 * (a + b)
     if isinstance(shape, ls.Path):
-        return _bezier_cubics(shape.shape.get_value(frame))
+        return _bezier_cubics(shape.shape.get_value(time))
     if isinstance(shape, (ls.Ellipse, ls.Rect, ls.Star)):
-        path = shape.to_bezier()
-        return _bezier_cubics(path.shape.get_value(frame))
+        return _bezier_cubics(shape.to_bezier().shape.get_value(time))
     return None
 
 
@@ -150,8 +208,7 @@ def _colour(item: Any, frame: float) -> str:
     return "#{:02x}{:02x}{:02x}".format(*rgb)
 
 
-def _walk_shapes(items: list, world: dict[float, Array], frames: tuple[float, ...],
-                 out: list[tuple[dict[float, Array], str]]) -> None:
+def _walk_shapes(items: list, world: dict, frames: tuple, out: list) -> None:
     """Collect ``(cubics per frame, style)`` of every drawable item under ``items``."""
     from lottie.objects import shapes as ls
 
@@ -169,10 +226,10 @@ def _walk_shapes(items: list, world: dict[float, Array], frames: tuple[float, ..
         if getattr(item, "hidden", False):
             continue
         if isinstance(item, ls.Group):
-            inner = {f: world[f] @ _matrix(item.transform.to_matrix(f)) for f in frames}
+            inner = {f: world[f] @ _transform_matrix(item.transform, f) for f in frames}
             _walk_shapes(list(item.shapes), inner, frames, out)
             continue
-        per_frame: dict[float, Array] = {}
+        per_frame: dict = {}
         for f in frames:
             c = _shape_cubics(item, f)
             if c is None:
@@ -184,27 +241,28 @@ def _walk_shapes(items: list, world: dict[float, Array], frames: tuple[float, ..
                 out.append((per_frame, style))
 
 
-def _layer_world(layer: Any, by_index: dict, frame: float, outer: Array) -> Array:
+def _layer_world(layer: Any, by_index: dict, frame: Time, outer: Array) -> Array:
     """A layer's world matrix ``(3, 3)`` at ``frame``: parents first, then ``outer``."""
-    m = _matrix(layer.transform.to_matrix(frame))
+    m = _transform_matrix(layer.transform, frame)
     seen = {id(layer)}
     parent = by_index.get(layer.parent_index)
     while parent is not None and id(parent) not in seen:
         seen.add(id(parent))
-        m = _matrix(parent.transform.to_matrix(frame)) @ m
+        m = _transform_matrix(parent.transform, frame) @ m
         parent = by_index.get(parent.parent_index)
     return outer @ m
 
 
-def _visible(layer: Any, frame: float) -> bool:
+def _visible(layer: Any, frame: Time) -> bool:
+    if isinstance(frame, tuple):
+        return _visible(layer, frame[1]) and _visible(layer, frame[2])
     lo = layer.in_point if layer.in_point is not None else -math.inf
     hi = layer.out_point if layer.out_point is not None else math.inf
     return lo <= frame < hi
 
 
-def _walk_layers(layers: list, assets: dict, frames: tuple[float, ...],
-                 outer: dict[float, Array], prefix: str,
-                 out: list[tuple[str, dict[float, Array], str, dict[float, Array]]]) -> None:
+def _walk_layers(layers: list, assets: dict, frames: tuple, outer: dict, prefix: str,
+                 out: list) -> None:
     """Collect ``(layer name, cubics per frame, style, world per frame)`` in painting order."""
     from lottie.objects import layers as ll
 
@@ -231,22 +289,23 @@ def _walk_layers(layers: list, assets: dict, frames: tuple[float, ...],
                      {remap[f]: v for f, v in w.items()}) for n, c, s, w in inner]
 
 
-def _inner_time(layer: Any, frame: float) -> float:
+def _inner_time(layer: Any, frame: Time) -> Time:
     """Time inside a precomposition layer at the outer ``frame``."""
+    if isinstance(frame, tuple):
+        return (HALF, _inner_time(layer, frame[1]), _inner_time(layer, frame[2]))
     if layer.time_remapping is not None:
         return float(layer.time_remapping.get_value(frame))  # already in frames of the comp
     stretch = getattr(layer, "time_stretch", None) or 1.0
     return (frame - (layer.start_time or 0.0)) / stretch
 
 
-def evaluate_frames(path: Path, frames: tuple[float, float, float]
-                    ) -> tuple[list[tuple[str, dict[float, Array], str, dict[float, Array]]],
-                               tuple[float, float]]:
-    """Every drawable path of the animation at ``frames`` and the canvas size.
+def evaluate_frames(path: Path, frames: tuple) -> tuple[list, tuple[float, float]]:
+    """Every drawable path of the animation at ``frames`` (frame numbers or ``(HALF, a, b)``)
+    and the canvas size.
 
     Returns
     -------
-    paths : list of (layer name, {frame: (k, 4, 2) cubics}, SVG style, {frame: (3, 3) world})
+    paths : list of (layer name, {time: (k, 4, 2) cubics}, SVG style, {time: (3, 3) world})
         In painting order (bottom first).
     size : (width, height)
     """
@@ -299,7 +358,8 @@ def lottie_case(path: Path, frame_a: float, frame_b: float, *, seed: int = 0,
     from ..svg import parse_svg
 
     mid = 0.5 * (frame_a + frame_b)
-    frames = (float(frame_a), float(frame_b), float(mid))
+    frames = (float(frame_a), float(frame_b), (HALF, float(frame_a), float(frame_b)),
+              float(mid))
     found, size = evaluate_frames(path, frames)
     scale = max(size)
     names: list[str] = []
@@ -323,6 +383,7 @@ def lottie_case(path: Path, frame_a: float, frame_b: float, *, seed: int = 0,
     parts = np.concatenate([np.full(c[frames[0]].shape[0], p, np.int64) for p, c, _ in kept])
     true_curves = np.concatenate([c[frames[1]] for _, c, _ in kept])
     half_curves = np.concatenate([c[frames[2]] for _, c, _ in kept])
+    mid_curves = np.concatenate([c[frames[3]] for _, c, _ in kept])
     worlds = {layer: w for layer, _, _, w in found}
     motion = np.stack([(worlds[n][frames[1]] @ np.linalg.inv(worlds[n][frames[0]]))[:2]
                        for n in names])
@@ -331,7 +392,8 @@ def lottie_case(path: Path, frame_a: float, frame_b: float, *, seed: int = 0,
     data = svg_document(reference, pieces, rng, transform_fraction)
     deformed, origin_curve, origin_t = _read_back(data, pieces, config)
     return LottieCase(name=name or f"{path.stem}@{frame_a:g}-{frame_b:g}",
-                      frames=np.asarray(frames), reference=reference, reference_svg=ref_svg,
-                      layers=tuple(names), parts=parts, true_curves=true_curves,
-                      half_curves=half_curves, layer_motion=motion, deformed=deformed,
+                      frames=np.array([frame_a, frame_b, mid], dtype=np.float64),
+                      reference=reference, reference_svg=ref_svg, layers=tuple(names),
+                      parts=parts, true_curves=true_curves, half_curves=half_curves,
+                      mid_curves=mid_curves, layer_motion=motion, deformed=deformed,
                       deformed_svg=data, origin_curve=origin_curve, origin_t=origin_t)
