@@ -21,7 +21,13 @@ from scipy.spatial import cKDTree
 from ..config import Config
 from ..geometry import Array
 from . import kernels
-from .distance import NearestField, mirror_contexts, point_costs
+from .distance import (
+    NearestField,
+    context_table,
+    has_context_table,
+    mirror_contexts,
+    point_costs,
+)
 from .progress import checkpoint, sub
 
 
@@ -234,7 +240,7 @@ def cost_matrix(
 ) -> Array | None:
     """Data costs ``(N, L)`` of every point under every candidate (eq. 4.3), chunked over labels.
 
-    ``descriptors`` ``(N, D)`` are the points' own shape contexts (see ``point_costs``); a
+    ``descriptors`` ``(N, D)`` are the points' own shape contexts (see ``distance.point_costs``); a
     mirrored candidate compares their mirror images, and costs ``mirror_penalty`` more (an
     exact tie goes to the rigid motion). Returns ``None`` if ``cancel`` was set meanwhile.
     """
@@ -258,6 +264,25 @@ def cost_matrix(
                                points, tangents, descriptors, mirrored, field, cap,
                                config.tangent_weight, config.descriptor_weight,
                                config.mirror_penalty, out, start)
+        return out
+    # The query side of the context term: the points' contexts, then (for mirrored
+    # candidates) their mirror images, by row. While the table of their L1 distances to the
+    # frame's contexts is smaller than the cost table (a drawing of a few hundred samples),
+    # every entry is computed densely with one look-up for its context term: no per-entry
+    # gathers of D-wide histograms, the same float operations (bit-identical costs).
+    query = None
+    if descriptors is not None:
+        query = descriptors if mirrored is None else np.concatenate([descriptors, mirrored])
+    if query is not None and config.descriptor_weight > 0.0 and (
+            query.shape[0] * field.descriptors.shape[0] <= n * len(pool)
+            or has_context_table(query, field)):
+        table = context_table(query, field)
+        step = max(1, CACHE_ELEMENTS // max(1, n))
+        for start in range(0, len(pool), step):
+            if checkpoint(cancel, start / max(1, len(pool))):
+                return None
+            sl = slice(start, min(start + step, len(pool)))
+            out[:, sl] = _dense_costs(pool, sl, points, tangents, field, table, config).T
         return out
     for start in range(0, len(pool), step):
         if checkpoint(cancel, start / max(1, len(pool))):
@@ -283,6 +308,49 @@ def cost_matrix(
     return out
 
 
+def _dense_costs(pool: Candidates, sl: slice, points: Array, tangents: Array,
+                 field: NearestField, table: NDArray[np.float32], config: Config) -> Array:
+    """``(c, N)`` data costs of ``pool[sl]``, every entry computed (``cost_matrix``'s numpy
+    path for small problems).
+
+    The float operations of :func:`transform`, ``NearestField.cells`` and
+    :func:`~.distance.point_costs`, in their order, on whole ``(c, N)`` blocks; the context
+    term is ``table[query row, frame row]`` (:func:`~.distance.context_table`), query rows
+    ``0..N-1`` the points' contexts and ``N..2N-1`` their mirror images.
+    """
+    cap = config.data_cost_cap
+    angle = pool.angle[sl]
+    cos, sin = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    mirror = pool.mirror[sl]
+    sign = np.where(mirror, -1.0, 1.0)[:, None]
+    x, y = points[None, :, 0], sign * points[None, :, 1]
+    px = cos * x - sin * y + pool.shift[sl, None, 0]
+    py = sin * x + cos * y + pool.shift[sl, None, 1]
+    tx, ty = tangents[None, :, 0], sign * tangents[None, :, 1]
+    qx, qy = cos * tx - sin * ty, sin * tx + cos * ty
+    h, w = field.index.shape
+    cx = np.floor((px - field.origin[0]) / field.cell).astype(np.int64)
+    cy = np.floor((py - field.origin[1]) / field.cell).astype(np.int64)
+    inside = (cx >= 0) & (cx < w) & (cy >= 0) & (cy < h)
+    np.clip(cx, 0, w - 1, out=cx)
+    np.clip(cy, 0, h - 1, out=cy)
+    near = inside & (field.distance[cy, cx] < cap)
+    idx = field.index[cy, cx]
+    dx, dy = px - field.points[idx, 0], py - field.points[idx, 1]
+    dist = np.sqrt(dx * dx + dy * dy)
+    signed = qx * field.tangents[idx, 0] + qy * field.tangents[idx, 1]
+    cost = dist + config.tangent_weight * (1.0 - np.abs(signed))
+    n = points.shape[0]
+    qrow = np.arange(n)[None, :] + n * mirror[:, None]
+    frow = field.context_sample[idx] + (field.descriptors.shape[0] // 2) * (signed < 0.0)
+    term = config.descriptor_weight * table[qrow, frow]
+    cost = np.where(cost < cap, cost + term, cost)
+    cost = np.where(near, np.minimum(cost, cap), cap)
+    if mirror.any():
+        cost[mirror] = np.minimum(cost[mirror] + config.mirror_penalty, cap)
+    return cost
+
+
 def gain_grid(field: NearestField, cap: float) -> NDArray[np.float32]:
     """``cap - min(quick distance, cap)`` per grid cell, padded by one cell of 0 all round.
 
@@ -295,26 +363,66 @@ def gain_grid(field: NearestField, cap: float) -> NDArray[np.float32]:
     return out
 
 
-def _support(field: NearestField, pool: Candidates, x: Array, y: Array, cap: float,
-             gain: NDArray[np.float32] | None = None) -> Array:
+#: Candidates x points per block of the numpy support scores: a block's temporaries (a few
+#: float64 arrays of this many elements) stay in the CPU cache, about 2x faster than blocks
+#: of ``chunk_elements`` at the same float operations (issue 16).
+CACHE_ELEMENTS = 32_768
+
+
+def _support_rows(cos: Array, sin: Array, sign: Array, shift: Array, field: NearestField,
+                  x: Array, y: Array, gain: NDArray[np.float32]) -> Array:
     """``Σ (cap - quick distance)`` of points moved by candidates; sums over the last axis.
 
-    The pool's ``(c,)`` parameters broadcast against ``x`` and ``y`` ``(c | 1, k)`` (one lookup
-    per point). ``gain`` is :func:`gain_grid` (computed here if not given).
+    The candidates' ``(c,)`` cos, sin, y-sign and ``(c, 2)`` shift broadcast against ``x``
+    and ``y`` ``(c | 1, k)`` (one lookup per point in ``gain``, :func:`gain_grid`). The grid
+    cell is ``floor(((cos x - sin y) + (shift - origin)) / cell)``, done in place (a third of
+    the temporaries of the expression; the same float operations in the same order).
     """
-    if gain is None:
-        gain = gain_grid(field, cap)
-    angle, shift = pool.angle, pool.shift
-    y = y * pool.signs()[:, None]
-    cos, sin = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    ys = y * sign[:, None]
     inv = 1.0 / field.cell
     h, w = field.distance.shape
-    col = np.floor(((cos * x - sin * y) + (shift[:, 0:1] - field.origin[0])) * inv)
-    row = np.floor(((sin * x + cos * y) + (shift[:, 1:2] - field.origin[1])) * inv)
+    col = cos[:, None] * x
+    tmp = sin[:, None] * ys
+    np.subtract(col, tmp, out=col)
+    col += shift[:, 0:1] - field.origin[0]
+    col *= inv
+    np.floor(col, out=col)
+    row = sin[:, None] * x
+    np.multiply(cos[:, None], ys, out=tmp)
+    row += tmp
+    row += shift[:, 1:2] - field.origin[1]
+    row *= inv
+    np.floor(row, out=row)
     np.clip(col, -1, w, out=col)
     np.clip(row, -1, h, out=row)
-    flat = (row.astype(np.intp) + 1) * (w + 2) + (col.astype(np.intp) + 1)
-    return gain.ravel()[flat].sum(-1)
+    # The padded cell's flat index, (row + 1) (w + 2) + col + 1: small integers, exact in
+    # float64, converted once.
+    row += 1.0
+    row *= w + 2
+    row += col
+    row += 1.0
+    return np.take(gain.ravel(), row.astype(np.intp)).sum(-1)
+
+
+def _support_blocks(pool: Candidates, field: NearestField, points: Array,
+                    idx: NDArray[np.int64], rowsel: NDArray[np.int64] | None,
+                    gain: NDArray[np.float32], out: Array, start: int, stop: int) -> None:
+    """``out[start:stop]``: :func:`_support_rows` of ``pool[start:stop]``, candidate ``l`` over
+    ``points[idx[rowsel[l]]]`` (``rowsel`` ``None``: every candidate over ``points[idx[0]]``),
+    in cache-sized blocks."""
+    k = idx.shape[1]
+    block = max(1, CACHE_ELEMENTS // max(1, k))
+    cos, sin = np.cos(pool.angle[start:stop]), np.sin(pool.angle[start:stop])
+    sign, shift = pool.signs()[start:stop], pool.shift[start:stop]
+    if rowsel is None:
+        x, y = points[idx[0], 0][None], points[idx[0], 1][None]
+    for b0 in range(0, stop - start, block):
+        sl = slice(b0, min(b0 + block, stop - start))
+        if rowsel is not None:
+            pts = points[idx[rowsel[start + sl.start : start + sl.stop]]]  # (c, k, 2)
+            x, y = pts[..., 0], pts[..., 1]
+        out[start + sl.start : start + sl.stop] = _support_rows(
+            cos[sl], sin[sl], sign[sl], shift[sl], field, x, y, gain)
 
 
 def _fast_support(n_candidates: int, k: int) -> bool:
@@ -325,7 +433,7 @@ def _fast_support(n_candidates: int, k: int) -> bool:
 def _support_kernel(field: NearestField, pool: Candidates, sl: slice, p: Array,
                     idx: NDArray[np.int64], rowsel: NDArray[np.int64],
                     gain: NDArray[np.float32]) -> Array:
-    """:func:`_support` of ``pool[sl]`` over the points ``p[idx[rowsel]]``, compiled (the same
+    """:func:`_support_rows` of ``pool[sl]`` over the points ``p[idx[rowsel]]``, compiled (the same
     sums bit for bit, without the ``(c, k)`` temporaries)."""
     chunk = pool.take(np.arange(sl.start, sl.stop))
     return kernels.support_block(np.cos(chunk.angle), np.sin(chunk.angle), chunk.shift,
@@ -375,9 +483,7 @@ def local_scores(
         if fast:
             out[sl] = _support_kernel(field, pool, sl, p, knn, pool.source[sl], gain)
             continue
-        pts = p[knn[pool.source[sl]]]  # (c, k, 2)
-        out[sl] = _support(field, pool.take(np.arange(sl.start, sl.stop)), pts[..., 0],
-                           pts[..., 1], config.data_cost_cap, gain)
+        _support_blocks(pool, field, p, knn, pool.source, gain, out, sl.start, sl.stop)
     return out
 
 
@@ -468,8 +574,7 @@ def prune(
             score[sl] = _support_kernel(field, pool, sl, p, subset[None],
                                         np.zeros(sl.stop - sl.start, np.int64), gain)
             continue
-        score[sl] = _support(field, pool.take(np.arange(sl.start, sl.stop)), p[subset, 0][None],
-                             p[subset, 1][None], config.data_cost_cap, gain)
+        _support_blocks(pool, field, p, subset[None], None, gain, score, sl.start, sl.stop)
     per_sample = max(1, (config.max_candidates // 2) // max(1, n))
     order = np.lexsort((-local, pool.source))
     src = pool.source[order]

@@ -9,6 +9,7 @@ looks up its cell and measures the exact distance to that dense point, so distan
 from __future__ import annotations
 
 from dataclasses import dataclass
+from dataclasses import field as dataclass_field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,6 +46,9 @@ class NearestField:
     descriptors : (2 N, D) float32
         Local shape context of each of the frame's ``N`` samples (:func:`shape_contexts`): rows
         ``0..N-1`` seen along the sample's tangent, rows ``N..2N-1`` with the tangent reversed.
+    tables : dict
+        Memo of :func:`context_table` by query contexts (the same few query sets are scored
+        against a frame in every iteration).
     """
 
     origin: Array
@@ -56,6 +60,7 @@ class NearestField:
     context_sample: NDArray[np.int64]
     distance: NDArray[np.float32]
     descriptors: NDArray[np.float32]
+    tables: dict[bytes, NDArray[np.float32]] = dataclass_field(default_factory=dict, repr=False)
 
     def cells(self, query: Array) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
         """Grid row, column and inside-grid mask of query points ``(..., 2)``."""
@@ -303,18 +308,89 @@ def point_costs(
         slides along itself, the thesis's C-shape ambiguity) then cost more.
     """
     idx, inside = field.nearest(query)
+    contexts = None
+    if query_descriptor is not None:
+        flat = query_descriptor.reshape(-1, query_descriptor.shape[-1])
+        rows = np.arange(flat.shape[0]).reshape(query_descriptor.shape[:-1])
+        contexts = ContextTerm(flat, np.broadcast_to(rows, idx.shape))
+    cost = costs_at(field, query, query_tangent, idx, cap, tangent_weight, contexts,
+                    descriptor_weight)
+    cost[~inside] = cap
+    return cost
+
+
+@dataclass(frozen=True, eq=False)
+class ContextTerm:
+    """The query side of the shape-context term of :func:`costs_at`.
+
+    Attributes
+    ----------
+    descriptors : (R, D) float32
+        Distinct query contexts.
+    rows : (...) int64
+        The row of ``descriptors`` of each query point.
+    table : (R, 2 N) float32, optional
+        ``L1(descriptors[r], field.descriptors[s])`` for every pair (:func:`context_table`):
+        a look-up instead of a ``D``-wide difference per query point, when the queries
+        outnumber the table's entries (the first iteration's data costs).
+    """
+
+    descriptors: NDArray[np.float32]
+    rows: NDArray[np.int64]
+    table: NDArray[np.float32] | None = None
+
+
+def _table_key(query: NDArray[np.float32]) -> bytes:
+    return np.ascontiguousarray(query, np.float32).tobytes() + repr(query.shape).encode()
+
+
+def has_context_table(query: NDArray[np.float32], nearest: NearestField) -> bool:
+    """Whether :func:`context_table` of ``query`` is memoised in ``nearest``."""
+    return _table_key(query) in nearest.tables
+
+
+def context_table(query: NDArray[np.float32], nearest: NearestField) -> NDArray[np.float32]:
+    """``(R, 2 N)`` L1 distances of query contexts ``(R, D)`` to the field's contexts.
+
+    Each entry is ``np.abs(a - b).sum()`` of two float32 rows, the same float operations as
+    :func:`costs_at` makes per query point (so its costs are the same, bit for bit).
+    Memoised in ``nearest.tables``.
+    """
+    key = _table_key(query)
+    known = nearest.tables.get(key)
+    if known is not None:
+        return known
+    ref = nearest.descriptors
+    out = np.empty((query.shape[0], ref.shape[0]), np.float32)
+    rows = max(1, 262_144 // max(1, ref.size))  # a block's (rows, 2N, D) difference cached
+    for start in range(0, query.shape[0], rows):
+        block = query[start : start + rows]
+        out[start : start + rows] = np.abs(block[:, None, :] - ref[None, :, :]).sum(-1)
+    nearest.tables[key] = out
+    return out
+
+
+def costs_at(field: NearestField, query: Array, query_tangent: Array, idx: NDArray[np.int64],
+             cap: float, tangent_weight: float, contexts: ContextTerm | None = None,
+             descriptor_weight: float = 0.0) -> Array:
+    """:func:`point_costs` of query points whose nearest dense points ``idx`` are known.
+
+    The grid test is the caller's (a point outside the grid costs ``cap``; ``idx`` there is
+    the clipped cell's). ``contexts`` carries the query points' shape contexts by row.
+    """
     diff = query - field.points[idx]
     dist = np.sqrt((diff * diff).sum(-1))
     signed = (query_tangent * field.tangents[idx]).sum(-1)
     cost = dist + tangent_weight * (1.0 - np.abs(signed))
-    if query_descriptor is not None and descriptor_weight > 0.0:
+    if contexts is not None and descriptor_weight > 0.0:
         # Only where the cap is not reached already (the histogram term is the costly one).
         open_ = np.nonzero(cost < cap)
         n = field.descriptors.shape[0] // 2
         row = field.context_sample[idx[open_]] + n * (signed[open_] < 0.0)
-        query_d = np.broadcast_to(query_descriptor, idx.shape + query_descriptor.shape[-1:])
-        diff = np.abs(field.descriptors[row] - query_d[open_]).sum(-1)
+        qrow = contexts.rows[open_]
+        if contexts.table is not None:
+            diff = contexts.table[qrow, row]
+        else:
+            diff = np.abs(field.descriptors[row] - contexts.descriptors[qrow]).sum(-1)
         cost[open_] += descriptor_weight * diff
-    cost = np.minimum(cost, cap)
-    cost[~inside] = cap
-    return cost
+    return np.minimum(cost, cap)

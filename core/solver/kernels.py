@@ -106,7 +106,7 @@ def support_block(cos: np.ndarray, sin: np.ndarray, shift: np.ndarray, sign: np.
                   points: np.ndarray, idx: np.ndarray, rowsel: np.ndarray, origin: np.ndarray,
                   cell: float, gain: np.ndarray) -> np.ndarray:
     """``(L,)`` support sums of ``L`` candidates, candidate ``l`` over the points
-    ``points[idx[rowsel[l]]]`` (compiled; as ``candidates._support``, bit for bit).
+    ``points[idx[rowsel[l]]]`` (compiled; as ``candidates._support_rows``, bit for bit).
 
     Parameters
     ----------
