@@ -47,6 +47,21 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
+class _Version(argparse.Action):
+    """``--version``: looks the installed version up only when asked (``importlib.metadata``
+    costs ~0.05-0.1 s of every command's start-up otherwise)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS,
+                 default: Any = argparse.SUPPRESS, help: str | None = None) -> None:
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0,
+                         help=help)
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: Any, option_string: str | None = None) -> None:
+        print(f"{PROG} {msg.version()}")
+        parser.exit()
+
+
 def _say(message: str) -> None:
     print(f"{PROG}: {message}", file=sys.stderr, flush=True)
 
@@ -85,8 +100,7 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
         epilog="With no command, or with REF.svg DEF.svg, toonrig opens the app. "
                "Run 'toonrig COMMAND --help' for a command's options.",
     )
-    main.add_argument("-V", "--version", action="version", version=f"{PROG} {msg.version()}",
-                      help="print toonrig's version and exit")
+    main.add_argument("-V", "--version", action=_Version, help="print toonrig's version and exit")
     sub = main.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser,
                               help=f"{', '.join(COMMANDS)} (COMMAND --help for its options)")
 

@@ -19,7 +19,7 @@ import os
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -31,7 +31,6 @@ from .errors import RigFileError, ToonrigError
 from .geometry import bezier_derivative
 from .pose import Pose
 from .rig import Key, Rig
-from .rigschema import RigDocument, SampleSet, SvgEntry, check_params, validate
 from .safepaths import inside, read_regular
 from .sampling import Samples
 from .solver.result import SolveResult
@@ -42,6 +41,9 @@ from .weights import control_weights as compute_control_weights
 FORMAT = "toonrig.rig"
 #: The newest version this toonrig reads and writes (1 is still written for a plain pair).
 VERSION = 2
+
+if TYPE_CHECKING:  # the schema (pydantic, ~0.3 s to import and build) only where rigs are read
+    from .rigschema import RigDocument, SampleSet, SvgEntry
 
 Reader = Callable[[Path, Config], Drawing]
 
@@ -256,6 +258,8 @@ def _open_svg(entry: SvgEntry, which: str, path: Path, reader: Reader | None, co
 def rig_from_dict(data: Any, path: Path, reader: Reader | None = None, *,
                   allow_outside: bool = False) -> Rig:
     """Validate a parsed rig file and rebuild the :class:`Rig` (see :func:`load_rig`)."""
+    from .rigschema import SvgEntry, check_params, validate
+
     _check_header(data, path)
     doc = validate(data, path)
     config = check_params(doc, path)

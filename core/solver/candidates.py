@@ -273,9 +273,8 @@ def cost_matrix(
     query = None
     if descriptors is not None:
         query = descriptors if mirrored is None else np.concatenate([descriptors, mirrored])
-    if query is not None and config.descriptor_weight > 0.0 and (
-            query.shape[0] * field.descriptors.shape[0] <= n * len(pool)
-            or has_context_table(query, field)):
+    if query is not None and config.descriptor_weight > 0.0 and _dense_wanted(
+            query, field, n * len(pool)):
         table = context_table(query, field)
         step = max(1, CACHE_ELEMENTS // max(1, n))
         for start in range(0, len(pool), step):
@@ -306,6 +305,13 @@ def cost_matrix(
             block[chunk.mirror] = np.minimum(block[chunk.mirror] + config.mirror_penalty, cap)
         out[:, start : start + len(chunk)] = block.T
     return out
+
+
+def _dense_wanted(query: NDArray[np.float32], field: NearestField, entries: int) -> bool:
+    """Whether :func:`_dense_costs` serves a cost table of ``entries``: its context table
+    (``query`` rows x the frame's contexts) is known already or no bigger than the costs."""
+    return (query.shape[0] * field.descriptors.shape[0] <= entries
+            or has_context_table(query, field))
 
 
 def _dense_costs(pool: Candidates, sl: slice, points: Array, tangents: Array,
@@ -414,13 +420,14 @@ def _support_blocks(pool: Candidates, field: NearestField, points: Array,
     block = max(1, CACHE_ELEMENTS // max(1, k))
     cos, sin = np.cos(pool.angle[start:stop]), np.sin(pool.angle[start:stop])
     sign, shift = pool.signs()[start:stop], pool.shift[start:stop]
-    if rowsel is None:
-        x, y = points[idx[0], 0][None], points[idx[0], 1][None]
+    # Each row's points as contiguous (R, k) coordinate tables: a block takes whole rows.
+    px, py = points[idx, 0], points[idx, 1]
+    x, y = px[:1], py[:1]
     for b0 in range(0, stop - start, block):
         sl = slice(b0, min(b0 + block, stop - start))
         if rowsel is not None:
-            pts = points[idx[rowsel[start + sl.start : start + sl.stop]]]  # (c, k, 2)
-            x, y = pts[..., 0], pts[..., 1]
+            rows = rowsel[start + sl.start : start + sl.stop]
+            x, y = np.take(px, rows, axis=0), np.take(py, rows, axis=0)
         out[start + sl.start : start + sl.stop] = _support_rows(
             cos[sl], sin[sl], sign[sl], shift[sl], field, x, y, gain)
 
