@@ -384,29 +384,29 @@ def _support_rows(cos: Array, sin: Array, sign: Array, shift: Array, field: Near
     cell is ``floor(((cos x - sin y) + (shift - origin)) / cell)``, done in place (a third of
     the temporaries of the expression; the same float operations in the same order).
     """
-    ys = y * sign[:, None]
+    # ``sin * (sign y)`` is ``(sign sin) * y`` bit for bit (a sign flip is exact).
+    ssin, scos = (sin * sign)[:, None], (cos * sign)[:, None]
     inv = 1.0 / field.cell
     h, w = field.distance.shape
     col = cos[:, None] * x
-    tmp = sin[:, None] * ys
+    tmp = ssin * y
     np.subtract(col, tmp, out=col)
     col += shift[:, 0:1] - field.origin[0]
     col *= inv
     np.floor(col, out=col)
     row = sin[:, None] * x
-    np.multiply(cos[:, None], ys, out=tmp)
+    np.multiply(scos, y, out=tmp)
     row += tmp
     row += shift[:, 1:2] - field.origin[1]
     row *= inv
     np.floor(row, out=row)
     np.clip(col, -1, w, out=col)
     np.clip(row, -1, h, out=row)
-    # The padded cell's flat index, (row + 1) (w + 2) + col + 1: small integers, exact in
+    # The padded cell's flat index, (row + 1) (w + 2) + (col + 1): small integers, exact in
     # float64, converted once.
-    row += 1.0
     row *= w + 2
     row += col
-    row += 1.0
+    row += w + 3
     return np.take(gain.ravel(), row.astype(np.intp)).sum(-1)
 
 
