@@ -143,6 +143,11 @@ class Config:
     #: Alpha-expansion backend: ``"gco"`` (research-only licence), ``"maxflow"`` (SciPy's
     #: max-flow, BSD; docs/solver.md) or ``"auto"`` (gco when installed, else maxflow).
     graphcut_backend: str = "auto"
+    #: gco: the first expansion cycle tries only the labels among this many cheapest (data
+    #: cost) at some sample; then only labels whose move a lower bound says could lower the
+    #: energy are tried, until none can (docs/solver.md, "Short-list cuts"). 0: every label in
+    #: every cycle (as before; the same labellings on the benchmarks, 2-4x slower).
+    cut_shortlist: int = 1
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
     #: Iterations of the main loop (thesis 4.8 used 5).
@@ -411,6 +416,8 @@ class Config:
             problems.append("graphcut_backend must be 'auto', 'gco' or 'maxflow'")
         if self.gco_max_cycles < 1:
             problems.append("gco_max_cycles must be at least 1")
+        if self.cut_shortlist < 0:
+            problems.append("cut_shortlist must be at least 0")
         if not 1 <= self.animation_digits <= 17:
             problems.append("animation_digits must be between 1 and 17")
         for name in ("animation_rigid_tolerance", "animation_key_tolerance"):

@@ -22,6 +22,8 @@ from numpy.typing import NDArray
 
 from ..errors import ToonrigError
 from ..geometry import Array
+from .graphcut_shortlist import Certificate
+from .graphcut_shortlist import shortlist as short_labels
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,6 +105,7 @@ def expand(
     cancel=None,
     *,
     backend: str = "auto",
+    shortlist: int = 0,
 ) -> Labelling:
     """Minimise the multi-label energy by alpha-expansion.
 
@@ -123,6 +126,10 @@ def expand(
         cuts).
     backend : {"auto", "gco", "maxflow"}
         Which implementation (:func:`resolve_backend`).
+    shortlist : int
+        gco: expand first only the labels among the ``shortlist`` cheapest at some site, then
+        certify the rest by a bound (:mod:`.graphcut_shortlist`); 0 tries every label in
+        every cycle.
 
     Raises
     ------
@@ -139,11 +146,11 @@ def expand(
         labels, _, cancelled = expand_maxflow(data, edges, weights, label_cost, max_cycles,
                                               cancel)
         return Labelling(labels, energy(data, edges, weights, label_cost, labels), cancelled)
-    return _expand_gco(data, edges, weights, label_cost, max_cycles, cancel)
+    return _expand_gco(data, edges, weights, label_cost, max_cycles, cancel, shortlist)
 
 
 def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
-                max_cycles: int, cancel=None) -> Labelling:
+                max_cycles: int, cancel=None, shortlist: int = 0) -> Labelling:
     """:func:`expand` by the ``gco`` package (research-only licence)."""
     import gco  # local: keeps ``import toonrig.core`` light
 
@@ -158,22 +165,62 @@ def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
     start = int(np.argmin(data.sum(0)))
     for s in range(sites):
         graph.set_label(s, start)
+    short = short_labels(data, shortlist, start)
+    if short is None:
+        cancelled = _cycles(graph, np.arange(n_labels), max_cycles, cancel)
+    else:  # one cycle over the short list, then only the labels that could still help
+        cancelled = _cycles(graph, short, 1, cancel)
+    if short is not None and not cancelled:
+        cancelled = _certify(graph, data, edges, weights, label_cost, max_cycles, cancel)
+    labels = _read(graph, sites)
+    return Labelling(labels, energy(data, edges, weights, label_cost, labels), cancelled)
+
+
+def _read(graph, sites: int) -> NDArray[np.int64]:
+    return np.fromiter((graph.get_label(s) for s in range(sites)), dtype=np.int64, count=sites)
+
+
+def _converged(current: float, previous: float) -> bool:
+    return current >= previous - 1e-9 * max(1.0, abs(previous))
+
+
+def _cycles(graph, order: NDArray[np.int64], max_cycles: int, cancel) -> bool:
+    """Expansion cycles over the labels ``order`` until one lowers the energy no more (at
+    most ``max_cycles``); whether cancel stopped them."""
     previous = np.inf
-    cancelled = False
     for _ in range(max_cycles):
         # One cycle, label by label (what ``graph.expansion(1)`` does, with the same labels
         # and energies, tested): a cancel check and a progress heartbeat between expansions,
         # so a cycle over thousands of labels on a big drawing does not go silent (issue 16).
-        for alpha in range(n_labels):
+        for alpha in order.tolist():
             if cancel is not None and cancel.is_set():
-                cancelled = True
-                break
+                return True
             graph.alpha_expansion(alpha)
-        if cancelled:
-            break
         current = graph.energy
-        if current >= previous - 1e-9 * max(1.0, abs(previous)):
+        if _converged(current, previous):
             break
         previous = current
-    labels = np.fromiter((graph.get_label(s) for s in range(sites)), dtype=np.int64, count=sites)
-    return Labelling(labels, energy(data, edges, weights, label_cost, labels), cancelled)
+    return False
+
+
+def _certify(graph, data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
+             max_cycles: int, cancel) -> bool:
+    """After the short list: expand the labels whose move could lower the energy by the
+    forest bound, round after round until a round changes nothing (at most ``max_cycles``
+    rounds); whether cancel stopped it. Then no label's expansion lowers the energy, as
+    after plain cycles."""
+    sites = data.shape[0]
+    labels = _read(graph, sites)
+    check = Certificate(data, edges, weights, label_cost, labels)
+    for _ in range(max_cycles):
+        current = graph.energy
+        lower = check.bounds(labels)
+        hopeful = np.flatnonzero(lower < -1e-9 * max(1.0, abs(current)))
+        for alpha in hopeful.tolist():
+            if cancel is not None and cancel.is_set():
+                return True
+            graph.alpha_expansion(alpha)
+        if _converged(graph.energy, current):
+            break
+        labels = _read(graph, sites)
+    return False

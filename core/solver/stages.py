@@ -174,7 +174,8 @@ def unidirectional(setup: Setup, state: State, direction: str, config: Config,
         costs = adjust(costs, labels_of, direction == "reverse")
     cut = expand if reuse is None else reuse.expand
     run = cut(costs, edges, np.full(len(edges), config.smooth_weight), config.label_cost,
-              config.gco_max_cycles, cancel, backend=config.graphcut_backend)
+              config.gco_max_cycles, cancel, backend=config.graphcut_backend,
+              shortlist=config.cut_shortlist)
     if run.cancelled:
         return None
     if direction == "forward":
@@ -248,7 +249,7 @@ def bidirectional(setup: Setup, state: State, config: Config,
     ])
     cut = expand if reuse is None else reuse.expand
     bi = cut(data, edges, edge_w, config.label_cost, config.gco_max_cycles, cancel,
-             backend=config.graphcut_backend)
+             backend=config.graphcut_backend, shortlist=config.cut_shortlist)
     if bi.cancelled:
         return None
     local = bi.labels

@@ -1,0 +1,108 @@
+"""Alpha-expansion over a short list of labels, then a certificate over all of them (issue 16).
+
+On a 250-curve sprite the first forward cut has 1,426 candidate labels and ends up using 19;
+gco's expansion cycle costs (labels) x (sites), so trying every label in every cycle was most
+of the solve. Two phases give a labelling with the same guarantee as plain alpha-expansion
+(no single label's expansion move lowers the energy), from far fewer moves:
+
+1. **Short list.** One expansion cycle only over the labels that are the cheapest (by data
+   cost, eq. 4.3) at some site (``Config.cut_shortlist`` best per site), plus the start
+   label: a label that is nowhere among the best rarely wins a region.
+2. **Certificate.** Every label's best move from that labelling is bounded from below at
+   once (:mod:`.graphcut_bound`'s spanning-forest bound, compiled in :mod:`.graphcut_jit`);
+   only the labels whose bound is negative — whose move *could* lower the energy — are
+   expanded, and the round is repeated until one round changes nothing (at most the cycle
+   cap). The thesis's Algorithm 1 grows its pool the same way between iterations; here it
+   is done inside one cut, with a bound instead of random draws.
+
+On the Kenney pair the labellings are those of plain expansion (docs/solver.md measures
+them); elsewhere they are equally local minima, of equal or lower energy on the benchmarks.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..geometry import Array
+from .graphcut_bound import _loose, forest, move_bound, relabel
+
+#: Problems smaller than this (sites x labels) run plain cycles: the certificate's set-up
+#: (a spanning forest, a compiled kernel) costs more than the expansions it saves.
+MIN_ENTRIES = 200_000
+#: The short list is used only when it is at most this share of the labels.
+MAX_SHARE = 0.5
+
+
+def shortlist(data: Array, k: int, start: int) -> NDArray[np.int64] | None:
+    """The labels among the ``k`` cheapest at some site, plus ``start`` (sorted), or ``None``
+    when the short list would not pay (a small problem, or not much shorter).
+
+    Parameters
+    ----------
+    data : (S, L) float64
+        Data costs.
+    k : int
+        Best labels taken per site (0: no short list).
+    start : int
+        The label every site starts with.
+    """
+    sites, n_labels = data.shape
+    if k <= 0 or sites * n_labels < MIN_ENTRIES or k >= n_labels:
+        return None
+    if k == 1:
+        best = np.argmin(data, axis=1)
+    else:
+        best = np.argpartition(data, k - 1, axis=1)[:, :k].ravel()
+    short = np.union1d(best, [start]).astype(np.int64)
+    return short if short.size <= MAX_SHARE * n_labels else None
+
+
+class Certificate:
+    """Lower bounds of every label's best expansion move, for one problem.
+
+    The spanning forest is made once, from the labelling given first (its same-label edges
+    preferred); any spanning forest gives a valid bound for any labelling.
+    """
+
+    def __init__(self, data: Array, edges: NDArray[np.int64], weights: Array,
+                 label_cost: float, labels: NDArray[np.int64]) -> None:
+        self.data, self.edges, self.weights, self.label_cost = data, edges, weights, label_cost
+        self.tree = forest(edges, weights, labels)
+        inner = np.flatnonzero(self.tree.depth > 1)
+        self.order = inner[np.argsort(-self.tree.depth[inner], kind="stable")]
+        self._kernel: Any = None
+        if os.environ.get("TOONRIG_NO_NUMBA"):  # as kernels.py: the numpy bound
+            return
+        try:
+            from .graphcut_jit import tree_bounds
+
+            self._kernel = tree_bounds
+        except Exception:  # pragma: no cover - numba missing: the numpy bound
+            pass
+
+    def bounds(self, labels: NDArray[np.int64]) -> Array:
+        """(L,) lower bound of the energy change of each label's best expansion move from
+        ``labels`` (``>= 0``: that move cannot lower the energy)."""
+        data, edges, weights, h = self.data, self.edges, self.weights, self.label_cost
+        sites, n_labels = data.shape
+        counts = np.bincount(labels, minlength=n_labels)
+        alphas = np.arange(n_labels)
+        if self._kernel is None:
+            tree = relabel(self.tree, edges, weights, labels)
+            return move_bound(data, edges, weights, h, labels, counts, tree, alphas)
+        same_edge = labels[edges[:, 0]] == labels[edges[:, 1]]
+        loose = _loose(edges, weights, self.tree.in_tree, same_edge, sites)
+        base = data[np.arange(sites), labels] + loose
+        if h > 0.0:
+            base = base + h / counts[labels]
+        cut = np.flatnonzero(~same_edge)
+        cut_p = np.concatenate([edges[cut, 0], edges[cut, 1]])
+        cut_q = np.concatenate([edges[cut, 1], edges[cut, 0]])
+        cut_w = np.concatenate([weights[cut], weights[cut]]).astype(np.float64)
+        return self._kernel(np.ascontiguousarray(data, dtype=np.float64), alphas, labels,
+                            base, cut_p, cut_q, cut_w, self.order, self.tree.parent,
+                            self.tree.weight, self.tree.roots, counts, float(h))
