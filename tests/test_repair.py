@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
@@ -71,3 +72,129 @@ def test_the_tree_pass_weighs_a_mirrored_twin_as_a_different_option():
     matrices = np.stack([rigid(0.0, np.zeros(2)), flip])
     kept = _distinct(np.array([0, 1]), matrices, np.zeros(2), Config())
     assert kept.tolist() == [0, 1]
+
+
+def _reference_claims(labels, points, matrices, field, radius):
+    """claims() as first written: one pass over the samples per label."""
+    moved = np.einsum("nij,nj->ni", matrices[labels, :, :2], points) + matrices[labels, :, 2]
+    dense, inside = field.nearest(moved)
+    near = inside & (np.linalg.norm(field.points[dense] - moved, axis=1) < radius)
+    owner = np.full(int(field.sample.max()) + 1, -1, dtype=np.int64)
+    for lab in np.unique(labels):
+        hit = np.unique(field.sample[dense[near & (labels == lab)]])
+        owner[hit] = np.where(owner[hit] == -1, lab, -2)
+    return owner
+
+
+def _reference_repair(labels, costs, matrices, pairs, middle, config, points, field):
+    """repair_joints() as first written (every sweep recomputes every cluster's terms)."""
+    from toonrig.core.solver.repair import cluster_joints, joint_gaps, tree_repair
+
+    labels = tree_repair(labels.copy(), costs, matrices, pairs, middle, config, points)
+    cap = config.data_cost_cap
+    for _ in range(config.repair_sweeps):
+        changed = False
+        joints = cluster_joints(labels, pairs, middle, config.repair_contact_points)
+        owner = _reference_claims(labels, points, matrices, field, config.repair_claim_radius)
+        for a in sorted(np.unique(labels).tolist(), key=lambda k: -int(np.sum(labels == k))):
+            members = labels == a
+            size = int(members.sum())
+            data = costs[members].sum(0)
+            allowed = data <= data.min() + config.repair_ambiguity * size
+            allowed[a] = True
+            if allowed.sum() < 2:
+                continue
+            total = data.copy()
+            rows = np.flatnonzero(allowed)
+            if a in joints:
+                total[rows] += (config.repair_joint_weight * size
+                                * joint_gaps(matrices, joints[a], cap, rows) / cap)
+            mats = matrices[rows]
+            moved = np.einsum("lij,nj->lni", mats[:, :, :2], points[members]) + mats[:, None, :, 2]
+            who = owner[field.sample[field.nearest(moved)[0]]]
+            taken = np.zeros(len(total))
+            taken[rows] = ((who != -1) & (who != a)).mean(1)
+            total += config.repair_overlap_weight * size * taken
+            best = int(np.argmin(np.where(allowed, total, np.inf)))
+            if best != a and total[best] < total[a] - 1e-9:
+                labels[members] = best
+                changed = True
+                break
+        if not changed:
+            break
+    return labels
+
+
+def _ambiguous_strokes(seed: int):
+    """A real set-up of many look-alike strokes (limits.py's grid), half turned: the pool and
+    costs of the first iteration and per-curve labels picked at random among cheap ones."""
+    setup, config, matrices, costs = _strokes_setup()
+    rng = np.random.default_rng(seed)
+    curve = setup.ref_samples.curve
+    per_curve = np.zeros((curve.max() + 1, costs.shape[1]))
+    np.add.at(per_curve, curve, costs)
+    cheap = np.argsort(per_curve, axis=1)[:, :6]
+    labels = cheap[np.arange(cheap.shape[0]), rng.integers(0, 6, cheap.shape[0])][curve]
+    return setup, config, matrices, costs, labels
+
+
+@functools.lru_cache(maxsize=1)
+def _strokes_setup():
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from limits import strokes
+
+    from toonrig.core.drawing import drawing_from_curves
+    from toonrig.core.geometry import apply
+    from toonrig.core.solver import candidates as cand
+    from toonrig.core.solver.stages import initial_pool
+    from toonrig.core.solver.state import prepare
+
+    config = Config(samples_per_curve=8, adaptive_samples=False)
+    ref = strokes(64)
+    de = ref.copy()
+    left = ref[..., 0].mean(1) < 35.0
+    de[left] = apply(rigid(0.3, np.array([5.0, -3.0])), ref[left])
+    setup = prepare(drawing_from_curves(ref), drawing_from_curves(de), config)
+    pool = initial_pool(setup, config, np.random.default_rng(0), None)
+    costs = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config, None,
+                             setup.p_desc)
+    return setup, config, pool.matrices(), costs
+
+
+def test_the_cached_repair_is_the_sweep_by_sweep_one_exactly() -> None:
+    for seed in range(3):
+        setup, config, matrices, costs, labels = _ambiguous_strokes(seed)
+        owner = _reference_claims(labels, setup.p, matrices, setup.def_field,
+                                  config.repair_claim_radius)
+        from toonrig.core.solver.repair import claims
+
+        assert np.array_equal(claims(labels, setup.p, matrices, setup.def_field,
+                                     config.repair_claim_radius), owner)
+        assert (owner == -2).any() and (owner >= 0).any()
+        want = _reference_repair(labels, costs, matrices, setup.contacts, setup.contact_mid,
+                                 config, setup.p, setup.def_field)
+        got = repair_joints(labels, costs, matrices, setup.contacts, setup.contact_mid, config,
+                            setup.p, setup.def_field)
+        assert not np.array_equal(want, labels)  # the repair did change something
+        assert np.array_equal(got, want)
+
+
+def test_distinct_keeps_the_first_of_each_cell_as_np_unique_did() -> None:
+    from toonrig.core.solver.repair import _distinct
+
+    rng = np.random.default_rng(3)
+    angles = rng.choice([0.0, 0.01, 1.0, 2.0], 200)
+    shifts = rng.choice([0.0, 0.1, 5.0, -7.0], (200, 2))
+    matrices = np.stack([rigid(a, s) for a, s in zip(angles, shifts, strict=True)])
+    ranked = rng.permutation(200)
+    mats = matrices[ranked]
+    centre = np.array([1.0, 2.0])
+    landed = mats[:, :, :2] @ centre + mats[:, :, 2]
+    key = np.column_stack([np.rint(landed / Config().repair_tree_spacing),
+                           np.rint(angles[ranked] / Config().coarse_angle),
+                           np.zeros(200)]).astype(np.int64)
+    _, first = np.unique(key, axis=0, return_index=True)
+    assert _distinct(ranked, matrices, centre, Config()).tolist() == ranked[np.sort(first)].tolist()

@@ -17,12 +17,15 @@ of clusters, so that chains of clusters that must change together can.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from ..config import Config
 from ..geometry import Array, rotation_angle
+from .candidates import first_rows
 from .distance import NearestField
 from .joints import depth_order, spanning_tree
 from .progress import checkpoint
@@ -116,16 +119,20 @@ def claims(labels: NDArray[np.int64], points: Array, matrices: Array, field: Nea
            radius: float) -> NDArray[np.int64]:
     """Which label claims each of the other frame's samples (``-1``: none, ``-2``: several).
 
-    A label claims the samples nearest to its transformed points (within ``radius``).
+    A label claims the samples nearest to its transformed points (within ``radius``). One
+    ``np.unique`` over the (sample, label) hits, not a pass over the samples per label (issue
+    16: that was clusters x samples).
     """
     moved = np.einsum("nij,nj->ni", matrices[labels, :, :2], points) + matrices[labels, :, 2]
     dense, inside = field.nearest(moved)
     near = inside & (np.linalg.norm(field.points[dense] - moved, axis=1) < radius)
     total = int(field.sample.max()) + 1
     owner = np.full(total, -1, dtype=np.int64)
-    for lab in np.unique(labels):
-        hit = np.unique(field.sample[dense[near & (labels == lab)]])
-        owner[hit] = np.where(owner[hit] == -1, lab, -2)
+    span = int(labels.max()) + 1 if labels.size else 1
+    hit = np.unique(field.sample[dense[near]] * span + labels[near])  # (sample, label) pairs
+    if hit.size:
+        sample, first, count = np.unique(hit // span, return_index=True, return_counts=True)
+        owner[sample] = np.where(count == 1, hit[first] % span, -2)
     return owner
 
 
@@ -171,8 +178,7 @@ def _distinct(ranked: NDArray[np.int64], matrices: Array, centre: Array, config:
     mirrored = np.linalg.det(mats[:, :, :2]) < 0.0
     key = np.column_stack([np.rint(landed / config.repair_tree_spacing),
                            np.rint(rotation_angle(mats) / config.coarse_angle), mirrored])
-    _, first = np.unique(key.astype(np.int64), axis=0, return_index=True)
-    return ranked[np.sort(first)]
+    return ranked[np.sort(first_rows(key.astype(np.int64)))]
 
 
 def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
@@ -247,6 +253,72 @@ def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
     return new[np.searchsorted(clusters, labels)]
 
 
+@dataclasses.dataclass
+class _Terms:
+    """One cluster's repair terms that do not change while its samples stay the same.
+
+    Attributes
+    ----------
+    own : int
+        The cluster's label.
+    members : (k,) int64
+        The cluster's samples (ascending).
+    data : (L,) float64
+        Its data cost under every label.
+    allowed : (L,) bool
+        Its ambiguous alternatives (within ``repair_ambiguity`` per sample of the best) and
+        its own label.
+    rows : (A,) int64
+        ``flatnonzero(allowed)``.
+    gaps : dict
+        Neighbour label -> (its contact points, the joint gaps of ``rows`` with it).
+    hits : (A, k) int32 or None
+        Sample of the other frame each label of ``rows`` matches each member to.
+    """
+
+    own: int
+    members: NDArray[np.int64]
+    data: Array
+    allowed: NDArray[np.bool_]
+    rows: NDArray[np.int64]
+    gaps: dict[int, tuple[Array, Array]] = dataclasses.field(default_factory=dict)
+    hits: NDArray[np.int32] | None = None
+
+    @classmethod
+    def of(cls, own: int, members: NDArray[np.int64], costs: Array, ambiguity: float
+           ) -> _Terms:
+        data = costs[members].sum(0)  # (L,)
+        allowed = data <= data.min() + ambiguity * members.size
+        allowed[own] = True
+        return cls(own, members, data, allowed, np.flatnonzero(allowed))
+
+    def joint_gaps(self, matrices: Array, neighbours: list[tuple[int, Array]], cap: float
+                   ) -> Array:
+        """:func:`joint_gaps` of ``rows``, each neighbour's gaps kept while its contacts stay."""
+        total = np.zeros(self.rows.size)
+        for b, contact in neighbours:
+            kept = self.gaps.get(b)
+            if kept is None or not np.array_equal(kept[0], contact):
+                kept = self.gaps[b] = (contact, pair_gaps(matrices, self.rows, np.array([b]),
+                                                          contact, cap)[:, 0])
+            total += kept[1]
+        return total / max(1, len(neighbours))
+
+    def taken(self, points: Array, matrices: Array, field: NearestField,
+              owner: NDArray[np.int64], n_labels: int) -> Array:
+        """:func:`_taken` of ``rows`` for the cluster (its matches are kept; only who claims
+        them changes from sweep to sweep)."""
+        if self.hits is None:
+            mats = matrices[self.rows]
+            moved = (np.einsum("lij,nj->lni", mats[:, :, :2], points[self.members])
+                     + mats[:, None, :, 2])
+            self.hits = field.sample[field.nearest(moved)[0]].astype(np.int32)
+        who = owner[self.hits]
+        out = np.zeros(n_labels)
+        out[self.rows] = ((who != -1) & (who != self.own)).mean(1)
+        return out
+
+
 def repair_joints(
     labels: NDArray[np.int64],
     costs: Array,
@@ -290,6 +362,10 @@ def repair_joints(
     cap = config.data_cost_cap
     if config.repair_tree_options > 0 and points is not None:
         labels = tree_repair(labels, costs, matrices, pairs, middle, config, points)
+    # What a cluster's terms need is kept while its samples stay the same: a sweep ends at its
+    # first change, and the next one meets the same clusters again (issue 16: 20 sweeps redid
+    # every cluster's data sums, joint gaps and matches; the numbers are the same ones).
+    cache: dict[int, _Terms] = {}
     for sweep in range(config.repair_sweeps):
         if checkpoint(cancel, sweep / max(1, config.repair_sweeps)):
             break  # cancelled: the caller sees it and drops the result
@@ -298,19 +374,24 @@ def repair_joints(
         owner = None
         if points is not None and field is not None:
             owner = claims(labels, points, matrices, field, config.repair_claim_radius)
-        for a in sorted(np.unique(labels).tolist(), key=lambda k: -int(np.sum(labels == k))):
-            members = labels == a
-            size = int(members.sum())
-            data = costs[members].sum(0)  # (L,)
-            allowed = data <= data.min() + config.repair_ambiguity * size
-            allowed[a] = True
-            if allowed.sum() < 2:
+        clusters, compact = np.unique(labels, return_inverse=True)
+        sizes = np.bincount(compact.ravel())
+        by_cluster = np.argsort(compact.ravel(), kind="stable")
+        starts = np.concatenate([[0], np.cumsum(sizes)])
+        for c in np.argsort(-sizes, kind="stable").tolist():  # largest first, ties by label
+            a = int(clusters[c])
+            members = by_cluster[starts[c]:starts[c + 1]]
+            size = int(members.size)
+            terms = cache.get(a)
+            if terms is None or not np.array_equal(terms.members, members):
+                terms = cache[a] = _Terms.of(a, members, costs, config.repair_ambiguity)
+            rows = terms.rows
+            if rows.size < 2:
                 continue
-            total = data.copy()
+            total = terms.data.copy()
             if a in joints:
                 # Only the labels that may win are measured (most of the pool is not).
-                rows = np.flatnonzero(allowed)
-                gap = joint_gaps(matrices, joints[a], cap, rows)
+                gap = terms.joint_gaps(matrices, joints[a], cap)
                 total[rows] += config.repair_joint_weight * size * gap / cap
             if config.repair_turn_weight > 0.0:
                 # Between fits that are otherwise equal (a point-symmetric S fits itself turned
@@ -318,10 +399,9 @@ def repair_joints(
                 turn = np.abs(np.arctan2(matrices[:, 1, 0], matrices[:, 0, 0])) / np.pi
                 total += config.repair_turn_weight * size * turn
             if owner is not None and points is not None and field is not None:
-                total += config.repair_overlap_weight * size * _taken(
-                    np.flatnonzero(allowed), a, points[members], matrices, field, owner,
-                    len(total))
-            best = int(np.argmin(np.where(allowed, total, np.inf)))
+                total += config.repair_overlap_weight * size * terms.taken(
+                    points, matrices, field, owner, len(total))
+            best = int(np.argmin(np.where(terms.allowed, total, np.inf)))
             if best != a and total[best] < total[a] - 1e-9:
                 labels[members] = best
                 changed = True
