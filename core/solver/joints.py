@@ -79,8 +79,7 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
     if xy.shape[0] > 1 and n_handles > 1:
         pairs = cKDTree(xy).query_pairs(radius, output_type="ndarray")
         if edges is not None and len(edges):
-            pairs = np.unique(np.sort(np.concatenate([pairs.reshape(-1, 2), edges]), axis=1),
-                              axis=0)
+            pairs = merge_pairs(pairs, edges, xy.shape[0])
         if pairs.size:
             la, lb = labels[pairs[:, 0]], labels[pairs[:, 1]]
             cross = la != lb
@@ -132,6 +131,17 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
             offset = pivots[flips] - centroid[flips]
             pivots[flips] = centroid[flips] + (offset * along).sum(1, keepdims=True) * along
     return parents, pivots
+
+
+def merge_pairs(pairs: NDArray[np.int64], edges: NDArray[np.int64], n: int
+                ) -> NDArray[np.int64]:
+    """The distinct sample pairs of ``pairs`` and ``edges`` (each ``(k, 2)``, indices below
+    ``n``), as sorted rows in lexicographic order: ``np.unique(np.sort(..., axis=1), axis=0)``
+    by one packed integer per row, many times faster on a dense drawing's millions of
+    contacts (boy.svg: 2 M within the contact radius)."""
+    both = np.sort(np.concatenate([pairs.reshape(-1, 2), edges]), axis=1).astype(np.int64)
+    packed = np.unique(both[:, 0] * n + both[:, 1])
+    return np.stack([packed // n, packed % n], 1)
 
 
 def spanning_tree(contact: Array, sizes: Array) -> NDArray[np.int64]:

@@ -62,8 +62,12 @@ def cluster_joints(labels: NDArray[np.int64], pairs: NDArray[np.int64], middle: 
     out: dict[int, list[tuple[int, Array]]] = {}
     if la.size == 0:
         return out
-    key = np.stack([np.minimum(la, lb), np.maximum(la, lb)], 1)
-    uniq, inverse = np.unique(key, axis=0, return_inverse=True)
+    span = int(max(la.max(), lb.max())) + 1
+    # (min, max) label pairs packed in one integer: the same order as the rows' lexicographic
+    # one, and a 1-D unique is many times faster than np.unique(axis=0).
+    packed, inverse = np.unique(np.minimum(la, lb) * span + np.maximum(la, lb),
+                                return_inverse=True)
+    uniq = np.stack([packed // span, packed % span], 1)
     inverse = inverse.ravel()
     order = np.argsort(inverse, kind="stable")
     starts = np.searchsorted(inverse[order], np.arange(len(uniq)))
