@@ -268,6 +268,10 @@ class Config:
     repair_claim_radius: float = 2.0
     #: Most clusters re-labelled by the repair per iteration (0 turns it off).
     repair_sweeps: int = 20
+    #: A turning handle never hangs from a mirrored parent in the final handle tree: it becomes
+    #: a root turning about its joint (``joints.free_from_mirrors``), so a wrongly mirrored
+    #: body cannot swing a correctly solved limb through its in-betweens (issue 12).
+    free_from_mirrors: bool = True
 
     # --- corrections (core/solver/constraints.py, issue 13) -----------------------------------
     #: Data cost per unit a label misses a pin by (beyond ``pin_tolerance``), on the samples

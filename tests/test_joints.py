@@ -125,3 +125,29 @@ def test_a_flipping_handle_pivots_on_its_long_axis():
     centre = bar.mean(0)
     jump = np.linalg.norm(geo.apply(after, centre) - geo.apply(before, centre))
     assert jump < 0.05
+
+
+def test_a_turning_limb_is_freed_from_a_mirrored_parent():
+    """A forearm turning 60° about its elbow, hanging from an upper arm solved as a mirror
+    image: relative to it the forearm flips, so at t = ½ it would swing through wherever the
+    two flips put it. Freed (a root about its elbow), it is half-way along its own turn."""
+    from toonrig.core.solver.joints import free_from_mirrors
+
+    elbow = np.array([10.0, 0.0])
+    # the upper arm, solved as a mirror image turned and put elsewhere (a look-alike's place)
+    flip = geo.compose(geo.rigid(0.8, [30.0, 20.0], pivot=[5.0, 0.0]),
+                       np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0]]))
+    fore = geo.rigid(np.pi / 3, [0.0, 0.0], pivot=elbow)
+    hand = geo.compose(fore, geo.rigid(0.2, [0.0, 0.0], pivot=[20.0, 0.0]))
+    targets = np.stack([flip, fore, hand, flip])
+    parents = np.array([-1, 0, 1, 0])  # the hand under the forearm, a mirrored part under 0
+    freed = free_from_mirrors(targets, parents)
+    assert freed.tolist() == [-1, -1, 1, 0]  # only the turning child of a mirror is freed
+    pivots = np.array([[5.0, 0.0], elbow, [20.0, 0.0], [5.0, 0.0]])
+    tip = np.array([20.0, 0.0])
+    want = geo.apply(geo.rigid(np.pi / 6, [0.0, 0.0], pivot=elbow), tip)
+    half = interpolate_handles(targets, pivots, 0.5, freed)
+    np.testing.assert_allclose(geo.apply(half[1], tip), want, atol=1e-9)
+    hooked = interpolate_handles(targets, pivots, 0.5, parents)
+    assert np.linalg.norm(geo.apply(hooked[1], tip) - want) > 1.0  # what it fixes
+    np.testing.assert_allclose(interpolate_handles(targets, pivots, 1.0, freed), targets)

@@ -134,6 +134,35 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
     return parents, pivots
 
 
+def free_from_mirrors(transforms: Array, parents: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Parents with every *turning* handle unhooked from a *flipping* parent.
+
+    A handle drawn by a rotation (``det > 0``) under a mirrored parent (``det < 0``) moves,
+    relative to that parent, by a mirror: the in-betweens then turn it over with the parent
+    and back again, and at ``t = ½`` it swings through wherever the two flips put it (soft
+    cases ``kid#102``, ``plant#101``: a leg correct at ``t = 1`` was 57 % of the diagonal off
+    at ``t = ½``, hanging from a wrongly mirrored body). Such a handle becomes a root turning
+    about its pivot (its joint with the former parent), its own children staying with it. A
+    mirrored handle under a turning parent (a Kenney arm drawn flipped on the torso) keeps its
+    parent, and so does a mirrored handle under a mirrored one (relative motion a rotation).
+
+    Parameters
+    ----------
+    transforms : (H, 2, 3) float64
+    parents : (H,) int64
+
+    Returns
+    -------
+    (H,) int64
+    """
+    det = np.linalg.det(np.asarray(transforms)[:, :, :2])
+    out = np.array(parents, dtype=np.int64, copy=True)
+    child = np.flatnonzero(out >= 0)
+    unhook = child[(det[child] > 0.0) & (det[out[child]] < 0.0)]
+    out[unhook] = -1
+    return out
+
+
 def spanning_tree(contact: Array, sizes: Array) -> NDArray[np.int64]:
     """Parents of a maximum spanning forest of the contact weights (Prim's algorithm).
 

@@ -24,7 +24,7 @@ from . import constraints
 from .alternatives import flipped, kinematic, tree, upright_children, upright_roots
 from .distance import NearestField, mirror_contexts
 from .graphcut import expand
-from .joints import handle_tree
+from .joints import free_from_mirrors, handle_tree
 from .progress import sub
 from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
 from .repair import repair_joints
@@ -449,6 +449,8 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
     parents, pivots = handle_tree(setup.ref_samples.xy, ref_ids, len(handles), radius, handles,
                                   config.joint_min_turn, config.tree_angle_scale, np.pi,
                                   config.tree_gap_scale * radius, _along(setup, config))
+    if parents is not None and config.free_from_mirrors:
+        parents = free_from_mirrors(handles, parents)
     if parents is not None:
         parents, pivots = constraints.override_tree(
             parents, pivots, active.parents if active else (), setup.ref_samples.xy, ref_ids,

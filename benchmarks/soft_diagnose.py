@@ -1,0 +1,139 @@
+"""Where the soft cases lose (issue 12): one line per case, the loss split by cause.
+
+Run from a checkout::
+
+    python benchmarks/soft_diagnose.py --split held-out [--set NAME=VALUE] [--cases mitten#100]
+
+Per case, over the reference samples (all shares are of samples within 2 % of the diagonal
+of their true t = 1 position):
+
+* ``oracle`` — each sample placed by the best rigid fit (Kabsch on the exact answer) of its
+  TRUE part: what one rigid handle per true part can reach;
+* ``fitlab`` — the same with the SOLVER's labels: what its clustering could reach if every
+  handle's transform were the best one for its samples (a handle spanning two true parts, or a
+  boundary in the wrong place, lose here);
+* ``corr`` — the matched deformed sample within 2 % of the true position (correspondence);
+* ``handle`` / ``skin`` — the sample's own handle / the drawn (skinned) rig;
+* ``purity`` — share of samples whose handle's majority true part is their own;
+* ``split`` — true parts covered by more than one handle (over 10 % of the part each);
+* ``half`` — t = ½ distance (% diag) and ``worst`` — the handle contributing most to it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from toonrig.core.config import Config, parse_setting
+from toonrig.core.geometry import bezier_points, diagonal
+from toonrig.core.rig import build_rig
+from toonrig.core.solver import solve
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from quality import adjusted_rand_index  # noqa: E402
+from soft import soft_cases  # noqa: E402
+
+
+def kabsch(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """Best rotation + translation ``(2, 3)`` taking ``src`` to ``dst`` (least squares)."""
+    a, b = src.mean(0), dst.mean(0)
+    u, _, vt = np.linalg.svd((src - a).T @ (dst - b))
+    d = np.sign(np.linalg.det(u @ vt)) or 1.0
+    r = (u @ np.diag([1.0, d]) @ vt).T
+    return np.hstack([r, (b - r @ a)[:, None]])
+
+
+def fit_share(labels: np.ndarray, src: np.ndarray, dst: np.ndarray, tol: float) -> float:
+    """Share of points within ``tol`` when every label group gets its own best rigid fit."""
+    ok = np.zeros(len(src), bool)
+    for lab in np.unique(labels):
+        m = labels == lab
+        tf = kabsch(src[m], dst[m]) if m.sum() >= 2 else np.hstack([np.eye(2),
+                                                                   (dst[m] - src[m]).T])
+        moved = src[m] @ tf[:, :2].T + tf[:, 2]
+        ok[m] = np.linalg.norm(moved - dst[m], axis=1) < tol
+    return float(ok.mean())
+
+
+def diagnose(case, config: Config) -> dict:
+    result = solve(case.reference, case.deformed, config)
+    rig = build_rig(case.reference, case.deformed, result, config)
+    s = result.ref_samples
+    diag = diagonal(case.reference.curves)
+    tol = 0.02 * diag
+    true1 = case.points_at(s.curve, s.t, 1.0)
+    half_true = case.points_at(s.curve, s.t, 0.5)
+    parts = case.parts_of(s.xy)
+    labels = result.ref_labels
+    matched = result.def_samples.xy[result.correspondence]
+    h = result.handles[labels]
+    by_handle = np.einsum("nij,nj->ni", h[:, :, :2], s.xy) + h[:, :, 2]
+
+    def drawn(t: float) -> np.ndarray:
+        return bezier_points(rig.frame(t)[s.curve], s.t[:, None])[:, 0]
+
+    half_err = np.linalg.norm(drawn(0.5) - half_true, axis=1)
+    purity = np.zeros(len(s), bool)
+    for lab in np.unique(labels):
+        m = labels == lab
+        purity[m] = parts[m] == np.bincount(parts[m]).argmax()
+    split = 0
+    for p in np.unique(parts):
+        m = parts == p
+        counts = np.bincount(labels[m])
+        split += int((counts > 0.1 * m.sum()).sum() > 1)
+    contrib = {int(lab): float(half_err[labels == lab].sum()) for lab in np.unique(labels)}
+    worst = max(contrib, key=lambda k: contrib[k])
+    return {
+        "case": case.name, "parts": case.n_parts, "handles": result.n_handles,
+        "oracle": fit_share(parts, s.xy, true1, tol),
+        "fitlab": fit_share(labels, s.xy, true1, tol),
+        "corr": float(np.mean(np.linalg.norm(matched - true1, axis=1) < tol)),
+        "handle": float(np.mean(np.linalg.norm(by_handle - true1, axis=1) < tol)),
+        "skin": float(np.mean(np.linalg.norm(drawn(1.0) - true1, axis=1) < tol)),
+        "ARI": adjusted_rand_index(labels, parts),
+        "purity": float(purity.mean()), "split": split,
+        "half": 100 * float(half_err.mean() / diag),
+        "worst": f"h{worst}:{100 * contrib[worst] / diag / len(s):.1f}",
+        "mirror": int(sum(np.linalg.det(m[:, :2]) < 0 for m in result.handles)),
+    }
+
+
+COLS = ("parts", "handles", "mirror", "oracle", "fitlab", "corr", "handle", "skin", "ARI",
+        "purity", "split", "half", "worst")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--split", choices=("tuning", "held-out"), default="tuning")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    parser.add_argument("--cases", default="", help="comma-separated case names (default all)")
+    args = parser.parse_args(argv)
+    sets: dict[str, object] = {}
+    for item in args.set:
+        sets.update(parse_setting(item))
+    config = Config(**sets)
+    wanted = {c for c in args.cases.split(",") if c}
+    print("| case | " + " | ".join(COLS) + " |")
+    print("|---" * (1 + len(COLS)) + "|")
+    rows = []
+    for case in soft_cases(args.split, config):
+        if wanted and case.name not in wanted:
+            continue
+        row = diagnose(case, config)
+        rows.append(row)
+        cells = " | ".join(f"{row[k]:.3f}" if isinstance(row[k], float) else str(row[k])
+                           for k in COLS)
+        print(f"| {row['case']} | {cells} |", flush=True)
+    if rows:
+        keys = [k for k in COLS if isinstance(rows[0][k], float)]
+        print("| mean | " + " | ".join(
+            f"{np.mean([r[k] for r in rows]):.3f}" if k in keys else "" for k in COLS) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
