@@ -137,6 +137,44 @@ def cap_handles(weights: Array, max_handles: int | None) -> Array:
     return _normalise_rows(capped)
 
 
+def sparse_support(allowed: NDArray[np.bool_], predictions: list[Array], targets: list[Array],
+                   labels: NDArray[np.int64], max_handles: int | None) -> NDArray[np.bool_]:
+    """At most ``max_handles`` unknowns per sample in the weights QP: its own handle and the
+    allowed handles that put it nearest its match (summed over the keys).
+
+    Capping *before* the QP (instead of only truncating its answer, :func:`cap_handles`) keeps
+    the weights the exact optimum of eq. 4.10 + smoothness over a sparse support: rows still
+    sum to 1 without renormalising, and the QP has fewer unknowns.
+
+    Parameters
+    ----------
+    allowed : (N, H) bool
+    predictions : list of (N, H, 2) float64
+        Where each handle sends each sample, one array per key; ``targets`` (N, 2) the matches.
+    labels : (N,) int64
+        Each sample's own handle (always kept).
+    max_handles : int or None
+        ``None``: ``allowed`` unchanged.
+
+    Returns
+    -------
+    (N, H) bool
+    """
+    n, n_handles = allowed.shape
+    if max_handles is None or max_handles >= n_handles or n == 0:
+        return allowed
+    miss = np.zeros((n, n_handles))
+    for predicted, q in zip(predictions, targets, strict=True):
+        miss += np.linalg.norm(predicted - q[:, None, :], axis=2)
+    miss[~allowed] = np.inf
+    own = np.clip(labels, 0, n_handles - 1)
+    miss[np.arange(n), own] = -np.inf
+    keep = np.argsort(miss, axis=1, kind="stable")[:, :max(int(max_handles), 1)]
+    out = np.zeros_like(allowed)
+    np.put_along_axis(out, keep, True, axis=1)
+    return out & allowed
+
+
 #: Message when the weights QP did not solve (the rig then has one-hot weights).
 QP_FAILED = ("the skinning-weights QP did not solve ({status}): one-hot weights used, so "
              "curves may tear where two handles meet")
@@ -196,6 +234,8 @@ def solve_weights(result: SolveResult, reference_curves: Array, config: Config,
         for predicted, q in zip(predictions, targets, strict=True):
             near &= np.linalg.norm(predicted - q[:, None, :], axis=2) <= config.weight_support
         allowed |= near
+    allowed = sparse_support(allowed, predictions, targets, result.ref_labels,
+                             config.max_handles_per_point)
     if more_keys:  # (K, N, H, 2): every key's rows in one data term, averaged over the keys
         predicted, q = np.stack(predictions), np.stack(targets)
     else:

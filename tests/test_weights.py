@@ -146,3 +146,40 @@ def test_a_failed_qp_is_warned_not_silent(monkeypatch) -> None:
     w = np.eye(2)[res.ref_labels] * 0.5 + 0.25
     monkeypatch.setattr(weights_module, "_solve_qp", lambda *a, **k: (w, "optimal_inaccurate"))
     assert "inaccurately" in build_rig(ref, dfm, res, Config()).warnings[0]
+
+
+def test_the_handles_cap_is_a_sparse_support_of_the_qp() -> None:
+    """Four handles where two would do (each handle of the arm doubled by a near twin): with
+    ``max_handles_per_point = 2`` every sample keeps its own handle and at most one other, the
+    rows sum to 1 without renormalising, and the elbow still blends the two arm parts."""
+    from dataclasses import replace
+
+    from toonrig.core.geometry import apply, rigid
+    from toonrig.core.weights import sparse_support
+
+    ref, _, res = rigkit.arm()
+    nudge = rigid(0.002, np.array([0.01, 0.0]))
+    twins = np.stack([res.handles[0], res.handles[1],
+                      nudge @ np.vstack([res.handles[0], [0, 0, 1]]),
+                      nudge @ np.vstack([res.handles[1], [0, 0, 1]])])
+    pivots = np.concatenate([res.pivots, res.pivots])
+    four = replace(res, handles=twins, pivots=pivots)
+    free = solve_weights(four, ref.curves, Config(weight_support=None))
+    assert np.any((free > 1e-3).sum(1) > 2)  # uncapped, the twins share the samples
+    capped = solve_weights(four, ref.curves, Config(weight_support=None,
+                                                    max_handles_per_point=2))
+    assert np.all((capped > 0).sum(1) <= 2)
+    np.testing.assert_allclose(capped.sum(1), 1.0, atol=1e-9)
+    own = res.ref_labels
+    assert np.all(capped[np.arange(len(own)), own] > 0)  # its own handle always stays
+    elbow = np.flatnonzero(np.linalg.norm(res.ref_samples.xy - [40, 0], axis=1) < 1e-9)
+    assert np.all(capped[elbow][:, [0, 2]].sum(1) > 0.05)
+    assert np.all(capped[elbow][:, [1, 3]].sum(1) > 0.05)
+    # the support itself: own handle first, then the nearest fits; None leaves it alone
+    p = res.ref_samples.xy
+    predicted = np.stack([apply(h, p) for h in twins], 1)
+    q = res.def_samples.xy[res.correspondence]
+    full = np.ones((len(p), 4), dtype=bool)
+    assert sparse_support(full, [predicted], [q], own, None) is full
+    one = sparse_support(full, [predicted], [q], own, 1)
+    assert np.array_equal(np.flatnonzero(one.ravel()) % 4, own)
