@@ -255,6 +255,7 @@ class KeysUi(QObject):
         sel = self.model.selected
         if rig is not None and getattr(rig, "n_keys", 2) == len(self.model):
             w.studio.timeline.set_time(float(sel))  # the posed pane shows key `sel`
+            w.studio.sync_timeline()  # its "Target posed"
             return
         if w.running or rig is not None:
             return

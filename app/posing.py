@@ -6,6 +6,11 @@ from the reference pose to the target pose (the solved pose, or the animator's p
 with the rig's precomputed :class:`~toonrig.core.pose.Skinner` (one matrix product) and moves
 the pane's painter paths in place. A finished drag is reported by :attr:`PoseEditor.pose_edited`
 so the window can push it on the undo stack.
+
+Over many keys (:attr:`PoseEditor.keys_mode`) the handles are shown at every time but the
+reference's: a drag at a key time ``t = k`` re-poses key ``k``, a drag between keys makes (or
+edits) a breakdown at that time (:mod:`toonrig.core.keyposes`); the frame shown is the keys'
+timeline through those poses. Such a drag is reported by :attr:`PoseEditor.key_poses_edited`.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from PySide6.QtWidgets import QGraphicsPathItem
 
 from toonrig.core.export import frame_viewbox
 from toonrig.core.geometry import apply
+from toonrig.core.keyposes import KeyPoses
 from toonrig.core.pose import Pose
 from toonrig.core.rig import Rig
 
@@ -62,11 +68,14 @@ class PoseEditor(QObject):
         ``t``, the target or the pose was set from outside the timeline (undo, load, drag).
     pose_edited(object, bool, object, str)
         A drag ended: ``(pose before, target-was-posed before, pose after, description)``.
+    key_poses_edited(object, object, float, str)
+        Over many keys, a drag ended: ``(KeyPoses before, KeyPoses after, time, description)``.
     """
 
     changed = Signal()
     state_changed = Signal()
     pose_edited = Signal(object, bool, object, str)
+    key_poses_edited = Signal(object, object, float, str)
 
     def __init__(self, pane: DrawingPane, parent: QObject | None = None,
                  model: SessionModel | None = None) -> None:
@@ -187,9 +196,17 @@ class PoseEditor(QObject):
         """The rig holding the animator's pose (what Save writes)."""
         return self.model.current_rig()
 
-    def frame_transforms(self) -> np.ndarray:
-        """Handle transforms ``(H, 2, 3)`` of the displayed frame."""
+    @property
+    def key_poses(self) -> KeyPoses:
+        """Over many keys: the animator's posed keys and breakdowns."""
+        return self.model.key_poses
+
+    def frame_transforms(self, t: float | None = None) -> np.ndarray:
+        """Handle transforms ``(H, 2, 3)`` of the displayed frame (or of time ``t``)."""
         assert self.rig is not None
+        if self.keys_mode:
+            return self.rig.posed_transforms(self.t if t is None else t, self.key_poses,
+                                             self.easing, self.loop)
         return self.target.at(self.t, self.rig.pivots, self.easing, self.rig.parents,
                               self.rig.axes).transforms
 
@@ -199,6 +216,33 @@ class PoseEditor(QObject):
     def keys_mode(self) -> bool:
         """The rig has more than two keys: time runs over all of them (issue 14)."""
         return self.rig is not None and getattr(self.rig, "n_keys", 2) > 2
+
+    @property
+    def editable(self) -> bool:
+        """Handles can be dragged at the displayed time: ``t = 1`` for two keys; over many
+        keys every time but the reference's (``t = 0``, and ``t = N`` of a loop)."""
+        if self.rig is None:
+            return False
+        if not self.keys_mode:
+            return self.t == 1.0
+        return 0.0 < self.t < float(self.rig.n_keys) if self.loop else self.t > 0.0
+
+    def keys_frame(self, t: float) -> np.ndarray:
+        """Over many keys: control points ``(n, 4, 2)`` at ``t`` through the posed keys."""
+        assert self.rig is not None
+        if not self.key_poses.used():
+            return self.rig.frame(t, self.easing, None, loop=self.loop)
+        if t <= 0.0:
+            return self.rig.reference.curves.copy()
+        return self.rig.skinner.skin(self.frame_transforms(t))
+
+    def apply_key_poses(self, poses: KeyPoses, t: float | None = None) -> None:
+        """Set the animator's poses over many keys (undo / redo / reset); shows ``t``."""
+        self.model.key_poses = poses
+        if t is not None:
+            self.t = min(max(float(t), 0.0), self.span)
+        self.refresh()
+        self.state_changed.emit()
 
     @property
     def span(self) -> float:
@@ -254,14 +298,14 @@ class PoseEditor(QObject):
             return
         target = self.target
         keys = self.keys_mode
-        if keys:  # over many keys: the solved keys, one segment after another
-            self.curves = rig.frame(self.t, self.easing, None, loop=self.loop)
+        if keys:  # over many keys: the keys (and the animator's poses), one after another
+            self.curves = self.keys_frame(self.t)
         else:
             self.curves = rig.frame(self.t, self.easing, target)
         self.pane.set_curves(self.curves)
         camera = self.camera(self.t)
         self.pane.follow(*(camera - self.camera(1.0)))  # the view follows the camera
-        editable = self.t == 1.0 and not keys
+        editable = self.editable
         if rig.n_handles:
             where = apply(self.frame_transforms(), rig.pivots).tolist()
             for item, (x, y) in zip(self.handles, where, strict=True):
@@ -271,11 +315,11 @@ class PoseEditor(QObject):
         if self.onion and keys:
             # The two keys around this frame (as the rig draws them), seen by its camera.
             for onion, k in zip(self._onion, self.neighbour_keys(), strict=True):
-                onion.setPath(curves_path(rig.frame(float(k), loop=False) + camera
+                onion.setPath(curves_path(self.keys_frame(float(k)) + camera
                                           - self.camera(float(k))))
         elif self.onion:
             # Both keys as this frame's camera would see them.
-            target_curves = self.curves if editable else rig.frame(1.0, self.easing, target)
+            target_curves = self.curves if self.t == 1.0 else rig.frame(1.0, self.easing, target)
             self._onion[0].setPath(curves_path(rig.reference.curves + camera - self.camera(0.0)))
             self._onion[1].setPath(curves_path(target_curves + camera - self.camera(1.0)))
         for onion in self._onion:
@@ -298,7 +342,7 @@ class PoseEditor(QObject):
 
     def _update_highlight(self) -> None:
         h = self._hover if self._hover is not None else self.selected
-        if h is None or self.curves is None or self.t != 1.0 or self.keys_mode:
+        if h is None or self.curves is None or not self.editable:
             self._highlight.setVisible(False)
             return
         self._highlight.setPen(_pen(self.colours[h % len(self.colours)], HIGHLIGHT_PX))
@@ -331,13 +375,14 @@ class PoseEditor(QObject):
 
     def begin_drag(self, handle: int, mode: str, scene_pos: QPointF) -> None:
         """Start moving (``mode="move"``) or rotating (``"rotate"``) ``handle``."""
-        if self.rig is None or self.t != 1.0 or self.keys_mode:
+        if self.rig is None or not self.editable:
             return
-        base = self.target
+        base = Pose(self.frame_transforms()) if self.keys_mode else self.target
         centre = apply(base.transforms[handle], self.rig.pivots[handle])
         x, y = scene_pos.x(), scene_pos.y()
         self._drag = {"handle": handle, "mode": mode, "start": (x, y), "base": base,
                       "before": (self.pose, self.target_posed), "centre": centre,
+                      "key_poses": self.key_poses, "t": self.t,
                       "angle": math.atan2(y - centre[1], x - centre[0]), "turned": 0.0}
         self.select(handle)
 
@@ -358,8 +403,12 @@ class PoseEditor(QObject):
                 drag["turned"] += step
                 drag["angle"] = angle
             pose = base.rotated(h, drag["turned"], self.rig.pivots[h], self.rig.parents)
-        self.pose = pose
-        self.target_posed = True
+        if self.keys_mode:  # re-pose the key at this time, or a breakdown between keys
+            self.model.key_poses = drag["key_poses"] if np.array_equal(
+                pose.transforms, base.transforms) else drag["key_poses"].with_pose(drag["t"], pose)
+        else:
+            self.pose = pose
+            self.target_posed = True
         self.refresh()
 
     def end_drag(self) -> None:
@@ -368,13 +417,22 @@ class PoseEditor(QObject):
         if drag is None:
             return
         before, before_posed = drag["before"]
-        if same_pose(before, self.pose) and before_posed == self.target_posed:
-            return
         h = drag["handle"] + 1
         if drag["mode"] == "move":
             text = f"Move handle {h}"
         else:
             text = f"Rotate handle {h} by {math.degrees(drag['turned']):.0f}°"
+        if self.keys_mode:
+            if self.key_poses == drag["key_poses"]:
+                return
+            t = float(drag["t"])
+            where = f"key {int(t)}" if t.is_integer() else f"a breakdown at t = {t:.2f}"
+            self.state_changed.emit()
+            self.key_poses_edited.emit(drag["key_poses"], self.key_poses, t,
+                                       f"{text} ({where})")
+            return
+        if same_pose(before, self.pose) and before_posed == self.target_posed:
+            return
         self.state_changed.emit()
         self.pose_edited.emit(before, before_posed, self.pose, text)
 

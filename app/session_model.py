@@ -22,6 +22,9 @@ pose : Pose or None
     The animator's pose (``None``: none made).
 target_posed : bool
     Whether the timeline's target is the animator's pose (else the solved one).
+key_poses : KeyPoses
+    Over many keys: the animator's posed keys and breakdowns (:mod:`toonrig.core.keyposes`);
+    each key's "target posed" is in it.
 t : float
     The timeline's time in [0, 1].
 easing : str
@@ -40,6 +43,7 @@ from typing import ClassVar
 from toonrig.core.config import Config
 from toonrig.core.corrections import EMPTY, Corrections
 from toonrig.core.drawing import Drawing
+from toonrig.core.keyposes import EMPTY_POSES, KeyPoses
 from toonrig.core.pose import Pose
 from toonrig.core.rig import Rig
 from toonrig.core.solver.result import SolveResult
@@ -52,7 +56,7 @@ class SessionModel(EventedModel):
 
     FIELDS: ClassVar[tuple[str, ...]] = (
         "reference", "deformed", "config", "result", "solve_corrections", "rig", "pose",
-        "target_posed", "t", "easing", "path", "dirty")
+        "target_posed", "key_poses", "t", "easing", "path", "dirty")
 
     reference: Drawing | None
     deformed: Drawing | None
@@ -62,6 +66,7 @@ class SessionModel(EventedModel):
     rig: Rig | None
     pose: Pose | None
     target_posed: bool
+    key_poses: KeyPoses
     t: float
     easing: str
     path: Path | None
@@ -77,6 +82,7 @@ class SessionModel(EventedModel):
         self.rig = None
         self.pose = None
         self.target_posed = False
+        self.key_poses = EMPTY_POSES
         self.t = 1.0
         self.easing = "linear"
         self.path = None
@@ -91,7 +97,14 @@ class SessionModel(EventedModel):
 
     def current_rig(self) -> Rig | None:
         """The rig holding the animator's pose (what Save writes)."""
-        return None if self.rig is None else self.rig.with_pose(self.pose)
+        if self.rig is None:
+            return None
+        rig = self.rig.with_pose(self.pose)
+        if rig.n_keys > 2:
+            from dataclasses import replace
+
+            rig = replace(rig, posed_keys=self.key_poses)
+        return rig
 
     @property
     def target(self) -> Pose | None:
@@ -123,12 +136,18 @@ class SessionModel(EventedModel):
         self.rig = None
         self.pose = None
         self.target_posed = False
+        self.key_poses = EMPTY_POSES
         self.t = 1.0
         self.path = None
         self.dirty = False
 
     def show_rig(self, rig: Rig) -> None:
         """Show ``rig`` with its saved pose, at ``t = 1``."""
+        self.key_poses = rig.posed_keys
+        if not rig.posed_keys.is_empty or rig.posed_keys.solved:  # kept here, not in the rig
+            from dataclasses import replace
+
+            rig = replace(rig, posed_keys=EMPTY_POSES)
         self.rig = rig
         self.pose = rig.pose
         self.target_posed = rig.pose is not None

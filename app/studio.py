@@ -32,7 +32,7 @@ from .session import Session
 from .session_model import SessionModel
 from .studio_menus import build_studio_menus
 from .timeline import Timeline
-from .undo import PoseCommand
+from .undo import KeyPosesCommand, PoseCommand
 
 if TYPE_CHECKING:
     from .window import MainWindow
@@ -122,11 +122,12 @@ class Studio(QObject):
         self._t0 = 0.0
         self.last_build_s = float("nan")
         self.editor.pose_edited.connect(self._pose_edited)
-        self.editor.state_changed.connect(self._sync_timeline)
+        self.editor.key_poses_edited.connect(self._key_poses_edited)
+        self.editor.state_changed.connect(self.sync_timeline)
         tl = self.timeline
         tl.time_changed.connect(self.editor.set_time)
         tl.easing_changed.connect(self.editor.set_easing)
-        tl.target_changed.connect(self.editor.set_target_posed)
+        tl.target_changed.connect(self._target_changed)
         tl.onion_changed.connect(self.editor.set_onion)
         tl.loop_changed.connect(self.editor.set_loop)
         tl.inbetweens_changed.connect(lambda k: setattr(self.export_settings, "inbetweens", k))
@@ -217,13 +218,12 @@ class Studio(QObject):
         self.editor.loop = n_keys > 2 and self.timeline.loop.isChecked()
         self.editor.set_rig(rig, colours)
         self.timeline.set_keys(n_keys)  # over many keys: 0 ... N-1, a tick per key
-        self.timeline.target.setEnabled(n_keys <= 2)  # the keys are the targets
         self._sync_dirty()
         self.timeline.setEnabled(True)
         self.timeline.set_time(1.0, emit=False)
         self.editor.set_easing(self.timeline.easing.currentText())
         self.editor.set_onion(self.timeline.onion.isChecked())
-        self._sync_timeline()
+        self.sync_timeline()
         self.update_titles()
         self.rig_ready.emit(rig)
 
@@ -248,8 +248,15 @@ class Studio(QObject):
 
     def mark_recovered(self) -> None:
         """After recovering an autosave: the session is unsaved (one undo step)."""
-        pose, posed = self.editor.pose, self.editor.target_posed
-        self.undo.push(PoseCommand(self.editor, None, False, pose, posed, "Recover autosave"))
+        ed = self.editor
+        if ed.keys_mode:
+            from toonrig.core.keyposes import EMPTY_POSES
+
+            self.undo.push(KeyPosesCommand(ed, EMPTY_POSES, ed.key_poses, ed.t,
+                                           "Recover autosave"))
+            return
+        pose, posed = ed.pose, ed.target_posed
+        self.undo.push(PoseCommand(ed, None, False, pose, posed, "Recover autosave"))
 
     # --- posing --------------------------------------------------------------------------------
 
@@ -258,18 +265,63 @@ class Studio(QObject):
         self.undo.push(PoseCommand(self.editor, before, before_posed, after, True, text))
         QTimer.singleShot(0, self.session.autosave)
 
+    def _key_poses_edited(self, before: Any, after: Any, t: float, text: str) -> None:
+        self.undo.push(KeyPosesCommand(self.editor, before, after, t, text))
+        QTimer.singleShot(0, self.session.autosave)
+
+    def target_key(self) -> int:
+        """Over many keys: the key "Target posed" is about — the one selected in the key
+        strip (the key nearest the displayed time if the strip has none)."""
+        keys_ui = getattr(self.window, "keys_ui", None)
+        rig = self.editor.rig
+        n = rig.n_keys if rig is not None else 2
+        sel = keys_ui.model.selected if keys_ui is not None and len(keys_ui.model) == n else -1
+        return int(sel) if 0 <= sel < n else int(round(self.editor.t)) % n
+
+    def _target_changed(self, posed: bool) -> None:
+        """The timeline's Target: over many keys, for the key selected in the strip."""
+        ed = self.editor
+        if not ed.keys_mode:
+            ed.set_target_posed(posed)
+            return
+        k = self.target_key()
+        kp = ed.key_poses
+        if k == 0 or kp.at(float(k)) is None or kp.is_posed(k) == posed:
+            self.sync_timeline()
+            return
+        word = "posed" if posed else "solved"
+        self.undo.push(KeyPosesCommand(ed, kp, kp.set_posed(k, posed), float(k),
+                                       f"Key {k}: target {word}"))
+
     def reset_pose(self) -> None:
         """Back to the solved pose (an undo step)."""
         ed = self.editor
+        if ed.keys_mode:  # every posed key and breakdown goes
+            if ed.key_poses.is_empty and not ed.key_poses.solved:
+                return
+            from toonrig.core.keyposes import EMPTY_POSES
+
+            self.undo.push(KeyPosesCommand(ed, ed.key_poses, EMPTY_POSES, ed.t, "Reset poses"))
+            return
         if ed.rig is None or (ed.pose is None and not ed.target_posed):
             return
         if same_pose(ed.pose, None) and not ed.target_posed:
             return
         self.undo.push(PoseCommand(ed, ed.pose, ed.target_posed, None, False, "Reset pose"))
 
-    def _sync_timeline(self) -> None:
+    def sync_timeline(self) -> None:
+        """The timeline shows the editor's time and target (over many keys: the selected
+        key's)."""
         tl, ed = self.timeline, self.editor
         tl.set_time(ed.t, emit=False)
+        if ed.keys_mode:  # the selected key's target: posed only if the animator posed it
+            k = self.target_key()
+            tl.set_target_posed(ed.key_poses.is_posed(k))
+            tl.target.setEnabled(k > 0 and ed.key_poses.at(float(k)) is not None)
+            tl.target.setToolTip(f"Key {k}: animate through the solved key or the pose you "
+                                 "made of it")
+            return
+        tl.target.setEnabled(True)
         tl.set_target_posed(ed.target_posed)
 
     # --- export --------------------------------------------------------------------------------

@@ -400,11 +400,29 @@ def _ignored(args: argparse.Namespace, output: str) -> None:
 
 
 def _target(rig: Any, posed: bool) -> Any:
-    """The animator's pose with ``--posed`` (reference -> pose), else ``None``: the keys."""
+    """The animator's pose with ``--posed`` (reference -> pose), else ``None``: the keys.
+    Over many keys ``None`` always: the keys' timeline (see :func:`_posed`)."""
+    if rig.n_keys > 2:
+        return None
     if posed and rig.pose is None:
         raise ToonrigError(f"{Path(str(rig.reference.source)).name}: the rig holds no pose "
                            "(make one in the app), drop --posed")
     return rig.pose if posed else None
+
+
+def _posed(rig: Any, posed: bool) -> Any:
+    """Over many keys: the rig through the animator's posed keys and breakdowns with
+    ``--posed``, else through the solved keys only."""
+    from dataclasses import replace
+
+    from .keyposes import EMPTY_POSES
+
+    if rig.n_keys <= 2:
+        return rig
+    if posed and not rig.posed_keys.used():
+        raise ToonrigError(f"{Path(str(rig.reference.source)).name}: the rig holds no posed "
+                           "keys (pose them in the app), drop --posed")
+    return rig if posed else replace(rig, posed_keys=EMPTY_POSES)
 
 
 def _cycled(rig: Any, cycle: bool) -> Any:
@@ -429,9 +447,6 @@ def _cmd_export(args: argparse.Namespace) -> int:
     if args.inbetweens is not None and args.inbetweens > args.max_inbetweens:
         raise UsageError(msg.too_many_frames(args.inbetweens, args.max_inbetweens))
     cycle = args.loop == CYCLE
-    if cycle and args.posed:
-        raise UsageError("--loop (a cycle through the keys) and --posed (the reference to the "
-                         "saved pose) do not go together")
     args.loop = "loop" if args.loop in (None, CYCLE) else args.loop
     if args.loop != "loop" and args.format not in ("lottie", "animated-svg"):
         raise UsageError(f"--loop {args.loop} is for lottie and animated-svg; for frames give "
@@ -441,7 +456,11 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from .exportset import check_set, export_folder
     from .rigfile import load_rig
 
-    rig = _cycled(load_rig(args.rig, allow_outside=args.allow_outside), cycle)
+    rig = load_rig(args.rig, allow_outside=args.allow_outside)
+    if cycle and args.posed and rig.n_keys <= 2:
+        raise UsageError("--loop (a cycle through the keys) and --posed (the reference to the "
+                         "saved pose) do not go together")
+    rig = _posed(_cycled(rig, cycle), args.posed)
     target = _target(rig, args.posed)
     if args.inbetweens is None and max(rig.timing.inbetweens, default=0) > args.max_inbetweens:
         raise UsageError(msg.too_many_frames(max(rig.timing.inbetweens), args.max_inbetweens))
@@ -550,8 +569,9 @@ def _cmd_pose(args: argparse.Namespace) -> int:
     from .rigfile import load_rig
 
     check_writable(args.output, inputs=(args.rig,))
-    rig = _cycled(load_rig(args.rig, allow_outside=args.allow_outside), args.loop)
-    top = 1.0 if args.posed else rig.t_max()
+    rig = _posed(_cycled(load_rig(args.rig, allow_outside=args.allow_outside), args.loop),
+                 args.posed)
+    top = 1.0 if args.posed and rig.n_keys <= 2 else rig.t_max()
     if args.t > top:
         what = ("the saved pose" if args.posed else
                 f"the rig has {rig.n_keys} keys{', looping' if rig.loop else ''}")

@@ -18,6 +18,7 @@ from .config import Config
 from .corrections import EMPTY, Corrections, handle_names
 from .drawing import Drawing
 from .geometry import Array
+from .keyposes import EMPTY_POSES, KeyPoses, posed_transforms
 from .pose import Pose, Skinner
 from .sampling import Samples
 from .solver.keys import KeysResult
@@ -86,6 +87,10 @@ class Rig:
         Display colour (``#rrggbb``) of each handle, as the app showed it, so a saved and
         reopened rig looks the same (``handles[i].colour`` in the rig file); empty: none
         chosen yet (the app then derives them from the rig, see ``docs/app.md``).
+    posed_keys : KeyPoses
+        Over many keys: the animator's posed keys and breakdowns
+        (:mod:`toonrig.core.keyposes`); the timeline without a ``target`` passes through them.
+        Empty: the solved keys (always empty for two keys, whose pose is :attr:`pose`).
     """
 
     reference: Drawing
@@ -100,6 +105,7 @@ class Rig:
     more_keys: tuple[Key, ...] = ()
     timing: Timing = field(default=DEFAULT_TIMING)
     colours: tuple[str, ...] = ()
+    posed_keys: KeyPoses = field(default=EMPTY_POSES)
 
     @property
     def n_keys(self) -> int:
@@ -160,11 +166,23 @@ class Rig:
     def transforms_at(self, t: float, easing: str | None = None, target: Pose | None = None,
                       loop: bool | None = None) -> Array:
         """Every handle's transform ``(H, 2, 3)`` at time ``t`` (see :meth:`frame`)."""
+        if target is None and self.posed_keys.used():
+            return self.posed_transforms(t, self.posed_keys, easing, loop)
         k, s = self._eased(t, easing, target, loop)
         start = Pose.identity(self.n_handles) if target is not None else self.key_pose(k)
         end = target if target is not None else self.key_pose(k + 1)
         return interpolate_between(start.transforms, end.transforms, self.pivots, s,
                                    self.parents, self.axes)
+
+    def posed_transforms(self, t: float, posed: KeyPoses, easing: str | None = None,
+                         loop: bool | None = None) -> Array:
+        """Handle transforms ``(H, 2, 3)`` at ``t`` of the keys' timeline through the
+        animator's ``posed`` keys and breakdowns (:mod:`toonrig.core.keyposes`)."""
+        loop = self.loop if loop is None else loop
+        segments = self.n_keys if loop else self.n_keys - 1
+        easings = [easing or self.timing.easing(k) for k in range(segments)]
+        return posed_transforms(self.key_poses, posed, self.pivots, t, easings, loop,
+                                self.parents, self.axes)
 
     @property
     def n_handles(self) -> int:
@@ -214,6 +232,8 @@ class Rig:
         k, s = self._eased(t, easing, target, loop)
         if k == 0 and s == 0.0:
             return self.reference.curves.copy()
+        if target is None and self.posed_keys.used():
+            return self.skinner.skin(self.posed_transforms(t, self.posed_keys, easing, loop))
         start = Pose.identity(self.n_handles) if target is not None else self.key_pose(k)
         end = target if target is not None else self.key_pose(k + 1)
         if s >= 1.0 and target is None and end.is_identity():

@@ -29,6 +29,7 @@ from .corrections import CorrectionsError, corrections_from_dict
 from .drawing import Drawing
 from .errors import RigFileError, ToonrigError
 from .geometry import bezier_derivative
+from .keyposes import EMPTY_POSES, KeyPoses
 from .pose import Pose
 from .rig import Key, Rig
 from .rigschema import RigDocument, SampleSet, SvgEntry, check_params, validate
@@ -108,6 +109,11 @@ def rig_to_dict(rig: Rig, folder: str | os.PathLike[str]) -> dict[str, Any]:
         more = {"more_keys": [_key_dict(key, folder, k)
                               for k, key in enumerate(rig.more_keys, start=2)],
                 "timing": rig.timing.to_dict()}
+        if not rig.posed_keys.is_empty or rig.posed_keys.solved:
+            more["posed_keys"] = {
+                "poses": [{"t": float(t), "transforms": p.transforms.tolist()}
+                          for t, p in rig.posed_keys.poses],
+                "solved": sorted(int(k) for k in rig.posed_keys.solved)}
     return {
         "format": FORMAT,
         "version": version,
@@ -287,7 +293,12 @@ def _with_keys(rig: Rig, doc: RigDocument, drawings: list[Drawing]) -> Rig:
     if doc.timing is not None:
         timing = Timing(tuple(doc.timing.easings), tuple(doc.timing.inbetweens),
                         doc.timing.loop)
-    return replace(rig, more_keys=tuple(keys), timing=timing)
+    posed = EMPTY_POSES
+    if doc.posed_keys is not None:
+        posed = KeyPoses(tuple((float(p.t), Pose(_array(p.transforms, np.float64, (n_h, 2, 3))))
+                               for p in doc.posed_keys.poses),
+                         frozenset(int(k) for k in doc.posed_keys.solved))
+    return replace(rig, more_keys=tuple(keys), timing=timing, posed_keys=posed)
 
 
 def _build(doc: RigDocument, reference: Drawing, deformed: Drawing, config: Config) -> Rig:

@@ -148,6 +148,23 @@ class KeyEntry(BaseModel):
     def_labels: Annotated[list[OptIndex], Field(max_length=MAX_SAMPLES)] | None = None
 
 
+class PosedEntry(BaseModel):
+    """One of the animator's poses over many keys: at a key time or a breakdown (version 2)."""
+
+    model_config = _STRICT
+    t: Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0.0, le=MAX_KEYS + 1.0)]
+    transforms: Annotated[list[Matrix], Field(max_length=MAX_HANDLES)]
+
+
+class PosedKeysEntry(BaseModel):
+    """The animator's posed keys and breakdowns, and the keys set aside (version 2)."""
+
+    model_config = _STRICT
+    poses: Annotated[list[PosedEntry], Field(max_length=100_000)] = []
+    solved: Annotated[list[Annotated[int, Field(strict=True, ge=1, le=MAX_KEYS + 1)]],
+                      Field(max_length=MAX_KEYS + 1)] = []
+
+
 Easing = Literal["linear", "ease-in", "ease-out", "ease-in-out"]
 
 
@@ -220,6 +237,7 @@ class RigDocument(BaseModel):
                            Field(max_length=10_000)] = []
     more_keys: Annotated[list[KeyEntry], Field(max_length=MAX_KEYS)] = []
     timing: TimingEntry | None = None
+    posed_keys: PosedKeysEntry | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> RigDocument:
@@ -278,8 +296,9 @@ def cross_problems(doc: RigDocument) -> list[str]:
 def _key_problems(doc: RigDocument, n: int, n_h: int) -> list[str]:
     """The rules of ``more_keys`` and ``timing`` (version 2)."""
     out: list[str] = []
-    if doc.version == 1 and (doc.more_keys or doc.timing is not None):
-        out.append("more_keys and timing need rig version 2")
+    if doc.version == 1 and (doc.more_keys or doc.timing is not None
+                             or doc.posed_keys is not None):
+        out.append("more_keys, timing and posed_keys need rig version 2")
     for k, key in enumerate(doc.more_keys):
         where, m = f"more_keys[{k}]", len(key.samples.xy)
         if len(key.transforms) != n_h:
@@ -301,6 +320,19 @@ def _key_problems(doc: RigDocument, n: int, n_h: int) -> list[str]:
             if len(getattr(doc.timing, name)) > segments:
                 out.append(f"timing.{name}: {len(getattr(doc.timing, name))} for at most "
                            f"{segments} segments")
+    if doc.posed_keys is not None:
+        top = len(doc.more_keys) + 2  # t = N - 1, or N with a loop (the reference: not posed)
+        times = [p.t for p in doc.posed_keys.poses]
+        if times != sorted(set(times)):
+            out.append("posed_keys.poses: times not sorted and distinct")
+        for i, pose in enumerate(doc.posed_keys.poses):
+            if pose.t >= top:
+                out.append(f"posed_keys.poses[{i}].t: {pose.t} beyond the last key")
+            if len(pose.transforms) != n_h:
+                out.append(f"posed_keys.poses[{i}].transforms: {len(pose.transforms)} for "
+                           f"{n_h} handles")
+            elif _orthonormal(pose.transforms):
+                out.append(f"posed_keys.poses[{i}].transforms: not rotations")
     return out
 
 

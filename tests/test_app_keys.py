@@ -94,7 +94,7 @@ def test_three_keys_solved_scrub_ticks_onion_loop_and_strip(qtbot, tmp_path, mon
     rig = solve_in_process(qtbot, window)
     assert rig.n_keys == 3
     tl, editor = window.studio.timeline, window.studio.editor
-    assert tl.isEnabled() and tl.span == 2.0 and not tl.target.isEnabled()
+    assert tl.isEnabled() and tl.span == 2.0 and not tl.target.isEnabled()  # no posed key
     tl.inbetweens.setValue(3)
     assert tl.key_tick_times() == [0.0, 1.0, 2.0]
     assert tl.frames() == [0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0]
@@ -106,7 +106,7 @@ def test_three_keys_solved_scrub_ticks_onion_loop_and_strip(qtbot, tmp_path, mon
     tl.set_time(1.5)
     assert editor.t == 1.5 and np.array_equal(editor.curves, rig.frame(1.5, "linear"))
     assert "key 1 → 2" in tl.time_label.text()
-    assert not any(h.isVisible() for h in editor.handles)
+    assert all(h.isVisible() for h in editor.handles)  # a drag here makes a breakdown
     # t = 2 is key 2 exactly, t = 0 the reference
     tl.set_time(2.0)
     assert np.array_equal(editor.curves, rig.frame(2.0))
