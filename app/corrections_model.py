@@ -212,14 +212,16 @@ class CorrectionsModel:
         self.pending = None if ref_xy is None else (float(ref_xy[0]), float(ref_xy[1]))
         self.pending_changed.emit()
 
-    def finish_pin(self, def_xy: Sequence[float]) -> int | None:
-        """Complete the half-made pin at ``def_xy``; its index, or ``None`` if none was begun."""
+    def finish_pin(self, def_xy: Sequence[float], key: int = 1) -> int | None:
+        """Complete the half-made pin at ``def_xy`` on key ``key``; its index, or ``None`` if
+        none was begun."""
         if self.pending is None:
             return None
-        pin = Pin(self.pending, (float(def_xy[0]), float(def_xy[1])))
+        pin = Pin(self.pending, (float(def_xy[0]), float(def_xy[1])), int(key))
         self.pending = None
         self.pending_changed.emit()
-        self.apply(self._state.with_pin(pin), f"Add pin {len(self._state.pins) + 1}")
+        on = "" if key == 1 else f" on key {key}"
+        self.apply(self._state.with_pin(pin), f"Add pin {len(self._state.pins) + 1}{on}")
         return len(self._state.pins) - 1
 
     # --- edits ---------------------------------------------------------------------------------
@@ -284,7 +286,8 @@ def describe(corrections: Corrections) -> list[tuple[str, int, str]]:
     """One ``(kind, index, text)`` row per correction, for the list in the panel."""
     rows: list[tuple[str, int, str]] = []
     for k, pin in enumerate(corrections.pins):
-        rows.append(("pins", k, f"Pin {k + 1}: ({pin.ref[0]:.1f}, {pin.ref[1]:.1f}) → "
+        on = "" if pin.key == 1 else f" (key {pin.key})"
+        rows.append(("pins", k, f"Pin {k + 1}{on}: ({pin.ref[0]:.1f}, {pin.ref[1]:.1f}) → "
                                 f"({pin.deformed[0]:.1f}, {pin.deformed[1]:.1f})"))
     for k, group in enumerate(corrections.together):
         rows.append(("together", k, f"Together: {', '.join(map(str, group[:4]))}"

@@ -53,8 +53,10 @@ from toonrig.core.geometry import apply, bezier_points
 from toonrig.core.rig import Rig
 
 from .alternatives import alternatives
+from .colouring import rig_colours
 from .corrections_model import CorrectionsModel, curves_in_lasso, describe, preview_rig
 from .markers import SELECT_COLOUR, Marker, label_offsets
+from .palette import curve_majority, sample_colours
 from .pane import DrawingPane
 from .style import curves_path
 
@@ -200,6 +202,35 @@ class CorrectionsTool(QObject):
         """The rig on screen (with the previewed corrections)."""
         return self.window.model.rig
 
+    @property
+    def key(self) -> int:
+        """The key the right pane shows in this mode (1 for a pair): over many keys, the one
+        selected in the key strip (key 1 when the reference is selected). Pins made now
+        name it."""
+        keys_ui = getattr(self.window, "keys_ui", None)
+        if keys_ui is None or not keys_ui.multi:
+            return 1
+        return max(int(keys_ui.model.selected), 1)
+
+    def key_drawing(self) -> Any:
+        """The drawing of :attr:`key` (the rig's, else the open key's)."""
+        rig = self.rig
+        k = self.key
+        if rig is not None and k < rig.n_keys:
+            return rig.drawings[k]
+        keys_ui = getattr(self.window, "keys_ui", None)
+        if keys_ui is not None and keys_ui.multi and k < len(keys_ui.model):
+            return keys_ui.model.keys[k]
+        return self.window.deformed
+
+    def key_changed(self) -> None:
+        """Another key was selected in the strip: show it (its pins and discs) here."""
+        if self.active:
+            self.model.start_pin(None)
+            self._show_deformed()
+            self._refresh()
+            self.window.studio.update_titles()
+
     def rig_ready(self, rig: Rig | None) -> None:
         """A rig was solved or opened: it is the new base; its corrections are the model's."""
         self.base = rig.with_pose(None) if rig is not None else None
@@ -271,10 +302,18 @@ class CorrectionsTool(QObject):
         """The right pane shows the deformed key (cluster colours), where pins end."""
         w = self.window
         editor = w.studio.editor
+        rig, k = self.rig, self.key
         if editor.rig is not None:
-            editor.set_time(1.0)
-        w.def_pane.set_drawing(w.deformed)
-        w.clusters.paint()  # the colouring model's picture on the bare deformed key
+            editor.set_time(float(k) if editor.keys_mode else 1.0)
+        drawing = self.key_drawing()
+        w.def_pane.set_drawing(drawing)
+        if k > 1 and rig is not None and k < rig.n_keys:  # key k's clusters, as solved
+            key = rig.keys[k - 1]
+            colours = sample_colours(key.labels, rig_colours(rig))
+            w.def_pane.set_clusters(curve_majority(key.samples.curve, colours,
+                                                   drawing.n_curves), key.samples.xy, colours)
+        elif drawing is w.deformed:
+            w.clusters.paint()  # the colouring model's picture on the bare deformed key
         for item in editor.handles:
             item.setVisible(False)
 
@@ -289,6 +328,7 @@ class CorrectionsTool(QObject):
             self._on_pending_changed()
             self._on_selection_changed()
             return
+        shown = self.key
         for k, pin in enumerate(self.model.corrections.pins):
             for pane, xy, colour, out in ((w.ref_pane, pin.ref, REF_COLOUR, self._ref_markers),
                                           (w.def_pane, pin.deformed, DEF_COLOUR,
@@ -296,11 +336,12 @@ class CorrectionsTool(QObject):
                 m = Marker(colour, str(k + 1), MARKER_PX)
                 m.setPos(*xy)
                 m.set_selected(k == self.selected_pin)
+                m.setVisible(pin.key == shown)  # another key's pin: shown with that key
                 pane.scene().addItem(m)
                 out.append(m)
         rig = self.rig
-        if rig is not None and w.def_pane.drawing is rig.deformed:
-            where = apply(rig.result.handles, rig.pivots)
+        if rig is not None and shown < rig.n_keys and w.def_pane.drawing is rig.drawings[shown]:
+            where = apply(rig.key_pose(shown).transforms, rig.pivots)
             colours = w.studio.editor.colours
             for h in range(rig.n_handles):
                 disc = Marker(colours[h % len(colours)] if colours else "#4e79a7", "",
@@ -342,11 +383,11 @@ class CorrectionsTool(QObject):
         sel = list(self.model.selected)
         if self.active and sel and w.reference is not None:
             self._selection = self._outline(w.reference.curves[sel], w.ref_pane, solid=True)
-            rig = self.rig
-            if rig is not None and w.def_pane.drawing is rig.deformed:
-                # ... and where the solved rig puts them on the deformed key: a wrong match
-                # shows at a glance (dashed, over the deformed drawing)
-                self._selection_placed = self._outline(rig.frame(1.0)[sel], w.def_pane,
+            rig, k = self.rig, self.key
+            if rig is not None and k < rig.n_keys and w.def_pane.drawing is rig.drawings[k]:
+                # ... and where the solved rig puts them on the shown key: a wrong match
+                # shows at a glance (dashed, over that key's drawing)
+                self._selection_placed = self._outline(rig.frame(float(k))[sel], w.def_pane,
                                                        solid=False)
         self._hint()
 
@@ -511,7 +552,7 @@ class CorrectionsTool(QObject):
                 self.model.select([] if curve is None else [curve], add=press["shift"])
                 self.model.start_pin((float(xy[0]), float(xy[1])))
         elif not press["moved"] and self.model.pending is not None:
-            self.model.finish_pin((float(xy[0]), float(xy[1])))
+            self.model.finish_pin((float(xy[0]), float(xy[1])), self.key)
         return True
 
     def _pick(self, items: list[Marker], pane: DrawingPane, xy: np.ndarray,
@@ -520,7 +561,7 @@ class CorrectionsTool(QObject):
         scale = pane.transform().m11() or 1.0
         best, best_d = None, PICK_PX
         for k, item in enumerate(items):
-            if k == exclude:
+            if k == exclude or not item.isVisible():
                 continue
             d = math.hypot(item.pos().x() - xy[0], item.pos().y() - xy[1]) * scale
             if d <= best_d:
@@ -634,6 +675,11 @@ class CorrectionsTool(QObject):
         alternative, kept as a lock and shown at once."""
         rig = self.rig
         if rig is None or self.base is None:
+            return False
+        if self.key != 1:  # alternatives and locks are key 1's transforms
+            self.window.statusBar().showMessage(
+                "Next alternative works on key 1 (its transforms are what a lock keeps); "
+                "select key 1 in the key strip, or pin this key's points.", 5000)
             return False
         h = self.selected_handle
         if h is None and self.model.selected:

@@ -3,7 +3,8 @@
 A solve over many keys (:func:`toonrig.core.solver.keys.iter_solve_keys`) solves every key
 against the reference, then combines. Its ``KeysResult.pairwise`` are kept here, keyed by what
 they depend on — the reference, the key, the settings every pair is solved with (the common
-samples per curve, :func:`effective_config`) and the corrections — and handed back as
+samples per curve, :func:`effective_config`) and the corrections that pair takes (its own
+pins and the curve corrections: a pin on key 3 re-solves key 3's pair only) — and handed back as
 ``known=`` to the next solve: adding a key to a solved set then costs one pair and a combine.
 """
 
@@ -23,6 +24,11 @@ def effective_config(reference: Drawing, keys: Sequence[Drawing], config: Config
     return common_config(reference, keys, config) if len(keys) > 1 else config
 
 
+def _for_key(corrections: Any, key: int) -> Any:
+    """What key ``key``'s pair depends on of the corrections (its pins, the curve ones)."""
+    return corrections.for_key(key) if corrections is not None else None
+
+
 class PairwiseCache:
     """Pairwise results by (reference, key, effective settings, corrections)."""
 
@@ -33,14 +39,14 @@ class PairwiseCache:
               corrections: Any) -> list[Any]:
         """One entry per key: a reusable pairwise result, or ``None`` to solve it."""
         cfg = effective_config(reference, keys, config)
-        return [self._results.get((id(reference), id(k), cfg, corrections if i == 0 else None))
+        return [self._results.get((id(reference), id(k), cfg, _for_key(corrections, i + 1)))
                 for i, k in enumerate(keys)]
 
     def remember(self, reference: Drawing, keys: Sequence[Drawing], config: Config,
                  corrections: Any, pairwise: Sequence[Any]) -> None:
         cfg = effective_config(reference, keys, config)
         for i, (key, result) in enumerate(zip(keys, pairwise, strict=False)):
-            self._results[(id(reference), id(key), cfg, corrections if i == 0 else None)] = result
+            self._results[(id(reference), id(key), cfg, _for_key(corrections, i + 1))] = result
 
     def __len__(self) -> int:
         return len(self._results)

@@ -245,6 +245,11 @@ class KeysUi(QObject):
 
     def _on_key_clicked(self, k: int) -> None:
         """A click on a chip (even the selected one) shows that key on the posed pane."""
+        corrections = getattr(self.window, "corrections", None)
+        if corrections is not None and corrections.active:
+            if self.multi:
+                corrections.key_changed()
+            return
         rig = self.window.studio.editor.rig
         if rig is not None and getattr(rig, "n_keys", 2) == len(self.model) > 2:
             self.window.studio.timeline.set_time(float(k))
@@ -253,6 +258,10 @@ class KeysUi(QObject):
         w = self.window
         rig = w.studio.editor.rig
         sel = self.model.selected
+        corrections = getattr(w, "corrections", None)
+        if corrections is not None and corrections.active and self.multi:
+            corrections.key_changed()  # Corrections mode works on the selected key
+            return
         if rig is not None and getattr(rig, "n_keys", 2) == len(self.model):
             w.studio.timeline.set_time(float(sel))  # the posed pane shows key `sel`
             w.studio.sync_timeline()  # its "Target posed"

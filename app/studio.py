@@ -395,7 +395,10 @@ class Studio(QObject):
             return
         corrections = getattr(w, "corrections", None)
         if corrections is not None and corrections.active:
-            w.def_title.setText(f"Deformed — {rig.deformed.name} · Corrections")
+            k = corrections.key
+            drawing = rig.drawings[k] if k < rig.n_keys else rig.deformed
+            which = f"Key {k}" if rig.n_keys > 2 else "Deformed"
+            w.def_title.setText(f"{which} — {drawing.name} · Corrections")
             w.def_title.setToolTip("")
         else:
             w.def_title.setText(f"Posed — {rig.reference.name}, {rig.n_handles} handles")

@@ -241,7 +241,7 @@ def _parse_setting(item: str) -> dict[str, Any]:
 
 def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any]:
     """``(config, reference, keys, corrections, timing)`` from the arguments (or ``--from``)."""
-    from .corrections import EMPTY, check_curves, fill_locks, load_corrections
+    from .corrections import EMPTY, check_curves, check_keys, fill_locks, load_corrections
 
     corrections = EMPTY if args.corrections is None else load_corrections(args.corrections)
     if args.from_rig is not None:
@@ -255,6 +255,7 @@ def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any
         if args.corrections is None:
             corrections = old.corrections
         check_curves(corrections, reference)
+        check_keys(corrections, len(keys) + 1)
         corrections = fill_locks(corrections, reference, old.curve_handles(),
                                  old.result.handles)
         return config, reference, keys, corrections, _timing(args, old.timing, len(keys))
@@ -272,6 +273,7 @@ def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any
     reference = read_svg(args.reference, config)
     keys = [read_svg(key, config) for key in args.deformed]
     check_curves(corrections, reference)
+    check_keys(corrections, len(keys) + 1)
     from .timeline import DEFAULT_TIMING
 
     return config, reference, keys, corrections, _timing(args, DEFAULT_TIMING, len(keys))
@@ -356,8 +358,10 @@ def _cmd_rig(args: argparse.Namespace) -> int:
             display.say(f"warning: sampled {result.samples_per_curve} points per curve instead "
                         f"of {config.samples_per_curve} to stay within {config.max_samples} "
                         "samples (the max_samples setting)")
-        for line in result.unsatisfied:  # printed even with -q: the user asked for these
-            display.say(f"warning: correction not satisfied: {line}")
+        for k, pair in enumerate(solved.results, start=1):  # even with -q: the user asked
+            for line in pair.unsatisfied:
+                which = f"key {k}: " if many else ""
+                display.say(f"warning: correction not satisfied: {which}{line}")
         if many and not args.quiet:
             display.say(f"{solved.n_handles} handles over {solved.n_keys} keys (the pairs "
                         f"alone: {', '.join(map(str, solved.pairwise_handles))})")

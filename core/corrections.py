@@ -48,12 +48,21 @@ class CorrectionsError(ToonrigError):
     """A corrections file or object is malformed, or names curves a drawing does not have."""
 
 
+#: Highest key a pin may name (far above any hand-made set of keys).
+MAX_KEY = 10_000
+
+
 @dataclass(frozen=True)
 class Pin:
-    """A reference point and the deformed point it must match (root user space each)."""
+    """A reference point and the point it must match on key ``key`` (root user space each).
+
+    ``key`` is 1 (the deformed key) unless the rig has more keys (issue 14): a pin on key
+    ``k`` constrains the pairwise solve of the reference with key ``k``.
+    """
 
     ref: tuple[float, float]
     deformed: tuple[float, float]
+    key: int = 1
 
 
 @dataclass(frozen=True)
@@ -97,7 +106,9 @@ class Corrections:
         """The JSON object (``docs/rig-file.md``): only non-empty kinds besides ``version``."""
         out: dict[str, Any] = {"version": VERSION}
         if self.pins:
-            out["pins"] = [[*p.ref, *p.deformed] for p in self.pins]
+            # key 1's pins as before ([xr, yr, xd, yd]); another key's with its index last
+            out["pins"] = [[*p.ref, *p.deformed] + ([] if p.key == 1 else [p.key])
+                           for p in self.pins]
         if self.together:
             out["together"] = [list(g) for g in self.together]
         if self.apart:
@@ -111,6 +122,17 @@ class Corrections:
         if self.names:
             out["names"] = {str(c): n for c, n in self.names}
         return out
+
+    def for_key(self, key: int) -> Corrections:
+        """The corrections the pairwise solve of the reference with key ``key`` takes: its
+        own pins (as that pair's pins), every curve correction, and the locks (which name
+        key 1's transforms) only for key 1."""
+        pins = tuple(replace(p, key=1) for p in self.pins if p.key == key)
+        return replace(self, pins=pins, lock=self.lock if key == 1 else ())
+
+    def pin_keys(self) -> tuple[int, ...]:
+        """The keys the pins name, sorted."""
+        return tuple(sorted({p.key for p in self.pins}))
 
     # --- edits (each returns a new object) ---------------------------------------------------
     def with_pin(self, pin: Pin, index: int | None = None) -> Corrections:
@@ -213,10 +235,13 @@ def corrections_from_dict(data: Any) -> Corrections:
                                f"this toonrig reads version {VERSION})")
     pins = []
     for k, row in enumerate(_list(data.get("pins", []), "pins", MAX_ITEMS)):
-        if not isinstance(row, list) or len(row) != 4:
-            raise CorrectionsError(f"pins[{k}] is not [xr, yr, xd, yd]")
-        xr, yr, xd, yd = (_number(x, f"pins[{k}]") for x in row)
-        pins.append(Pin((xr, yr), (xd, yd)))
+        if not isinstance(row, list) or len(row) not in (4, 5):
+            raise CorrectionsError(f"pins[{k}] is not [xr, yr, xd, yd] or [xr, yr, xd, yd, key]")
+        xr, yr, xd, yd = (_number(x, f"pins[{k}]") for x in row[:4])
+        key = row[4] if len(row) == 5 else 1
+        if not isinstance(key, int) or isinstance(key, bool) or not 1 <= key <= MAX_KEY:
+            raise CorrectionsError(f"pins[{k}]: key {key!r} is not a key number 1 … {MAX_KEY}")
+        pins.append(Pin((xr, yr), (xd, yd), key))
     locks = []
     for k, entry in enumerate(_list(data.get("lock", []), "lock", MAX_ITEMS)):
         where = f"lock[{k}]"
@@ -335,6 +360,15 @@ def curve_name(drawing: Drawing, curve: int) -> CurveRef:
             and ":" not in element.id and not element.id.lstrip("#").isdigit():
         return f"{element.id}:{int(drawing.curve_segment[curve])}"
     return int(curve)
+
+
+def check_keys(corrections: Corrections, n_keys: int) -> None:
+    """Raise :class:`CorrectionsError` if a pin names a key the rig does not have
+    (``n_keys`` counts the reference)."""
+    for k, pin in enumerate(corrections.pins):
+        if not 1 <= pin.key < n_keys:
+            raise CorrectionsError(f"pins[{k}] names key {pin.key}, but there are only keys "
+                                   f"1 … {n_keys - 1} besides the reference")
 
 
 def check_curves(corrections: Corrections, drawing: Drawing) -> None:

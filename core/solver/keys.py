@@ -124,11 +124,10 @@ def common_config(reference: Drawing, keys: Sequence[Drawing], config: Config) -
         min_samples_per_curve=min(config.min_samples_per_curve, per_curve))
 
 
-def _without_key_one(corrections: Corrections | None) -> Corrections | None:
-    """Corrections for keys 2…: pins and locks name key 1's points and transforms."""
-    if corrections is None:
-        return None
-    return replace(corrections, pins=(), lock=())
+def for_key(corrections: Corrections | None, key: int) -> Corrections | None:
+    """The corrections of the pairwise solve of key ``key``: its own pins, the curve
+    corrections, key 1's locks (:meth:`~toonrig.core.corrections.Corrections.for_key`)."""
+    return None if corrections is None else corrections.for_key(key)
 
 
 def iter_solve_keys(
@@ -152,7 +151,8 @@ def iter_solve_keys(
         As :func:`.loop.iter_solve`; snapshots and progress events cover the whole set
         (``Snapshot.progress`` and ``Progress.overall`` run 0 → 1 once over all keys).
     corrections : Corrections, optional
-        Apply to the reference; pins and locks to key 1 only (the others get the rest).
+        Curve corrections apply to every pair; a pin to the pair of the key it names
+        (``Pin.key``); locks to key 1 only.
     known : sequence of SolveResult or None, optional
         Pairwise results already solved (``KeysResult.pairwise`` of an earlier solve), one per
         key, ``None`` (or missing) for a key to solve: a key added to a solved set costs one
@@ -188,7 +188,7 @@ def iter_solve_keys(
                 progress(replace(event, overall=(index - 1 + event.overall) / n_pairs))
 
         generator = iter_solve(reference, key, config, cancel,
-                               corrections if index == 1 else _without_key_one(corrections),
+                               for_key(corrections, index),
                                scaled if progress is not None else None)
         while True:
             try:
