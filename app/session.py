@@ -125,10 +125,9 @@ class Session(QObject):
     def _remember(self, path: Path) -> None:
         """List the rig in File ▸ Recent Files."""
         from .files import add_recent
-        from .menus import refresh_recent_menu
 
         add_recent(self.window.settings, str(Path(path).resolve()), "")
-        refresh_recent_menu(self.window)
+        self.window.menus.refresh_recent()
 
     # --- opening -------------------------------------------------------------------------------
 

@@ -9,7 +9,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QMenu
 
-from .menus import _action
+from .menus import add_action
 
 if TYPE_CHECKING:
     from .studio import Studio
@@ -17,7 +17,8 @@ if TYPE_CHECKING:
 
 def _add(studio: Studio, menu: QMenu, text: str, slot, shortcuts=(), name: str = "",
          before: QAction | None = None) -> QAction:
-    return _action(studio.window, menu, text, slot, shortcuts, name, before)
+    return add_action(studio.window, menu, text, slot, shortcuts, name, before,
+                      studio.window.actions_by_name)
 
 
 def _menu(studio: Studio, title: str) -> QMenu | None:

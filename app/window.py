@@ -33,7 +33,7 @@ from .files import SVG_FILTER, LoaderFn, add_recent, default_loader, order_pair,
 from .help_menu import build_help_menu
 from .keys_ui import KeysUi, order_keys
 from .latency import LatencyProbe
-from .menus import build_menus, refresh_recent_menu
+from .menus import MenuCommands, Menus
 from .pane import DrawingPane
 from .session_model import SessionModel
 from .solve_view import SolveView
@@ -109,9 +109,13 @@ class MainWindow(QMainWindow):
         self.solve_view = SolveView(self)
         self.solve_label = self.solve_view.label
         self.actions_by_name: dict[str, QAction] = {}
-        self.recent_menu: QMenu
-        self.examples_menu: QMenu
-        build_menus(self)
+        self.menus = Menus(self.menuBar(), self, MenuCommands(
+            open_dialog=self.open_dialog, open_pair=self.open_pair,
+            open_rig=lambda path: self.studio.session.open(path), quit=self.close,
+            fit_all=self.fit_all, zoom=self.zoom, set_show_samples=self.set_show_samples,
+            run_solve=self.run_solve, cancel_solve=lambda: self.cancel_solve(),
+            settings=self.settings), self.actions_by_name)
+        self.recent_menu: QMenu = self.menus.recent_menu
         self.studio = Studio(self, autosave_path)  # posing, timeline, undo, export, rig files
         self.corrections = CorrectionsTool(self)  # pins, merge/split, parents, names
         self.studio.rig_ready.connect(self.corrections.rig_ready)
@@ -293,7 +297,7 @@ class MainWindow(QMainWindow):
         ref = str(self.reference.source) if self.reference and self.reference.source else ""
         dfm = str(self.deformed.source) if self.deformed and self.deformed.source else ""
         add_recent(self.settings, ref, dfm)
-        refresh_recent_menu(self)
+        self.menus.refresh_recent()
 
     # --- solving ---------------------------------------------------------------------------------
 
@@ -327,6 +331,11 @@ class MainWindow(QMainWindow):
         """Fit both drawings to their panes."""
         self.ref_pane.fit()
         self.def_pane.fit()
+
+    def zoom(self, factor: float) -> None:
+        """Zoom both panes by ``factor``."""
+        self.ref_pane.zoom_by(factor)
+        self.def_pane.zoom_by(factor)
 
     def set_show_samples(self, show: bool) -> None:
         """Show or hide sample dots in both panes."""
