@@ -15,7 +15,7 @@ from dataclasses import replace
 import numpy as np
 
 from toonrig.core.corrections import EMPTY, Corrections, CurveRef, Lock, Pin
-from toonrig.core.rig import Rig
+from toonrig.core.rigreuse import preview_rig
 
 from .events import Event
 
@@ -301,40 +301,3 @@ def describe(corrections: Corrections) -> list[tuple[str, int, str]]:
     for k, (curve, name) in enumerate(corrections.names):
         rows.append(("names", k, f"Name: {curve} = “{name}”"))
     return rows
-
-
-def preview_rig(base: Rig, corrections: Corrections) -> Rig:
-    """The solved rig ``base`` with what corrections change without a solve: locked
-    transforms, the handle tree's *parent* edges and the names (re-skinned at once).
-
-    Pins, *together* and *apart* need a Re-solve. Curves the drawing lacks are skipped.
-    """
-    from toonrig.core.corrections import CorrectionsError, handle_of_curves, resolve_curves
-    from toonrig.core.solver.constraints import Group, override_tree
-
-    res, ref = base.result, base.reference
-    curve_handle = base.curve_handles()
-    handles = np.array(res.handles, copy=True)
-    for lock in corrections.lock:
-        if lock.matrix is None:
-            continue
-        try:
-            h = handle_of_curves(resolve_curves(lock.curves, ref), curve_handle)
-        except CorrectionsError:
-            continue
-        handles[h] = np.asarray(lock.matrix, dtype=np.float64)
-    parents = res.parents if res.parents is not None else np.full(res.n_handles, -1, np.int64)
-    pairs = []
-    labels = res.ref_labels
-    for child, parent in corrections.parent:
-        try:
-            groups = [np.flatnonzero(np.isin(res.ref_samples.curve, resolve_curves((c,), ref)))
-                      for c in (child, parent)]
-        except CorrectionsError:
-            continue
-        pairs.append((Group(str(child), groups[0]), Group(str(parent), groups[1])))
-    span = float(np.ptp(res.ref_samples.xy, axis=0).max()) if len(res.ref_samples) else 1.0
-    new_parents, pivots = override_tree(parents, res.pivots, tuple(pairs), res.ref_samples.xy,
-                                        labels, handles, 0.02 * span)
-    result = replace(res, handles=handles, parents=new_parents, pivots=pivots)
-    return replace(base, result=result, corrections=corrections)

@@ -101,7 +101,11 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
                           "docs/rig-file.md) the solve must respect")
     rig.add_argument("--from", dest="from_rig", metavar="RIG",
                      help="re-solve this rig: its key frames, settings and corrections "
-                          "(--corrections replaces them; options given here override)")
+                          "(--corrections replaces them; options given here override). When "
+                          "nothing the solve depends on changed (only the timing, names or "
+                          "added parents), its solve is reused, not repeated")
+    rig.add_argument("--no-reuse", action="store_true",
+                     help="with --from: always solve again, even if nothing changed")
     _add_allow_outside(rig)
     rig.add_argument("-o", "--output", required=True, metavar="OUT.rig.json",
                      help="rig file to write")
@@ -239,8 +243,9 @@ def _parse_setting(item: str) -> dict[str, Any]:
         raise UsageError(f"--set {exc}") from None
 
 
-def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any]:
-    """``(config, reference, keys, corrections, timing)`` from the arguments (or ``--from``)."""
+def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any, Any]:
+    """``(config, reference, keys, corrections, timing, old rig)`` from the arguments (or
+    ``--from``; the old rig is ``None`` without it)."""
     from .corrections import EMPTY, check_curves, check_keys, fill_locks, load_corrections
 
     corrections = EMPTY if args.corrections is None else load_corrections(args.corrections)
@@ -258,7 +263,7 @@ def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any
         check_keys(corrections, len(keys) + 1)
         corrections = fill_locks(corrections, reference, old.curve_handles(),
                                  old.result.handles)
-        return config, reference, keys, corrections, _timing(args, old.timing, len(keys))
+        return config, reference, keys, corrections, _timing(args, old.timing, len(keys)), old
     if args.reference is None or not args.deformed:
         raise UsageError("the following arguments are required: REF.svg KEY.svg "
                          "(one or more keys; or --from RIG)")
@@ -276,7 +281,7 @@ def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any
     check_keys(corrections, len(keys) + 1)
     from .timeline import DEFAULT_TIMING
 
-    return config, reference, keys, corrections, _timing(args, DEFAULT_TIMING, len(keys))
+    return config, reference, keys, corrections, _timing(args, DEFAULT_TIMING, len(keys)), None
 
 
 def _timing(args: argparse.Namespace, base: Any, n_keys: int) -> Any:
@@ -313,8 +318,20 @@ def _cmd_rig(args: argparse.Namespace) -> int:
     from .atomic import check_writable
 
     # Bad inputs and an unwritable output fail at once, before the solver is even imported.
-    config, reference, keys, corrections, timing = _rig_inputs(args)
+    config, reference, keys, corrections, timing, old = _rig_inputs(args)
     check_writable(args.output, inputs=_rig_input_paths(args))
+    if old is not None and not args.no_reuse:  # --from, nothing the solve uses changed
+        from .rigreuse import reuse_solve
+
+        same = reuse_solve(old, config, corrections, timing)
+        if same is not None:
+            from .rigfile import save_rig
+
+            path = save_rig(same, args.output)
+            if not args.quiet:
+                _say(f"wrote {path} (the settings, pins, together/apart and locks are those "
+                     "the rig was solved with: its solve is reused, not repeated)")
+            return 0
     from .rig import build_key_rig
     from .rigfile import save_rig
     from .solver.graphcut import resolve_backend

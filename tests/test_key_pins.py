@@ -124,3 +124,70 @@ def test_cli_rig_with_a_pin_on_a_missing_key_is_one_line(keys3, tmp_path, capsys
     err = capsys.readouterr().err
     assert code != 0 and err.count("\n") == 1 and "names key 5" in err
     assert not (tmp_path / "x.rig.json").exists()
+
+
+# --- toonrig rig --from reuses the solve when nothing it depends on changed ---------------------
+
+def _no_solve(monkeypatch):
+    from toonrig.core.solver import keys as keys_module
+
+    calls: list[int] = []
+
+    def boom(*args, **kwargs):
+        calls.append(1)
+        raise AssertionError("solved again")
+
+    monkeypatch.setattr(keys_module, "iter_solve_keys", boom)
+    return calls
+
+
+def test_rig_from_reuses_the_solve_for_timing_names_and_parents(keys3, capsys, monkeypatch):
+    from dataclasses import replace
+
+    from toonrig.core.corrections import save_corrections
+    from toonrig.core.keyposes import EMPTY_POSES
+    from toonrig.core.pose import Pose
+    from toonrig.core.rigfile import load_rig, save_rig
+
+    folder, paths, _, _ = keys3
+    first = folder / "from_a.rig.json"  # the rigs beside their drawings
+    assert cli.main(["rig", *map(str, paths), "-o", str(first), "--iterations", "2",
+                     "--samples-per-curve", "4", "-q"]) == 0
+    base = load_rig(first)
+    posed = EMPTY_POSES.with_pose(1.5, Pose(base.transforms_at(1.5)))
+    save_rig(replace(base, posed_keys=posed), first)  # an animator's breakdown, kept
+    calls = _no_solve(monkeypatch)
+    # only the timing: the very solve, re-timed, the pose kept
+    out = folder / "from_b.rig.json"
+    assert cli.main(["rig", "--from", str(first), "--loop", "--easings", "ease-in", "-o",
+                     str(out)]) == 0
+    assert "reused" in capsys.readouterr().err
+    again = load_rig(out)
+    assert again.timing.loop and again.timing.easings == ("ease-in",) * 3
+    np.testing.assert_array_equal(again.result.ref_labels, base.result.ref_labels)
+    np.testing.assert_array_equal(again.weights, base.weights)
+    assert again.posed_keys.times == (1.5,)
+    # names and an added parent: applied at once, no solve
+    tree = base.parents if base.parents is not None else np.full(base.n_handles, -1)
+    ch = base.curve_handles()
+    roots = [h for h in range(base.n_handles) if tree[h] == -1]
+    child = next(h for h in range(base.n_handles) if h != roots[0])
+    curve = lambda h: int(np.flatnonzero(ch == h)[0])  # noqa: E731
+    corr = save_corrections(Corrections(parent=((curve(roots[0]), curve(child)),),
+                                        names=((curve(child), "hips"),)), folder / "from_c.json")
+    out2 = folder / "from_c.rig.json"
+    assert cli.main(["rig", "--from", str(first), "--corrections", str(corr), "-o", str(out2),
+                     "-q"]) == 0
+    third = load_rig(out2)
+    assert third.parents[roots[0]] == child and third.names[child] == "hips"
+    np.testing.assert_array_equal(third.result.ref_labels, base.result.ref_labels)
+    # a setting changed, a pin added, or --no-reuse: solved again
+    assert calls == []
+    for extra in (["--iterations", "3"], ["--no-reuse"]):
+        assert cli.main(["rig", "--from", str(first), "-o", str(folder / "from_d.rig.json"),
+                         "-q", *extra]) != 0
+    pin = save_corrections(Corrections(pins=(Pin((0.0, 0.0), (0.0, 0.0), 2),)),
+                           folder / "from_p.json")
+    assert cli.main(["rig", "--from", str(first), "--corrections", str(pin), "-o",
+                     str(folder / "from_e.rig.json"), "-q"]) != 0
+    assert len(calls) == 3 and "solved again" in capsys.readouterr().err
