@@ -24,7 +24,7 @@ from . import constraints
 from .alternatives import flipped, kinematic, tree, upright_children, upright_roots
 from .distance import NearestField, mirror_contexts
 from .graphcut import expand
-from .joints import handle_tree
+from .joints import free_from_mirrors, handle_tree
 from .progress import sub
 from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
 from .repair import repair_joints
@@ -174,7 +174,8 @@ def unidirectional(setup: Setup, state: State, direction: str, config: Config,
         costs = adjust(costs, labels_of, direction == "reverse")
     cut = expand if reuse is None else reuse.expand
     run = cut(costs, edges, np.full(len(edges), config.smooth_weight), config.label_cost,
-              config.gco_max_cycles, cancel, backend=config.graphcut_backend)
+              config.gco_max_cycles, cancel, backend=config.graphcut_backend,
+              shortlist=config.cut_shortlist)
     if run.cancelled:
         return None
     if direction == "forward":
@@ -248,7 +249,7 @@ def bidirectional(setup: Setup, state: State, config: Config,
     ])
     cut = expand if reuse is None else reuse.expand
     bi = cut(data, edges, edge_w, config.label_cost, config.gco_max_cycles, cancel,
-             backend=config.graphcut_backend)
+             backend=config.graphcut_backend, shortlist=config.cut_shortlist)
     if bi.cancelled:
         return None
     local = bi.labels
@@ -449,6 +450,8 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
     parents, pivots = handle_tree(setup.ref_samples.xy, ref_ids, len(handles), radius, handles,
                                   config.joint_min_turn, config.tree_angle_scale, np.pi,
                                   config.tree_gap_scale * radius, _along(setup, config))
+    if parents is not None and config.free_from_mirrors:
+        parents = free_from_mirrors(handles, parents)
     if parents is not None:
         parents, pivots = constraints.override_tree(
             parents, pivots, active.parents if active else (), setup.ref_samples.xy, ref_ids,
