@@ -146,7 +146,7 @@ class Config:
     #: gco: the first expansion cycle tries only the labels among this many cheapest (data
     #: cost) at some sample; then only labels whose move a lower bound says could lower the
     #: energy are tried, until none can (docs/solver.md, "Short-list cuts"). 0: every label in
-    #: every cycle (as before; the same labellings on the benchmarks, 2-4x slower).
+    #: every cycle (as before: on Kenney idle -> cheer the same labellings, 3x slower).
     cut_shortlist: int = 1
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
@@ -297,6 +297,11 @@ class Config:
     alternative_separation: float = 1.5
     #: ... with a mean data cost on the cluster below this share of ``data_cost_cap``.
     alternative_cost: float = 0.5
+    #: A re-solve with other corrections (a pin, a merge...) in the app starts from the previous
+    #: solve's handles and labels and runs only this many last iterations (core/solver/reuse.py:
+    #: about a second on a 250-curve sprite). 0: every iteration from the initial pool, exactly
+    #: as a solve from scratch (``toonrig rig --corrections`` always solves from scratch).
+    resolve_iterations: int = 2
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
     #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.
@@ -418,6 +423,8 @@ class Config:
             problems.append("gco_max_cycles must be at least 1")
         if self.cut_shortlist < 0:
             problems.append("cut_shortlist must be at least 0")
+        if self.resolve_iterations < 0:
+            problems.append("resolve_iterations must be at least 0")
         if not 1 <= self.animation_digits <= 17:
             problems.append("animation_digits must be between 1 and 17")
         for name in ("animation_rigid_tolerance", "animation_key_tolerance"):

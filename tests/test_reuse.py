@@ -1,4 +1,5 @@
-"""Re-solves reuse the previous solve (core/solver/reuse.py): exactly the full solve's result."""
+"""Re-solves reuse the previous solve (core/solver/reuse.py): exactly the full solve's result
+(``resolve_iterations=0``), or its last iterations from the previous solve's end."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from toonrig.core.solver.reuse import Reuse, key_of
 from toonrig.core.svg import read_svg
 from toonrig.resources import example_pairs
 
-FAST = Config(iterations=2, samples_per_curve=5)
+FAST = Config(iterations=2, samples_per_curve=5, resolve_iterations=0)
 FIELDS = ("handles", "ref_labels", "def_labels", "correspondence", "parents", "pivots")
 
 
@@ -159,3 +160,43 @@ def test_ensure_makes_what_a_solve_would_keep(arm):
     fast = solve(*arm, FAST, reuse=box)
     same(fast, solve(*arm, FAST))
     assert box.stats["setup"] == 1 and box.kept.fwd is not None
+
+
+def test_a_warm_resolve_runs_the_last_iterations_from_the_last_solve(arm):
+    warm = Config(iterations=3, samples_per_curve=5, resolve_iterations=1)
+    assert key_of(*arm, warm) == key_of(*arm, warm.replace(resolve_iterations=0))
+    box = Reuse()
+    first = solve(*arm, warm, reuse=box)
+    assert first is not None and box.stats["warm"] == 0  # nothing to start from yet
+    corrections = Corrections(pins=(moved_pin(first, (2.0, -1.5)),))
+    from toonrig.core.solver.loop import iter_solve
+
+    shots = []
+    gen = iter_solve(*arm, warm, corrections=corrections, reuse=box)
+    try:
+        while True:
+            shots.append(next(gen))
+    except StopIteration as stop:
+        fast = stop.value
+    assert box.stats["warm"] == 1 and box.stats["setup"] == 1
+    # only the last iteration ran, and its first picture carries the samples (the app's)
+    assert {s.iteration for s in shots} == {2} and shots[0].ref_samples is not None
+    assert len(fast.energies) == 1
+    full = solve(*arm, warm, corrections=corrections)
+    assert fast.unsatisfied == full.unsatisfied == ()
+    # the pinned sample lands where the full solve puts it, and the rig keeps its handles
+    pin = corrections.pins[0]
+    k = int(np.argmin(np.linalg.norm(fast.ref_samples.xy - pin.ref, axis=1)))
+
+    def miss(result) -> float:
+        landed = apply(result.handles[result.ref_labels[k]], result.ref_samples.xy[k])
+        return float(np.linalg.norm(landed - np.asarray(pin.deformed)))
+
+    assert miss(fast) <= miss(full) + 0.5
+    assert len(fast.handles) == len(first.handles)
+    # back to no corrections: that solve's own state is kept, so only the finish runs
+    again = solve(*arm, warm, corrections=Corrections(), reuse=box)
+    assert box.stats["final"] == 1 and box.stats["warm"] == 0
+    same(again, first)
+    with pytest.raises(ValueError, match="resolve_iterations"):
+        Config(resolve_iterations=-1)

@@ -109,15 +109,24 @@ def iter_solve(
         reuse.keep_state(corrections, done)
         reuse.finish()
         return replace(result, cpu_timings=clock.cpu)
-    # ``initial`` is the pool random labels are drawn from in later iterations (4.8).
-    state = State(pool=constraints.with_candidates(initial, active),
-                  ref_ids=np.full(setup.n, -1, np.int64), def_ids=np.full(setup.m, -1, np.int64))
+    warm = reuse.warm_state(config) if reuse is not None and not fine else None
+    first = 0
+    if warm is None:
+        # ``initial`` is the pool random labels are drawn from in later iterations (4.8).
+        state = State(pool=constraints.with_candidates(initial, active),
+                      ref_ids=np.full(setup.n, -1, np.int64),
+                      def_ids=np.full(setup.m, -1, np.int64))
+    else:  # another correction: the last iterations again, from where the last solve ended
+        first = runs - config.resolve_iterations
+        state = stages.warm_start(setup, warm, initial, config, rng)
+        state = state.but(pool=constraints.with_candidates(state.pool, active))
 
     def snap(state: State, stage: str, it: int, energy: float) -> Snapshot:
         return stages.snapshot(setup, state, stage, it, config.replace(iterations=runs), energy,
-                               clock.elapsed(), with_samples=(it == 0 and stage == "candidates"))
+                               clock.elapsed(),
+                               with_samples=(it == first and stage == "candidates"))
 
-    for it in range(runs):
+    for it in range(first, runs):
         setup, config = ((fine_setup, fine_config) if it >= coarse.iterations
                          else (coarse_setup, coarse))
         hook = constraints.cost_hook(active, config)

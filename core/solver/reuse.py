@@ -13,6 +13,15 @@ Config` for the set-up, each candidate's parameters (bytes) for a data-cost colu
 digest of the whole problem for a graph cut — so a re-solve with a cache returns exactly what
 a full solve with the same corrections returns; a changed drawing or setting misses and
 solves from scratch. Used by ``loop.iter_solve(reuse=...)``: the app keeps one per window.
+
+That exact re-solve still runs every iteration's graph cuts, since a pin changes their
+costs (a 250-curve sprite: ~5 s). So with ``Config.resolve_iterations`` > 0 (the default) a
+re-solve with other corrections is *warm*: it starts from the state the newest previous solve
+ended in (its handles and labels, :meth:`Reuse.warm_state`, ``stages.warm_start``) and runs
+only the last ``resolve_iterations`` iterations of Algorithm 1 with the new constraints — the
+animator's next correction refines the rig on screen instead of re-deriving it, and takes
+about a second. Its result is then not bit for bit a solve from scratch's (docs/solver.md
+compares them); ``resolve_iterations=0`` restores the exact re-solve.
 """
 
 from __future__ import annotations
@@ -35,7 +44,7 @@ from .graphcut import Labelling, expand
 from .state import Setup, State, prepare
 
 #: ``Config`` fields that do not change what is kept (the cache's own bound).
-UNKEYED = frozenset({"reuse_megabytes"})
+UNKEYED = frozenset({"reuse_megabytes", "resolve_iterations"})
 #: Most finished states kept (one per set of label-changing corrections, newest kept).
 KEPT_STATES = 8
 #: Most graph-cut results kept (newest kept; a solve makes 3 per iteration).
@@ -139,7 +148,8 @@ class Reuse:
         key = key_of(reference, deformed, config)
         old = self.kept if self.kept is not None and self.kept.key == key else None
         self._run = _Run(key, old, config)
-        self.stats = {"setup": int(old is not None), "columns": 0, "cuts": 0, "final": 0}
+        self.stats = {"setup": int(old is not None), "columns": 0, "cuts": 0, "final": 0,
+                      "warm": 0}
         if self._run.setup is None:
             self._run.setup = prepare(reference, deformed, config)
         return self._run.setup
@@ -201,9 +211,22 @@ class Reuse:
             self.stats["final"] = 1
         return state
 
-    def keep_state(self, corrections: Corrections | None, state: State) -> None:
-        """Remember the state before the finish, for :meth:`finished_state`."""
+    def warm_state(self, config: Config) -> State | None:
+        """The state the newest previous solve of these drawings and settings reached before
+        its finish, to start a re-solve from (``None`` when ``config.resolve_iterations`` is
+        0, there is none, or it asks for every iteration anyway)."""
         run = self._require()
+        if (config.resolve_iterations <= 0 or run.old is None or not run.old.finals
+                or config.resolve_iterations >= config.iterations):
+            return None
+        self.stats["warm"] = 1
+        return list(run.old.finals.values())[-1]
+
+    def keep_state(self, corrections: Corrections | None, state: State) -> None:
+        """Remember the state before the finish, for :meth:`finished_state` (and as the newest,
+        for :meth:`warm_state`)."""
+        run = self._require()
+        run.finals.pop(corrections_key(corrections), None)
         run.finals[corrections_key(corrections)] = state.but(d_fwd=None, d_rev=None,
                                                              fwd_labels=None, rev_labels=None)
 

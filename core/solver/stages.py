@@ -359,6 +359,21 @@ def next_pool(setup: Setup, state: State, initial: cand.Candidates, config: Conf
     return state.but(pool=cand.concat(pools))
 
 
+def warm_start(setup: Setup, state: State, initial: cand.Candidates, config: Config,
+               rng: np.random.Generator) -> State:
+    """A re-solve's first pool from a previous solve's last state (``Config.resolve_iterations``,
+    :mod:`.reuse`): its handles in use, then as :func:`next_pool` (labels that could fit the
+    samples those handles fit worst, half-turns, joint-keeping alternatives)."""
+    handles = state.handles
+    d_fwd = _cluster_costs(setup, config, handles, np.arange(setup.n))
+    if state.initial_costs is None:
+        state = state.but(initial_costs=_cluster_costs(setup, config, initial.matrices(),
+                                                       np.arange(setup.n)))
+    start = state.but(pool=cand.from_matrices(handles), d_fwd=d_fwd, fwd_labels=state.ref_ids)
+    return next_pool(setup, start, initial, config, rng).but(d_fwd=None, fwd_labels=None,
+                                                             energies=())
+
+
 def _cluster_costs(setup: Setup, config: Config, matrices: Array, rows: IntArray) -> Array:
     """Data costs ``(len(rows), K)`` of transforms ``(K, 2, 3)`` on some reference samples."""
     costs = cand.cost_matrix(cand.from_matrices(matrices), setup.p[rows], setup.v[rows],
