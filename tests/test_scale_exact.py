@@ -45,3 +45,15 @@ def test_cluster_joints_as_with_np_unique_rows() -> None:
         assert [b for b, _ in got[a]] == [b for b, _ in want[a]]
         for (_, x), (_, y) in zip(got[a], want[a], strict=True):
             assert np.array_equal(x, y)
+
+
+def test_saved_costs_in_blocks_are_the_whole_table_sums_bit_for_bit() -> None:
+    from toonrig.core.solver.stages import saved_costs
+
+    rng = np.random.default_rng(2)
+    for n, size, elements in ((500, 301, 5000), (500, 301, 1000), (37, 7, 60), (1000, 3, 10),
+                              (200, 1, 10), (300, 64, 10**9)):
+        now = rng.uniform(0, 20, n)
+        table = rng.uniform(0, 20, (n, size + 5))[:, :size]  # a view, as the solver passes
+        want = np.maximum(now[:, None] - table, 0.0).sum(0)
+        assert np.array_equal(saved_costs(now, table, elements), want)

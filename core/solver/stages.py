@@ -321,7 +321,8 @@ def refit(setup: Setup, state: State, config: Config) -> State:
                      def_ids=remap[def_ids])
 
 
-def _hopeful_labels(state: State, size: int, k: int) -> tuple[State, IntArray]:
+def _hopeful_labels(state: State, size: int, k: int, elements: int
+                    ) -> tuple[State, IntArray]:
     """The ``k`` labels of the initial pool (its first ``size`` labels) that would fit the
     reference samples this iteration's forward labelling fits worst: by ``Σ_s max(0, D(s,
     l_s) - D0(s, l))``, the data cost they could save, ties in pool order. No seed enters
@@ -333,8 +334,25 @@ def _hopeful_labels(state: State, size: int, k: int) -> tuple[State, IntArray]:
         initial = d_fwd[:, :size]
         state = state.but(initial_costs=initial)
     now = d_fwd[np.arange(labels.size), labels]
-    gain = np.maximum(now[:, None] - initial, 0.0).sum(0)
+    gain = saved_costs(now, initial, elements)
     return state, np.sort(np.argsort(-gain, kind="stable")[:k])
+
+
+def saved_costs(now: Array, initial: Array, elements: int) -> Array:
+    """``np.maximum(now[:, None] - initial, 0.0).sum(0)`` ``(L,)`` for ``now`` ``(n,)`` and
+    ``initial`` ``(n, L)``, in blocks of about ``elements`` entries (issue 16: two ``n x L``
+    temporaries were 800 MB at 20,000 samples). Bit for bit the same: each block's column sums
+    run down the rows as the whole table's did; no block is a single column (numpy would sum
+    that one pairwise)."""
+    n, size = initial.shape
+    step = max(2, elements // max(1, n))
+    if size <= step:
+        return np.maximum(now[:, None] - initial, 0.0).sum(0)
+    out = np.empty(size)
+    for start in range(0, size, step):
+        lo, stop = min(start, size - 2), min(size, start + step)
+        out[lo:stop] = np.maximum(now[:, None] - initial[:, lo:stop], 0.0).sum(0)
+    return out
 
 
 def next_pool(setup: Setup, state: State, initial: cand.Candidates, config: Config,
@@ -345,7 +363,7 @@ def next_pool(setup: Setup, state: State, initial: cand.Candidates, config: Conf
     if config.random_choices:
         chosen = rng.choice(len(initial), size=k, replace=False)
     else:
-        state, chosen = _hopeful_labels(state, len(initial), k)
+        state, chosen = _hopeful_labels(state, len(initial), k, config.chunk_elements)
     extra = initial.take(chosen)
     pools = [state.pool, extra]
     parents, pivots = tree(state.handles, setup.p, state.ref_ids, setup.touch, config,
