@@ -19,7 +19,7 @@ import os
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,9 +29,9 @@ from .corrections import CorrectionsError, corrections_from_dict
 from .drawing import Drawing
 from .errors import RigFileError, ToonrigError
 from .geometry import bezier_derivative
+from .keyposes import EMPTY_POSES, KeyPoses
 from .pose import Pose
 from .rig import Key, Rig
-from .rigschema import RigDocument, SampleSet, SvgEntry, check_params, validate
 from .safepaths import inside, read_regular
 from .sampling import Samples
 from .solver.result import SolveResult
@@ -42,6 +42,9 @@ from .weights import control_weights as compute_control_weights
 FORMAT = "toonrig.rig"
 #: The newest version this toonrig reads and writes (1 is still written for a plain pair).
 VERSION = 2
+
+if TYPE_CHECKING:  # the schema (pydantic, ~0.3 s to import and build) only where rigs are read
+    from .rigschema import RigDocument, SampleSet, SvgEntry
 
 Reader = Callable[[Path, Config], Drawing]
 
@@ -108,6 +111,11 @@ def rig_to_dict(rig: Rig, folder: str | os.PathLike[str]) -> dict[str, Any]:
         more = {"more_keys": [_key_dict(key, folder, k)
                               for k, key in enumerate(rig.more_keys, start=2)],
                 "timing": rig.timing.to_dict()}
+        if not rig.posed_keys.is_empty or rig.posed_keys.solved:
+            more["posed_keys"] = {
+                "poses": [{"t": float(t), "transforms": p.transforms.tolist()}
+                          for t, p in rig.posed_keys.poses],
+                "solved": sorted(int(k) for k in rig.posed_keys.solved)}
     return {
         "format": FORMAT,
         "version": version,
@@ -256,6 +264,8 @@ def _open_svg(entry: SvgEntry, which: str, path: Path, reader: Reader | None, co
 def rig_from_dict(data: Any, path: Path, reader: Reader | None = None, *,
                   allow_outside: bool = False) -> Rig:
     """Validate a parsed rig file and rebuild the :class:`Rig` (see :func:`load_rig`)."""
+    from .rigschema import SvgEntry, check_params, validate
+
     _check_header(data, path)
     doc = validate(data, path)
     config = check_params(doc, path)
@@ -287,7 +297,12 @@ def _with_keys(rig: Rig, doc: RigDocument, drawings: list[Drawing]) -> Rig:
     if doc.timing is not None:
         timing = Timing(tuple(doc.timing.easings), tuple(doc.timing.inbetweens),
                         doc.timing.loop)
-    return replace(rig, more_keys=tuple(keys), timing=timing)
+    posed = EMPTY_POSES
+    if doc.posed_keys is not None:
+        posed = KeyPoses(tuple((float(p.t), Pose(_array(p.transforms, np.float64, (n_h, 2, 3))))
+                               for p in doc.posed_keys.poses),
+                         frozenset(int(k) for k in doc.posed_keys.solved))
+    return replace(rig, more_keys=tuple(keys), timing=timing, posed_keys=posed)
 
 
 def _build(doc: RigDocument, reference: Drawing, deformed: Drawing, config: Config) -> Rig:
