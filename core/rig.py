@@ -296,10 +296,14 @@ def build_rig(reference: Drawing, deformed: Drawing, result: SolveResult, config
         from .rigidity import distortion_warning
 
         names = [el.id or f"<{el.tag}> #{k + 1}" for k, el in enumerate(reference.elements)]
+        s = result.ref_samples
+        alone = np.einsum("nij,nj->ni", result.handles[result.ref_labels, :, :2], s.xy) + \
+            result.handles[result.ref_labels, :, 2]
         note = distortion_warning(reference.curves,
                                   Skinner(reference.curves, cweights).skin(result.handles),
                                   reference.curve_element, names, deformed.curves,
-                                  config.distortion_warning)
+                                  config.distortion_warning, samples=s, alone=alone,
+                                  matched=result.def_samples.xy[result.correspondence])
         if note:
             notes.append(f"{reference.name}: {note}")
     return Rig(reference, deformed, config, result, weights, cweights, None,

@@ -138,10 +138,17 @@ DISTORTED = ("{count} element(s) land up to {worst:.1f}% of the diagonal away fr
 
 def distortion_warning(reference_curves: Array, posed: Array, curve_element: NDArray[np.int64],
                        element_names: list[str], deformed_curves: Array, bound: float,
-                       per_curve: int = 8) -> str | None:
+                       per_curve: int = 8, samples: Samples | None = None,
+                       alone: Array | None = None, matched: Array | None = None) -> str | None:
     """A one-line warning when some element of the posed t = 1 frame lies farther than
     ``bound`` × the diagonal from every point of the deformed key (a forearm ballooned into a
     triangle by blended handles), else ``None``.
+
+    A balloon that stays *over* other parts of the drawing (a forearm swelling across the
+    torso, or over the skeleton dots of ``boy.svg``) is near some point of the key everywhere.
+    With ``samples``, ``alone`` and ``matched`` the warning also counts, per element, how far
+    each posed sample lies from its own match where its own handle alone puts it near that
+    match (within ``bound``): the blend, not the handle, moved it away.
 
     Parameters
     ----------
@@ -154,6 +161,12 @@ def distortion_warning(reference_curves: Array, posed: Array, curve_element: NDA
         The deformed key.
     bound : float
         Fraction of the reference's diagonal (0: never warn).
+    samples : Samples, optional
+        The reference samples (``N``).
+    alone : (N, 2) float64, optional
+        Where each sample's own handle puts it at t = 1.
+    matched : (N, 2) float64, optional
+        Its match in the deformed key.
     """
     from scipy.spatial import cKDTree
 
@@ -169,6 +182,11 @@ def distortion_warning(reference_curves: Array, posed: Array, curve_element: NDA
     element = np.asarray(curve_element, dtype=np.int64)
     worst = np.zeros(int(element.max()) + 1)
     np.maximum.at(worst, element, gap / diag)
+    if samples is not None and alone is not None and matched is not None and len(samples):
+        skinned = bezier_points(np.asarray(posed)[samples.curve], samples.t[:, None])[:, 0]
+        blend_gap = np.linalg.norm(skinned - matched, axis=1)
+        held = np.linalg.norm(np.asarray(alone) - matched, axis=1) <= bound * diag
+        np.maximum.at(worst, element[samples.curve[held]], blend_gap[held] / diag)
     bad = np.flatnonzero(worst > bound)
     if bad.size == 0:
         return None

@@ -146,3 +146,33 @@ def test_rig_files_accept_the_negative_off_settings():
     assert params.child_flip_tolerance == -1.0  # type: ignore[attr-defined]
     with pytest.raises(Exception):  # noqa: B017 - other floats stay non-negative
         Params.model_validate({"root_flip_tolerance": -1.0})
+
+
+def test_distortion_warning_sees_a_balloon_over_other_parts():
+    """A hand blended into a bulge that lies over a filled body drawn in the key: near the key
+    everywhere, so only the sample check (its handle alone puts it on its match, the blend
+    does not) sees it."""
+    from toonrig.core.rigidity import distortion_warning
+    from toonrig.core.sampling import Samples
+
+    hand = np.array([[[10, 10], [11, 10], [12, 10], [13, 10]]], dtype=np.float64)
+    body = np.array([[[x, y], [x + 1 / 3, y], [x + 2 / 3, y], [x + 1, y]]
+                     for y in range(21) for x in range(15)], dtype=np.float64)  # hatched
+    reference = np.concatenate([hand, body])
+    element = np.array([0] + [1] * len(body))
+    names = ["hand", "body"]
+    ballooned = reference.copy()
+    ballooned[0, 1:3] += [0.0, 6.0]  # pulled out over the body
+    t = np.linspace(0.05, 0.95, 6)
+    samples = Samples(np.stack([10 + 3 * t, np.full(6, 10.0)], 1), np.tile([1.0, 0.0], (6, 1)),
+                      np.zeros(6, np.int64), t)
+    where = samples.xy  # its own handle (the identity) puts each sample on its match
+    assert distortion_warning(reference, ballooned, element, names, reference, 0.03) is None
+    note = distortion_warning(reference, ballooned, element, names, reference, 0.03,
+                              samples=samples, alone=where, matched=where)
+    assert note is not None and "first: hand" in note
+    assert distortion_warning(reference, reference, element, names, reference, 0.03,
+                              samples=samples, alone=where, matched=where) is None
+    # a sample its own handle already misplaces is the solver's doing, not the blend's
+    assert distortion_warning(reference, ballooned, element, names, reference, 0.03,
+                              samples=samples, alone=where + [0.0, 6.0], matched=where) is None
