@@ -47,6 +47,21 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
+class _Version(argparse.Action):
+    """``--version``: looks the installed version up only when asked (``importlib.metadata``
+    costs ~0.05-0.1 s of every command's start-up otherwise)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS,
+                 default: Any = argparse.SUPPRESS, help: str | None = None) -> None:
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0,
+                         help=help)
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: Any, option_string: str | None = None) -> None:
+        print(f"{PROG} {msg.version()}")
+        parser.exit()
+
+
 def _say(message: str) -> None:
     print(f"{PROG}: {message}", file=sys.stderr, flush=True)
 
@@ -85,8 +100,7 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
         epilog="With no command, or with REF.svg DEF.svg, toonrig opens the app. "
                "Run 'toonrig COMMAND --help' for a command's options.",
     )
-    main.add_argument("-V", "--version", action="version", version=f"{PROG} {msg.version()}",
-                      help="print toonrig's version and exit")
+    main.add_argument("-V", "--version", action=_Version, help="print toonrig's version and exit")
     sub = main.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser,
                               help=f"{', '.join(COMMANDS)} (COMMAND --help for its options)")
 
@@ -101,7 +115,11 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
                           "docs/rig-file.md) the solve must respect")
     rig.add_argument("--from", dest="from_rig", metavar="RIG",
                      help="re-solve this rig: its key frames, settings and corrections "
-                          "(--corrections replaces them; options given here override)")
+                          "(--corrections replaces them; options given here override). When "
+                          "nothing the solve depends on changed (only the timing, names or "
+                          "added parents), its solve is reused, not repeated")
+    rig.add_argument("--no-reuse", action="store_true",
+                     help="with --from: always solve again, even if nothing changed")
     _add_allow_outside(rig)
     rig.add_argument("-o", "--output", required=True, metavar="OUT.rig.json",
                      help="rig file to write")
@@ -239,9 +257,10 @@ def _parse_setting(item: str) -> dict[str, Any]:
         raise UsageError(f"--set {exc}") from None
 
 
-def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any]:
-    """``(config, reference, keys, corrections, timing)`` from the arguments (or ``--from``)."""
-    from .corrections import EMPTY, check_curves, fill_locks, load_corrections
+def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any, Any]:
+    """``(config, reference, keys, corrections, timing, old rig)`` from the arguments (or
+    ``--from``; the old rig is ``None`` without it)."""
+    from .corrections import EMPTY, check_curves, check_keys, fill_locks, load_corrections
 
     corrections = EMPTY if args.corrections is None else load_corrections(args.corrections)
     if args.from_rig is not None:
@@ -255,9 +274,10 @@ def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any
         if args.corrections is None:
             corrections = old.corrections
         check_curves(corrections, reference)
+        check_keys(corrections, len(keys) + 1)
         corrections = fill_locks(corrections, reference, old.curve_handles(),
                                  old.result.handles)
-        return config, reference, keys, corrections, _timing(args, old.timing, len(keys))
+        return config, reference, keys, corrections, _timing(args, old.timing, len(keys)), old
     if args.reference is None or not args.deformed:
         raise UsageError("the following arguments are required: REF.svg KEY.svg "
                          "(one or more keys; or --from RIG)")
@@ -272,9 +292,10 @@ def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any
     reference = read_svg(args.reference, config)
     keys = [read_svg(key, config) for key in args.deformed]
     check_curves(corrections, reference)
+    check_keys(corrections, len(keys) + 1)
     from .timeline import DEFAULT_TIMING
 
-    return config, reference, keys, corrections, _timing(args, DEFAULT_TIMING, len(keys))
+    return config, reference, keys, corrections, _timing(args, DEFAULT_TIMING, len(keys)), None
 
 
 def _timing(args: argparse.Namespace, base: Any, n_keys: int) -> Any:
@@ -311,8 +332,20 @@ def _cmd_rig(args: argparse.Namespace) -> int:
     from .atomic import check_writable
 
     # Bad inputs and an unwritable output fail at once, before the solver is even imported.
-    config, reference, keys, corrections, timing = _rig_inputs(args)
+    config, reference, keys, corrections, timing, old = _rig_inputs(args)
     check_writable(args.output, inputs=_rig_input_paths(args))
+    if old is not None and not args.no_reuse:  # --from, nothing the solve uses changed
+        from .rigreuse import reuse_solve
+
+        same = reuse_solve(old, config, corrections, timing)
+        if same is not None:
+            from .rigfile import save_rig
+
+            path = save_rig(same, args.output)
+            if not args.quiet:
+                _say(f"wrote {path} (the settings, pins, together/apart and locks are those "
+                     "the rig was solved with: its solve is reused, not repeated)")
+            return 0
     from .rig import build_key_rig
     from .rigfile import save_rig
     from .solver.graphcut import resolve_backend
@@ -356,8 +389,10 @@ def _cmd_rig(args: argparse.Namespace) -> int:
             display.say(f"warning: sampled {result.samples_per_curve} points per curve instead "
                         f"of {config.samples_per_curve} to stay within {config.max_samples} "
                         "samples (the max_samples setting)")
-        for line in result.unsatisfied:  # printed even with -q: the user asked for these
-            display.say(f"warning: correction not satisfied: {line}")
+        for k, pair in enumerate(solved.results, start=1):  # even with -q: the user asked
+            for line in pair.unsatisfied:
+                which = f"key {k}: " if many else ""
+                display.say(f"warning: correction not satisfied: {which}{line}")
         if many and not args.quiet:
             display.say(f"{solved.n_handles} handles over {solved.n_keys} keys (the pairs "
                         f"alone: {', '.join(map(str, solved.pairwise_handles))})")
@@ -400,11 +435,29 @@ def _ignored(args: argparse.Namespace, output: str) -> None:
 
 
 def _target(rig: Any, posed: bool) -> Any:
-    """The animator's pose with ``--posed`` (reference -> pose), else ``None``: the keys."""
+    """The animator's pose with ``--posed`` (reference -> pose), else ``None``: the keys.
+    Over many keys ``None`` always: the keys' timeline (see :func:`_posed`)."""
+    if rig.n_keys > 2:
+        return None
     if posed and rig.pose is None:
         raise ToonrigError(f"{Path(str(rig.reference.source)).name}: the rig holds no pose "
                            "(make one in the app), drop --posed")
     return rig.pose if posed else None
+
+
+def _posed(rig: Any, posed: bool) -> Any:
+    """Over many keys: the rig through the animator's posed keys and breakdowns with
+    ``--posed``, else through the solved keys only."""
+    from dataclasses import replace
+
+    from .keyposes import EMPTY_POSES
+
+    if rig.n_keys <= 2:
+        return rig
+    if posed and not rig.posed_keys.used():
+        raise ToonrigError(f"{Path(str(rig.reference.source)).name}: the rig holds no posed "
+                           "keys (pose them in the app), drop --posed")
+    return rig if posed else replace(rig, posed_keys=EMPTY_POSES)
 
 
 def _cycled(rig: Any, cycle: bool) -> Any:
@@ -429,9 +482,6 @@ def _cmd_export(args: argparse.Namespace) -> int:
     if args.inbetweens is not None and args.inbetweens > args.max_inbetweens:
         raise UsageError(msg.too_many_frames(args.inbetweens, args.max_inbetweens))
     cycle = args.loop == CYCLE
-    if cycle and args.posed:
-        raise UsageError("--loop (a cycle through the keys) and --posed (the reference to the "
-                         "saved pose) do not go together")
     args.loop = "loop" if args.loop in (None, CYCLE) else args.loop
     if args.loop != "loop" and args.format not in ("lottie", "animated-svg"):
         raise UsageError(f"--loop {args.loop} is for lottie and animated-svg; for frames give "
@@ -441,7 +491,11 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from .exportset import check_set, export_folder
     from .rigfile import load_rig
 
-    rig = _cycled(load_rig(args.rig, allow_outside=args.allow_outside), cycle)
+    rig = load_rig(args.rig, allow_outside=args.allow_outside)
+    if cycle and args.posed and rig.n_keys <= 2:
+        raise UsageError("--loop (a cycle through the keys) and --posed (the reference to the "
+                         "saved pose) do not go together")
+    rig = _posed(_cycled(rig, cycle), args.posed)
     target = _target(rig, args.posed)
     if args.inbetweens is None and max(rig.timing.inbetweens, default=0) > args.max_inbetweens:
         raise UsageError(msg.too_many_frames(max(rig.timing.inbetweens), args.max_inbetweens))
@@ -550,8 +604,9 @@ def _cmd_pose(args: argparse.Namespace) -> int:
     from .rigfile import load_rig
 
     check_writable(args.output, inputs=(args.rig,))
-    rig = _cycled(load_rig(args.rig, allow_outside=args.allow_outside), args.loop)
-    top = 1.0 if args.posed else rig.t_max()
+    rig = _posed(_cycled(load_rig(args.rig, allow_outside=args.allow_outside), args.loop),
+                 args.posed)
+    top = 1.0 if args.posed and rig.n_keys <= 2 else rig.t_max()
     if args.t > top:
         what = ("the saved pose" if args.posed else
                 f"the rig has {rig.n_keys} keys{', looping' if rig.loop else ''}")
