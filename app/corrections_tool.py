@@ -55,7 +55,7 @@ from toonrig.core.rig import Rig
 from .alternatives import alternatives
 from .colouring import rig_colours
 from .corrections_model import CorrectionsModel, curves_in_lasso, describe, preview_rig
-from .markers import SELECT_COLOUR, Marker, label_offsets
+from .markers import LABEL_GAP_PX, SELECT_COLOUR, Marker, label_offsets, label_width, pick
 from .palette import curve_majority, sample_colours
 from .pane import DrawingPane
 from .style import curves_path
@@ -142,6 +142,8 @@ class CorrectionsTool(QObject):
         self._def_markers: list[Marker] = []
         self._discs: list[Marker] = []
         self._pending_marker: Marker | None = None
+        #: The last pick (which list, where, which item): a click on that spot cycles ties.
+        self._last_pick: dict[str, tuple[tuple[float, float], int | None]] = {}
         self._selection = QGraphicsPathItem()  # the selected curves on the reference
         self._selection_placed = QGraphicsPathItem()  # ... and as the rig places them
         self._lasso = QGraphicsRectItem()  # the box being dragged
@@ -354,9 +356,12 @@ class CorrectionsTool(QObject):
                 self._discs.append(disc)
             px = np.array([[w.def_pane.mapFromScene(float(x), float(y)).x(),
                             w.def_pane.mapFromScene(float(x), float(y)).y()] for x, y in where])
-            widths = np.array([8.0 * len(d.label) + 6 for d in self._discs])
-            for disc, dy in zip(self._discs, label_offsets(px.reshape(-1, 2), widths,
-                                                           1.6 * DISC_PX), strict=True):
+            widths = np.array([DISC_PX + LABEL_GAP_PX + label_width(d.label, DISC_PX)
+                               for d in self._discs])
+            pins = [w.def_pane.mapFromScene(m.pos()) for m in self._def_markers if m.isVisible()]
+            others = np.array([[p.x(), p.y()] for p in pins], float).reshape(-1, 2)
+            offsets = label_offsets(px.reshape(-1, 2), widths, 1.6 * DISC_PX, others, DISC_PX)
+            for disc, dy in zip(self._discs, offsets, strict=True):
                 disc.prepareGeometryChange()
                 disc.label_dy = float(dy)
         self._on_pending_changed()
@@ -493,8 +498,8 @@ class CorrectionsTool(QObject):
             return True
         if kind == QEvent.Type.MouseButtonPress:
             markers = self._ref_markers if side == "ref" else self._def_markers
-            pin = self._pick(markers, pane, xy)
-            disc = self._pick(self._discs, pane, xy) if side == "deformed" else None
+            pin = self._pick(markers, pane, xy, cycle=True)
+            disc = self._pick(self._discs, pane, xy, cycle=True) if side == "deformed" else None
             self._press = {"side": side, "xy": xy, "px": (pos.x(), pos.y()), "pin": pin,
                            "disc": disc, "moved": False, "shift": shift,
                            "lasso": [xy] if lasso and side == "ref" else None}
@@ -556,17 +561,25 @@ class CorrectionsTool(QObject):
         return True
 
     def _pick(self, items: list[Marker], pane: DrawingPane, xy: np.ndarray,
-              exclude: int | None = None) -> int | None:
-        """The item whose centre is nearest ``xy`` within ``PICK_PX`` (predictable picking)."""
+              exclude: int | None = None, cycle: bool = False) -> int | None:
+        """The item whose centre is nearest ``xy`` within ``PICK_PX``; clicking again on the
+        same spot cycles the items whose centres tie (:func:`~toonrig.app.markers.pick`)."""
         scale = pane.transform().m11() or 1.0
-        best, best_d = None, PICK_PX
-        for k, item in enumerate(items):
-            if k == exclude or not item.isVisible():
-                continue
-            d = math.hypot(item.pos().x() - xy[0], item.pos().y() - xy[1]) * scale
-            if d <= best_d:
-                best, best_d = k, d
-        return best
+        d = [math.inf if k == exclude or not item.isVisible() else
+             math.hypot(item.pos().x() - xy[0], item.pos().y() - xy[1]) * scale
+             for k, item in enumerate(items)]
+        kind = "discs" if items is self._discs else "ref" if items is self._ref_markers else "def"
+        last = self._last_pick.get(kind)
+        again = last is not None and math.hypot(
+            (last[0][0] - xy[0]) * scale, (last[0][1] - xy[1]) * scale) <= CLICK_PX
+        previous = last[1] if again and last is not None else None
+        if not cycle:  # a drop target, or the double-click that follows a pick: no cycling
+            if exclude is None and previous is not None and previous < len(items):
+                return previous
+            return pick(d, PICK_PX)
+        chosen = pick(d, PICK_PX, previous, again)
+        self._last_pick[kind] = ((float(xy[0]), float(xy[1])), chosen)
+        return chosen
 
     def _points(self) -> np.ndarray:
         if self._curve_points is None:

@@ -29,7 +29,10 @@ HANDLE_Z = 10.0
 
 
 class DragTarget(Protocol):
-    """What a handle reports its gestures to."""
+    """What a handle reports its gestures to (and where the last pick is remembered:
+    ``(x, y, handle)`` in scene units, so a click on the same spot cycles handles that tie)."""
+
+    last_pick: tuple[float, float, int] | None
 
     def begin_drag(self, handle: int, mode: str, scene_pos: QPointF) -> None: ...
     def drag_to(self, scene_pos: QPointF) -> None: ...
@@ -119,7 +122,8 @@ class HandleItem(QGraphicsItem):
             return
         shift = bool(event.modifiers() & Qt.KeyboardModifier.ShiftModifier)
         # Handles that overlap (two on one hand): the one whose centre is nearest the cursor
-        # is picked, whichever Qt stacked on top — predictable, and every disc stays reachable.
+        # is picked, whichever Qt stacked on top — predictable, and every disc stays reachable;
+        # handles on one spot (centres within TIE_PX) take turns on clicks on the same spot.
         nearest, distance = self._nearest(event)
         x, y = event.pos().x(), event.pos().y()
         if nearest is not self:
@@ -132,18 +136,24 @@ class HandleItem(QGraphicsItem):
     def _nearest(self, event: QGraphicsSceneMouseEvent) -> tuple[HandleItem, float]:
         """The visible handle under the cursor with the nearest centre, and that distance in
         screen pixels."""
+        from .markers import pick
+
         widget = event.widget()
         view = widget.parentWidget() if widget is not None else None
         scale = view.transform().m11() if view is not None else 1.0  # type: ignore[attr-defined]
         p = event.scenePos()
-        best: HandleItem = self
-        best_d = math.hypot(p.x() - self.pos().x(), p.y() - self.pos().y()) * scale
-        for item in self.scene().items(p):
-            if isinstance(item, HandleItem) and item is not self and item.isVisible():
-                d = math.hypot(p.x() - item.pos().x(), p.y() - item.pos().y()) * scale
-                if d < best_d:
-                    best, best_d = item, d
-        return best, best_d
+        items = [self] + [item for item in self.scene().items(p) if isinstance(item, HandleItem)
+                          and item is not self and item.isVisible()]
+        d = [math.hypot(p.x() - item.pos().x(), p.y() - item.pos().y()) * scale for item in items]
+        last = getattr(self.target, "last_pick", None)
+        again = last is not None and math.hypot(last[0] - p.x(), last[1] - p.y()) * scale <= 3.0
+        index = [item.index for item in items]
+        previous = index.index(last[2]) if again and last is not None and last[2] in index \
+            else None
+        k = pick(d, math.inf, previous, again)
+        k = 0 if k is None else k
+        self.target.last_pick = (p.x(), p.y(), items[k].index)
+        return items[k], d[k]
 
     def mouseMoveEvent(self, event: QGraphicsSceneMouseEvent) -> None:  # noqa: N802
         self.target.drag_to(event.scenePos())

@@ -92,6 +92,8 @@ class PoseEditor(QObject):
         self.selected: int | None = None
         self._hover: int | None = None
         self._drag: dict | None = None
+        #: The last handle picked and where (a click on the same spot cycles handles that tie).
+        self.last_pick: tuple[float, float, int] | None = None
         self._curve_handle = np.zeros(0, dtype=np.int64)
         self._highlight = QGraphicsPathItem()
         self._highlight.setZValue(5.0)

@@ -270,11 +270,14 @@ class Studio(QObject):
         QTimer.singleShot(0, self.session.autosave)
 
     def target_key(self) -> int:
-        """Over many keys: the key "Target posed" is about — the one selected in the key
-        strip (the key nearest the displayed time if the strip has none)."""
+        """Over many keys: the key "Target posed" is about — the key shown when the time is
+        a key's (a chip of the strip scrubs there), else the one selected in the key strip."""
         keys_ui = getattr(self.window, "keys_ui", None)
         rig = self.editor.rig
         n = rig.n_keys if rig is not None else 2
+        t = self.editor.t
+        if float(t).is_integer() and 0 < t < n:
+            return int(t)
         sel = keys_ui.model.selected if keys_ui is not None and len(keys_ui.model) == n else -1
         return int(sel) if 0 <= sel < n else int(round(self.editor.t)) % n
 
