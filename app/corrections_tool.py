@@ -454,7 +454,11 @@ class CorrectionsTool(QObject):
         p.redo.setEnabled(self.model.can_redo)
         p.undo.setToolTip(self.model.undo_text())
         rig = self.rig
-        lines = rig.result.unsatisfied if rig is not None else ()
+        lines = tuple(rig.result.unsatisfied) if rig is not None else ()
+        solved = getattr(getattr(self.window, "keys_ui", None), "solved", None)
+        if rig is not None and rig.n_keys > 2 and solved is not None:  # every key's, named
+            lines = tuple(f"key {k}: {line}" for k, r in enumerate(solved.results, start=1)
+                          for line in r.unsatisfied)
         p.unsatisfied.setText("" if not lines else "Not satisfied by the last solve:\n• "
                               + "\n• ".join(lines))
         has_rig = rig is not None

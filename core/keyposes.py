@@ -113,12 +113,6 @@ class KeyPoses:
         return tuple((t, p) for t, p in self.poses
                      if not (float(t).is_integer() and int(t) in self.solved))
 
-    def for_keys(self, n_keys: int, loop: bool) -> KeyPoses:
-        """Only the poses inside a timeline of ``n_keys`` keys (others: a key was removed)."""
-        top = float(n_keys if loop else n_keys - 1)
-        keep = tuple((t, p) for t, p in self.poses if t < top or (t == top and not loop))
-        return KeyPoses(keep, frozenset(k for k in self.solved if k < n_keys))
-
 
 EMPTY_POSES = KeyPoses()
 

@@ -90,5 +90,9 @@ def test_corrections_on_the_selected_key_pins_name_it_and_resolve_reuses_other_p
     new = w.studio.rig
     assert new.corrections.pins[0].key == 2
     assert tool.key == 2 and w.def_pane.drawing is new.drawings[2]
+    # what the solve could not satisfy is listed by key (the pin is far from its part)
+    text = tool.panel.unsatisfied.text()
+    assert text.splitlines()[1:] and all(line.startswith("• key 2: pin 1")
+                                         for line in text.splitlines()[1:]), text
     assert w.errors == []
     w.wait_for_threads(10000)

@@ -92,14 +92,14 @@ def test_a_breakdown_is_passed_through_exactly_at_its_time_under_easing():
     assert two.without(1.75).times == (1.25,)
 
 
-def test_bad_posed_times_are_refused_and_out_of_range_poses_dropped():
+def test_bad_posed_times_are_refused():
     with pytest.raises(ValueError):
         KeyPoses(((0.0, KEYS[1]),))  # the reference is never posed
     with pytest.raises(ValueError):
         KeyPoses(((2.0, KEYS[1]), (1.0, KEYS[2])))
-    posed = EMPTY_POSES.with_pose(1.0, KEYS[2]).with_pose(3.0, KEYS[1]).with_pose(3.5, KEYS[1])
-    assert posed.for_keys(4, loop=False).times == (1.0, 3.0)
-    assert posed.for_keys(3, loop=False).times == (1.0,)
+    posed = EMPTY_POSES.with_pose(3.0, KEYS[1]).with_pose(1.0, KEYS[2])
+    assert posed.times == (1.0, 3.0)  # kept sorted
+    assert posed.with_pose(1.0 + 1e-9, KEYS[3]).times == (1.0, 3.0)  # the same time
 
 
 # --- the rig file and the command line -------------------------------------------------------
