@@ -53,8 +53,10 @@ from toonrig.core.geometry import apply, bezier_points
 from toonrig.core.rig import Rig
 
 from .alternatives import alternatives
+from .colouring import rig_colours
 from .corrections_model import CorrectionsModel, curves_in_lasso, describe, preview_rig
-from .markers import SELECT_COLOUR, Marker, label_offsets
+from .markers import LABEL_GAP_PX, SELECT_COLOUR, Marker, label_offsets, label_width, pick
+from .palette import curve_majority, sample_colours
 from .pane import DrawingPane
 from .style import curves_path
 
@@ -140,6 +142,8 @@ class CorrectionsTool(QObject):
         self._def_markers: list[Marker] = []
         self._discs: list[Marker] = []
         self._pending_marker: Marker | None = None
+        #: The last pick (which list, where, which item): a click on that spot cycles ties.
+        self._last_pick: dict[str, tuple[tuple[float, float], int | None]] = {}
         self._selection = QGraphicsPathItem()  # the selected curves on the reference
         self._selection_placed = QGraphicsPathItem()  # ... and as the rig places them
         self._lasso = QGraphicsRectItem()  # the box being dragged
@@ -199,6 +203,35 @@ class CorrectionsTool(QObject):
     def rig(self) -> Rig | None:
         """The rig on screen (with the previewed corrections)."""
         return self.window.model.rig
+
+    @property
+    def key(self) -> int:
+        """The key the right pane shows in this mode (1 for a pair): over many keys, the one
+        selected in the key strip (key 1 when the reference is selected). Pins made now
+        name it."""
+        keys_ui = getattr(self.window, "keys_ui", None)
+        if keys_ui is None or not keys_ui.multi:
+            return 1
+        return max(int(keys_ui.model.selected), 1)
+
+    def key_drawing(self) -> Any:
+        """The drawing of :attr:`key` (the rig's, else the open key's)."""
+        rig = self.rig
+        k = self.key
+        if rig is not None and k < rig.n_keys:
+            return rig.drawings[k]
+        keys_ui = getattr(self.window, "keys_ui", None)
+        if keys_ui is not None and keys_ui.multi and k < len(keys_ui.model):
+            return keys_ui.model.keys[k]
+        return self.window.deformed
+
+    def key_changed(self) -> None:
+        """Another key was selected in the strip: show it (its pins and discs) here."""
+        if self.active:
+            self.model.start_pin(None)
+            self._show_deformed()
+            self._refresh()
+            self.window.studio.update_titles()
 
     def rig_ready(self, rig: Rig | None) -> None:
         """A rig was solved or opened: it is the new base; its corrections are the model's."""
@@ -271,10 +304,18 @@ class CorrectionsTool(QObject):
         """The right pane shows the deformed key (cluster colours), where pins end."""
         w = self.window
         editor = w.studio.editor
+        rig, k = self.rig, self.key
         if editor.rig is not None:
-            editor.set_time(1.0)
-        w.def_pane.set_drawing(w.deformed)
-        w.clusters.paint()  # the colouring model's picture on the bare deformed key
+            editor.set_time(float(k) if editor.keys_mode else 1.0)
+        drawing = self.key_drawing()
+        w.def_pane.set_drawing(drawing)
+        if k > 1 and rig is not None and k < rig.n_keys:  # key k's clusters, as solved
+            key = rig.keys[k - 1]
+            colours = sample_colours(key.labels, rig_colours(rig))
+            w.def_pane.set_clusters(curve_majority(key.samples.curve, colours,
+                                                   drawing.n_curves), key.samples.xy, colours)
+        elif drawing is w.deformed:
+            w.clusters.paint()  # the colouring model's picture on the bare deformed key
         for item in editor.handles:
             item.setVisible(False)
 
@@ -289,6 +330,7 @@ class CorrectionsTool(QObject):
             self._on_pending_changed()
             self._on_selection_changed()
             return
+        shown = self.key
         for k, pin in enumerate(self.model.corrections.pins):
             for pane, xy, colour, out in ((w.ref_pane, pin.ref, REF_COLOUR, self._ref_markers),
                                           (w.def_pane, pin.deformed, DEF_COLOUR,
@@ -296,11 +338,12 @@ class CorrectionsTool(QObject):
                 m = Marker(colour, str(k + 1), MARKER_PX)
                 m.setPos(*xy)
                 m.set_selected(k == self.selected_pin)
+                m.setVisible(pin.key == shown)  # another key's pin: shown with that key
                 pane.scene().addItem(m)
                 out.append(m)
         rig = self.rig
-        if rig is not None and w.def_pane.drawing is rig.deformed:
-            where = apply(rig.result.handles, rig.pivots)
+        if rig is not None and shown < rig.n_keys and w.def_pane.drawing is rig.drawings[shown]:
+            where = apply(rig.key_pose(shown).transforms, rig.pivots)
             colours = w.studio.editor.colours
             for h in range(rig.n_handles):
                 disc = Marker(colours[h % len(colours)] if colours else "#4e79a7", "",
@@ -313,9 +356,12 @@ class CorrectionsTool(QObject):
                 self._discs.append(disc)
             px = np.array([[w.def_pane.mapFromScene(float(x), float(y)).x(),
                             w.def_pane.mapFromScene(float(x), float(y)).y()] for x, y in where])
-            widths = np.array([8.0 * len(d.label) + 6 for d in self._discs])
-            for disc, dy in zip(self._discs, label_offsets(px.reshape(-1, 2), widths,
-                                                           1.6 * DISC_PX), strict=True):
+            widths = np.array([DISC_PX + LABEL_GAP_PX + label_width(d.label, DISC_PX)
+                               for d in self._discs])
+            pins = [w.def_pane.mapFromScene(m.pos()) for m in self._def_markers if m.isVisible()]
+            others = np.array([[p.x(), p.y()] for p in pins], float).reshape(-1, 2)
+            offsets = label_offsets(px.reshape(-1, 2), widths, 1.6 * DISC_PX, others, DISC_PX)
+            for disc, dy in zip(self._discs, offsets, strict=True):
                 disc.prepareGeometryChange()
                 disc.label_dy = float(dy)
         self._on_pending_changed()
@@ -342,11 +388,11 @@ class CorrectionsTool(QObject):
         sel = list(self.model.selected)
         if self.active and sel and w.reference is not None:
             self._selection = self._outline(w.reference.curves[sel], w.ref_pane, solid=True)
-            rig = self.rig
-            if rig is not None and w.def_pane.drawing is rig.deformed:
-                # ... and where the solved rig puts them on the deformed key: a wrong match
-                # shows at a glance (dashed, over the deformed drawing)
-                self._selection_placed = self._outline(rig.frame(1.0)[sel], w.def_pane,
+            rig, k = self.rig, self.key
+            if rig is not None and k < rig.n_keys and w.def_pane.drawing is rig.drawings[k]:
+                # ... and where the solved rig puts them on the shown key: a wrong match
+                # shows at a glance (dashed, over that key's drawing)
+                self._selection_placed = self._outline(rig.frame(float(k))[sel], w.def_pane,
                                                        solid=False)
         self._hint()
 
@@ -408,7 +454,11 @@ class CorrectionsTool(QObject):
         p.redo.setEnabled(self.model.can_redo)
         p.undo.setToolTip(self.model.undo_text())
         rig = self.rig
-        lines = rig.result.unsatisfied if rig is not None else ()
+        lines = tuple(rig.result.unsatisfied) if rig is not None else ()
+        solved = getattr(getattr(self.window, "keys_ui", None), "solved", None)
+        if rig is not None and rig.n_keys > 2 and solved is not None:  # every key's, named
+            lines = tuple(f"key {k}: {line}" for k, r in enumerate(solved.results, start=1)
+                          for line in r.unsatisfied)
         p.unsatisfied.setText("" if not lines else "Not satisfied by the last solve:\n• "
                               + "\n• ".join(lines))
         has_rig = rig is not None
@@ -452,8 +502,8 @@ class CorrectionsTool(QObject):
             return True
         if kind == QEvent.Type.MouseButtonPress:
             markers = self._ref_markers if side == "ref" else self._def_markers
-            pin = self._pick(markers, pane, xy)
-            disc = self._pick(self._discs, pane, xy) if side == "deformed" else None
+            pin = self._pick(markers, pane, xy, cycle=True)
+            disc = self._pick(self._discs, pane, xy, cycle=True) if side == "deformed" else None
             self._press = {"side": side, "xy": xy, "px": (pos.x(), pos.y()), "pin": pin,
                            "disc": disc, "moved": False, "shift": shift,
                            "lasso": [xy] if lasso and side == "ref" else None}
@@ -511,21 +561,29 @@ class CorrectionsTool(QObject):
                 self.model.select([] if curve is None else [curve], add=press["shift"])
                 self.model.start_pin((float(xy[0]), float(xy[1])))
         elif not press["moved"] and self.model.pending is not None:
-            self.model.finish_pin((float(xy[0]), float(xy[1])))
+            self.model.finish_pin((float(xy[0]), float(xy[1])), self.key)
         return True
 
     def _pick(self, items: list[Marker], pane: DrawingPane, xy: np.ndarray,
-              exclude: int | None = None) -> int | None:
-        """The item whose centre is nearest ``xy`` within ``PICK_PX`` (predictable picking)."""
+              exclude: int | None = None, cycle: bool = False) -> int | None:
+        """The item whose centre is nearest ``xy`` within ``PICK_PX``; clicking again on the
+        same spot cycles the items whose centres tie (:func:`~toonrig.app.markers.pick`)."""
         scale = pane.transform().m11() or 1.0
-        best, best_d = None, PICK_PX
-        for k, item in enumerate(items):
-            if k == exclude:
-                continue
-            d = math.hypot(item.pos().x() - xy[0], item.pos().y() - xy[1]) * scale
-            if d <= best_d:
-                best, best_d = k, d
-        return best
+        d = [math.inf if k == exclude or not item.isVisible() else
+             math.hypot(item.pos().x() - xy[0], item.pos().y() - xy[1]) * scale
+             for k, item in enumerate(items)]
+        kind = "discs" if items is self._discs else "ref" if items is self._ref_markers else "def"
+        last = self._last_pick.get(kind)
+        again = last is not None and math.hypot(
+            (last[0][0] - xy[0]) * scale, (last[0][1] - xy[1]) * scale) <= CLICK_PX
+        previous = last[1] if again and last is not None else None
+        if not cycle:  # a drop target, or the double-click that follows a pick: no cycling
+            if exclude is None and previous is not None and previous < len(items):
+                return previous
+            return pick(d, PICK_PX)
+        chosen = pick(d, PICK_PX, previous, again)
+        self._last_pick[kind] = ((float(xy[0]), float(xy[1])), chosen)
+        return chosen
 
     def _points(self) -> np.ndarray:
         if self._curve_points is None:
@@ -634,6 +692,11 @@ class CorrectionsTool(QObject):
         alternative, kept as a lock and shown at once."""
         rig = self.rig
         if rig is None or self.base is None:
+            return False
+        if self.key != 1:  # alternatives and locks are key 1's transforms
+            self.window.statusBar().showMessage(
+                "Next alternative works on key 1 (its transforms are what a lock keeps); "
+                "select key 1 in the key strip, or pin this key's points.", 5000)
             return False
         h = self.selected_handle
         if h is None and self.model.selected:

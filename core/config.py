@@ -143,6 +143,11 @@ class Config:
     #: Alpha-expansion backend: ``"gco"`` (research-only licence), ``"maxflow"`` (SciPy's
     #: max-flow, BSD; docs/solver.md) or ``"auto"`` (gco when installed, else maxflow).
     graphcut_backend: str = "auto"
+    #: gco: the first expansion cycle tries only the labels among this many cheapest (data
+    #: cost) at some sample; then only labels whose move a lower bound says could lower the
+    #: energy are tried, until none can (docs/solver.md, "Short-list cuts"). 0: every label in
+    #: every cycle (as before: on Kenney idle -> cheer the same labellings, 3x slower).
+    cut_shortlist: int = 1
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
     #: Iterations of the main loop (thesis 4.8 used 5).
@@ -268,6 +273,10 @@ class Config:
     repair_claim_radius: float = 2.0
     #: Most clusters re-labelled by the repair per iteration (0 turns it off).
     repair_sweeps: int = 20
+    #: A turning handle never hangs from a mirrored parent in the final handle tree: it becomes
+    #: a root turning about its joint (``joints.free_from_mirrors``), so a wrongly mirrored
+    #: body cannot swing a correctly solved limb through its in-betweens (issue 12).
+    free_from_mirrors: bool = True
     #: ``child_flip_tolerance`` and ``child_merge_tolerance`` take an option only if it keeps
     #: the child's joint with its parent at most this many contact radii more open than the
     #: current transform does (an arm that really turned 150° keeps its shoulder only the right
@@ -297,6 +306,11 @@ class Config:
     alternative_separation: float = 1.5
     #: ... with a mean data cost on the cluster below this share of ``data_cost_cap``.
     alternative_cost: float = 0.5
+    #: A re-solve with other corrections (a pin, a merge...) in the app starts from the previous
+    #: solve's handles and labels and runs only this many last iterations (core/solver/reuse.py:
+    #: about a second on a 250-curve sprite). 0: every iteration from the initial pool, exactly
+    #: as a solve from scratch (``toonrig rig --corrections`` always solves from scratch).
+    resolve_iterations: int = 2
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
     #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.
@@ -416,6 +430,10 @@ class Config:
             problems.append("graphcut_backend must be 'auto', 'gco' or 'maxflow'")
         if self.gco_max_cycles < 1:
             problems.append("gco_max_cycles must be at least 1")
+        if self.cut_shortlist < 0:
+            problems.append("cut_shortlist must be at least 0")
+        if self.resolve_iterations < 0:
+            problems.append("resolve_iterations must be at least 0")
         if not 1 <= self.animation_digits <= 17:
             problems.append("animation_digits must be between 1 and 17")
         for name in ("animation_rigid_tolerance", "animation_key_tolerance"):

@@ -79,8 +79,7 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
     if xy.shape[0] > 1 and n_handles > 1:
         pairs = cKDTree(xy).query_pairs(radius, output_type="ndarray")
         if edges is not None and len(edges):
-            pairs = np.unique(np.sort(np.concatenate([pairs.reshape(-1, 2), edges]), axis=1),
-                              axis=0)
+            pairs = merge_pairs(pairs, edges, xy.shape[0])
         if pairs.size:
             la, lb = labels[pairs[:, 0]], labels[pairs[:, 1]]
             cross = la != lb
@@ -132,6 +131,46 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
             offset = pivots[flips] - centroid[flips]
             pivots[flips] = centroid[flips] + (offset * along).sum(1, keepdims=True) * along
     return parents, pivots
+
+
+def merge_pairs(pairs: NDArray[np.int64], edges: NDArray[np.int64], n: int
+                ) -> NDArray[np.int64]:
+    """The distinct sample pairs of ``pairs`` and ``edges`` (each ``(k, 2)``, indices below
+    ``n``), as sorted rows in lexicographic order: ``np.unique(np.sort(..., axis=1), axis=0)``
+    by one packed integer per row, many times faster on a dense drawing's millions of
+    contacts (boy.svg: 2 M within the contact radius)."""
+    both = np.sort(np.concatenate([pairs.reshape(-1, 2), edges]), axis=1).astype(np.int64)
+    packed = np.unique(both[:, 0] * n + both[:, 1])
+    return np.stack([packed // n, packed % n], 1)
+
+
+def free_from_mirrors(transforms: Array, parents: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Parents with every *turning* handle unhooked from a *flipping* parent.
+
+    A handle drawn by a rotation (``det > 0``) under a mirrored parent (``det < 0``) moves,
+    relative to that parent, by a mirror: the in-betweens then turn it over with the parent
+    and back again, and at ``t = ½`` it swings through wherever the two flips put it (soft
+    cases ``kid#102``, ``plant#101``: a leg correct at ``t = 1`` was 57 % of the diagonal off
+    at ``t = ½``, hanging from a wrongly mirrored body). Such a handle becomes a root turning
+    about its pivot (its joint with the former parent), its own children staying with it. A
+    mirrored handle under a turning parent (a Kenney arm drawn flipped on the torso) keeps its
+    parent, and so does a mirrored handle under a mirrored one (relative motion a rotation).
+
+    Parameters
+    ----------
+    transforms : (H, 2, 3) float64
+    parents : (H,) int64
+
+    Returns
+    -------
+    (H,) int64
+    """
+    det = np.linalg.det(np.asarray(transforms)[:, :, :2])
+    out = np.array(parents, dtype=np.int64, copy=True)
+    child = np.flatnonzero(out >= 0)
+    unhook = child[(det[child] > 0.0) & (det[out[child]] < 0.0)]
+    out[unhook] = -1
+    return out
 
 
 def spanning_tree(contact: Array, sizes: Array) -> NDArray[np.int64]:
