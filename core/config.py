@@ -216,8 +216,9 @@ class Config:
     root_flip_tolerance: float = 3.0
     #: A child handle that fits turned half a circle within this many data units per sample of
     #: its own fit, and turns less that way relative to its parent, takes the half-turn (a
-    #: capsule limb matched end for end; negative: off).
-    child_flip_tolerance: float = -1.0
+    #: capsule limb matched end for end), if it keeps the joint (``child_flip_joint``);
+    #: negative: off.
+    child_flip_tolerance: float = 3.0
     #: ... and one that fits another handle's transform (its parent's, a neighbour's) within
     #: this many data units per sample, turning less that way, moves with it (a face detail
     #: that does not move gets no turn of its own; negative: off).

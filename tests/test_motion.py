@@ -227,3 +227,53 @@ def test_distortion_warning_sees_a_balloon_over_other_parts():
     # a sample its own handle already misplaces is the solver's doing, not the blend's
     assert distortion_warning(reference, ballooned, element, names, reference, 0.03,
                               samples=samples, alone=where + [0.0, 6.0], matched=where) is None
+
+
+def _person_half_way_share(config: Config) -> float:
+    """Share of the bundled person's samples within 2 % of the true half-way pose (every
+    joint angle halved; resources/examples/generate.py) in the rig's t = 1/2 frame."""
+    import importlib.util
+    import sys
+
+    from toonrig.core.geometry import apply
+    from toonrig.core.svg import read_svg
+    from toonrig.core.testing.groundtruth import skeleton_from_groups
+    from toonrig.resources import example_pairs, examples_dir
+
+    spec = importlib.util.spec_from_file_location("toonrig_examples_gen",
+                                                  examples_dir() / "generate.py")
+    gen = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+    sys.modules[spec.name] = gen  # type: ignore[union-attr]
+    spec.loader.exec_module(gen)  # type: ignore[union-attr]
+    parts, root_ref, root_def = gen.person()
+    gen.pose(parts, root_ref, root_ref)
+    world_ref = {p.name: p.world_ref.copy() for p in parts}
+    for p in parts:
+        p.angle_ref = 0.5 * (p.angle_ref + p.angle_def)
+        if hasattr(p, "joint_def"):
+            p.joint = tuple(0.5 * (np.array(p.joint) + np.array(p.joint_def)))
+    gen.pose(parts, 0.5 * (root_ref + root_def), root_def)
+    half = {p.name: (p.world_ref @ np.linalg.inv(world_ref[p.name]))[:2] for p in parts}
+    ref_path, def_path = example_pairs()["person"]
+    ref, dfm = read_svg(ref_path, config), read_svg(def_path, config)
+    result = solve(ref, dfm, config)
+    assert result is not None
+    rig = build_rig(ref, dfm, result, config)
+    s = result.ref_samples
+    skeleton = skeleton_from_groups(ref)
+    names = [n.removeprefix("part-") for n in skeleton.names]
+    true = np.empty_like(s.xy)
+    for k, name in enumerate(names):
+        m = skeleton.parts[s.curve] == k
+        true[m] = apply(half[name], s.xy[m])
+    drawn = bezier_points(rig.frame(0.5)[s.curve], s.t[:, None])[:, 0]
+    return float(np.mean(np.linalg.norm(drawn - true, axis=1) < 0.02 * diagonal(ref.curves)))
+
+
+def test_the_smaller_turn_keeps_the_raised_arm_on_its_shoulder():
+    """On by default, the smaller-turn rule must not half-turn the bundled person's raised
+    upper arm (a real 150° turn): without the joint test it did, and t = 1/2 swung the arm up
+    through the body."""
+    assert Config().child_flip_tolerance >= 0
+    assert _person_half_way_share(Config()) >= 0.98
+    assert _person_half_way_share(Config(child_flip_joint=-1.0)) < 0.95
