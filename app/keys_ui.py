@@ -260,7 +260,10 @@ class KeysUi(QObject):
         sel = self.model.selected
         corrections = getattr(w, "corrections", None)
         if corrections is not None and corrections.active and self.multi:
+            if rig is None and not w.running:  # before a solve: the shown key, as usual
+                w.deformed = self.shown_key()
             corrections.key_changed()  # Corrections mode works on the selected key
+            w.update_title()
             return
         if rig is not None and getattr(rig, "n_keys", 2) == len(self.model):
             w.studio.timeline.set_time(float(sel))  # the posed pane shows key `sel`
