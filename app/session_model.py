@@ -26,7 +26,7 @@ key_poses : KeyPoses
     Over many keys: the animator's posed keys and breakdowns (:mod:`toonrig.core.keyposes`);
     each key's "target posed" is in it.
 t : float
-    The timeline's time in [0, 1].
+    The timeline's time in [0, 1] (over N keys: [0, N - 1], or [0, N] with a loop).
 easing : str
     The timeline's easing.
 path : Path or None

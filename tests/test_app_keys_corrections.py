@@ -96,3 +96,18 @@ def test_corrections_on_the_selected_key_pins_name_it_and_resolve_reuses_other_p
                                          for line in text.splitlines()[1:]), text
     assert w.errors == []
     w.wait_for_threads(10000)
+
+
+def test_before_a_solve_corrections_pin_the_selected_key(qtbot, tmp_path, monkeypatch):
+    files = keykit.write_keys(tmp_path / "keys", keykit.WALK)
+    w = pk.make_window(qtbot, tmp_path, monkeypatch)
+    assert w.keys_ui.open_paths([str(p) for p in files[:3]])
+    tool = w.corrections
+    tool.set_active(True)
+    _chip(qtbot, w, 2)
+    key2 = w.keys_ui.model.keys[2]
+    assert tool.key == 2 and w.def_pane.drawing is key2 and w.deformed is key2
+    click(qtbot, w.ref_pane, w.ref_pane.mapFromScene(QPointF(-50.0, -25.0)))
+    click(qtbot, w.def_pane, w.def_pane.mapFromScene(QPointF(*key2.curves[0, 0])))
+    assert [p.key for p in tool.model.corrections.pins] == [2]
+    assert w.errors == []
