@@ -101,8 +101,10 @@ def run_case(case, config: Config, wrong: float) -> dict[str, object] | None:
 
 def resolve_times(sizes: list[int], config: Config, kenney: bool = False) -> int:
     """Seconds of a solve and of the re-solve after one pin (a reference sample pinned 3 units
-    off where its handle put it), from scratch and reusing the first solve
-    (``core/solver/reuse.py``), same process, same load; and whether the two re-solves agree."""
+    off where its handle put it), from scratch, reusing the first solve exactly
+    (``resolve_iterations=0``) and warm (``core/solver/reuse.py``), same process, same load;
+    whether the exact re-solve equals the one from scratch, and the share of reference samples
+    the warm one places within 2 % of the diagonal of where the one from scratch does."""
     import sys as _sys
     from pathlib import Path
 
@@ -122,30 +124,43 @@ def resolve_times(sizes: list[int], config: Config, kenney: bool = False) -> int
         if folder.is_dir():
             pairs.append(("Kenney idle -> cheer", read_svg(folder / "player_r0c0.svg", config),
                           read_svg(folder / "player_r0c7.svg", config)))
-    print("| pair | curves | samples | solve s | re-solve after 1 pin: from scratch s | reusing s "
-          "| ratio | equal | unsatisfied |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    import pickle
+
+    print("| pair | curves | samples | solve s | re-solve after 1 pin: from scratch s | "
+          "reusing, exact s | warm s | exact equal | warm within 2 % of exact | handles "
+          "exact / warm | unsatisfied exact / warm |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+
+    def timed(*args, **kwargs):
+        wall, cpu = time.perf_counter(), time.process_time()
+        result = solve(*args, **kwargs)
+        assert result is not None
+        return result, f"{time.process_time() - cpu:.2f} ({time.perf_counter() - wall:.2f})"
+
     for name, ref, dfm in pairs:
         box = Reuse()
-        start = time.perf_counter()
-        first = solve(ref, dfm, config, reuse=box)
-        t0 = time.perf_counter() - start
-        assert first is not None
+        first, t0 = timed(ref, dfm, config, reuse=box)
         k = len(first.ref_samples) // 3
         x = first.ref_samples.xy[k]
         y = apply(first.handles[first.ref_labels[k]], x) + 3.0
         pins = Corrections(pins=(Pin(tuple(x.tolist()), tuple(y.tolist())),))  # type: ignore[arg-type]
-        start = time.perf_counter()
-        full = solve(ref, dfm, config, corrections=pins)
-        t1 = time.perf_counter() - start
-        start = time.perf_counter()
-        fast = solve(ref, dfm, config, corrections=pins, reuse=box)
-        t2 = time.perf_counter() - start
-        assert full is not None and fast is not None
-        equal = all(np.array_equal(getattr(full, f), getattr(fast, f))
+        full, t1 = timed(ref, dfm, config, corrections=pins)
+        exact_box, warm_box = (Reuse(pickle.loads(pickle.dumps(box.kept))) for _ in range(2))
+        exact, t2 = timed(ref, dfm, config.replace(resolve_iterations=0), corrections=pins,
+                          reuse=exact_box)
+        warm, t3 = timed(ref, dfm, config, corrections=pins, reuse=warm_box)
+        equal = all(np.array_equal(getattr(full, f), getattr(exact, f))
                     for f in ("handles", "ref_labels", "def_labels", "correspondence"))
-        print(f"| {name} | {ref.n_curves} | {len(first.ref_samples)} | {t0:.2f} | {t1:.2f} | "
-              f"{t2:.2f} | {t1 / t2:.1f}x | {equal} | {len(fast.unsatisfied)} |", flush=True)
+        xy = full.ref_samples.xy
+        here = [np.einsum("nij,nj->ni", r.handles[r.ref_labels][:, :, :2], xy)
+                + r.handles[r.ref_labels][:, :, 2] for r in (full, warm)]
+        close = float(np.mean(np.linalg.norm(here[0] - here[1], axis=1)
+                              < 0.02 * diagonal(ref.curves)))
+        print(f"| {name} | {ref.n_curves} | {len(first.ref_samples)} | {t0} | {t1} | {t2} | "
+              f"{t3} | {equal} | {close:.3f} | {len(full.handles)} / {len(warm.handles)} | "
+              f"{len(full.unsatisfied)} / {len(warm.unsatisfied)} |", flush=True)
+    print("(CPU s, wall s in brackets; warm: Config.resolve_iterations last iterations from "
+          "the first solve's end)")
     return 0
 
 

@@ -342,6 +342,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--before", metavar="PYTHONPATH", help="also run an older checkout")
     parser.add_argument("--before-cases", nargs="*", help="cases for --before (default all)")
     parser.add_argument("--before-only", action="store_true", help="run only --before")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="a setting for the toonrig cases (26, kenney, boy), e.g. "
+                        "cut_shortlist=0")
     parser.add_argument("--timeout", type=float, default=1800.0)
     parser.add_argument("--plot", type=Path, help="write the growth plot PNG here")
     parser.add_argument("--json", type=Path, help="write all numbers here")
@@ -365,6 +368,8 @@ def main(argv: list[str] | None = None) -> int:
                 if case not in cases:
                     continue
                 argv_, spec = case_spec(case, folder)
+                if argv_:
+                    argv_ = argv_ + [a for item in args.set for a in ("--set", item)]
                 runs = []
                 for _ in range(args.runs):
                     got = run_once(argv_, spec, path, args.timeout)
