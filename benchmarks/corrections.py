@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from toonrig.core.config import Config
+from toonrig.core.config import Config, parse_setting
 from toonrig.core.corrections import Corrections, Pin
 from toonrig.core.geometry import apply, diagonal
 from toonrig.core.solver import solve
@@ -191,9 +191,13 @@ def main(argv: list[str] | None = None) -> int:
                              "benchmarks/speed.py's synthetic N-curve pairs")
     parser.add_argument("--kenney", action="store_true",
                         help="with --resolve-sizes: also Kenney's idle -> cheer (../shared/data)")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="a setting, e.g. resolve_iterations=0 (the exact re-solve)")
     parser.add_argument("--json", help="also write the rows to this JSON file")
     args = parser.parse_args(argv)
     config = Config()
+    for item in args.set:
+        config = config.replace(**parse_setting(item))
     if args.resolve_sizes:
         return resolve_times(args.resolve_sizes, config, args.kenney)
     rows = []

@@ -6,7 +6,9 @@ Two backends minimise the same :func:`energy` (``Config.graphcut_backend``, docs
   use only): ``GCOGeneralGraph`` with per-edge Potts weights from ``set_neighbors`` and one cost
   per label in use (Delong et al. 2012). The pitfalls measured on this stack (DESIGN): expansion
   is always run with a finite cycle cap (it can loop on real-valued energies), and labels are
-  read with ``get_label``.
+  read with ``get_label``. On big problems (``Config.cut_shortlist``) one cycle runs over each
+  site's cheapest labels, then only the labels a lower bound says could lower the energy
+  (:mod:`.graphcut_shortlist`).
 * ``"maxflow"``: :mod:`.graphcut_maxflow`, the same moves on SciPy's max-flow (BSD licence).
 * ``"auto"`` (default): gco when it can be imported, else maxflow (:func:`resolve_backend` says
   so in one line).
@@ -169,9 +171,8 @@ def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
     if short is None:
         cancelled = _cycles(graph, np.arange(n_labels), max_cycles, cancel)
     else:  # one cycle over the short list, then only the labels that could still help
-        cancelled = _cycles(graph, short, 1, cancel)
-    if short is not None and not cancelled:
-        cancelled = _certify(graph, data, edges, weights, label_cost, max_cycles, cancel)
+        cancelled = (_cycles(graph, short, 1, cancel)
+                     or _certify(graph, data, edges, weights, label_cost, max_cycles, cancel))
     labels = _read(graph, sites)
     return Labelling(labels, energy(data, edges, weights, label_cost, labels), cancelled)
 
