@@ -143,10 +143,11 @@ class Config:
     #: Alpha-expansion backend: ``"gco"`` (research-only licence), ``"maxflow"`` (SciPy's
     #: max-flow, BSD; docs/solver.md) or ``"auto"`` (gco when installed, else maxflow).
     graphcut_backend: str = "auto"
-    #: gco: the first expansion cycle tries only the labels among this many cheapest (data
-    #: cost) at some sample; then only labels whose move a lower bound says could lower the
-    #: energy are tried, until none can (docs/solver.md, "Short-list cuts"). 0: every label in
-    #: every cycle (as before: on Kenney idle -> cheer the same labellings, 3x slower).
+    #: gco, cuts over 500 sites or more: the first expansion cycle tries only the labels among
+    #: this many cheapest (data cost) at some sample; then only labels whose move a lower bound
+    #: says could lower the energy are tried, until none can (docs/solver.md, "Round 4"). 0:
+    #: every label in every cycle (as before: on Kenney idle -> cheer the same labellings, 4x
+    #: slower).
     cut_shortlist: int = 1
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------

@@ -89,6 +89,7 @@ def test_bound_never_exceeds_the_best_move(seed) -> None:
 @pytest.mark.parametrize("seed", range(10))
 def test_short_list_result_is_a_local_minimum_of_every_move(monkeypatch, seed) -> None:
     monkeypatch.setattr(gs, "MIN_ENTRIES", 0)
+    monkeypatch.setattr(gs, "MIN_SITES", 0)
     monkeypatch.setattr(gs, "MAX_SHARE", 1.0)
     rng = np.random.default_rng(seed)
     sites, n_labels = 8, 5
@@ -128,6 +129,7 @@ def _gco_moves_lower(data, edges, weights, label_cost, labels) -> float:
 def test_short_list_matches_plain_expansion_on_strokes(monkeypatch, seed) -> None:
     # Bigger than enumeration allows: 240 sites on strokes, 150 labels (the solver's shape).
     monkeypatch.setattr(gs, "MIN_ENTRIES", 0)
+    monkeypatch.setattr(gs, "MIN_SITES", 0)
     data, edges, weights, label_cost = chains(seed, 240, 150)
     short = gs.shortlist(data, 1, int(np.argmin(data.sum(0))))
     assert short is not None and short.size < 150
@@ -141,6 +143,7 @@ def test_short_list_matches_plain_expansion_on_strokes(monkeypatch, seed) -> Non
 
 def test_short_list_is_the_cheapest_labels_plus_the_start(monkeypatch) -> None:
     monkeypatch.setattr(gs, "MIN_ENTRIES", 0)
+    monkeypatch.setattr(gs, "MIN_SITES", 0)
     data = np.full((4, 10), 5.0)
     data[0, 3] = data[1, 3] = 0.0
     data[2, 7] = 1.0
@@ -150,6 +153,9 @@ def test_short_list_is_the_cheapest_labels_plus_the_start(monkeypatch) -> None:
     assert gs.shortlist(data, 0, 9) is None
     monkeypatch.setattr(gs, "MIN_ENTRIES", 1000)
     assert gs.shortlist(data, 1, 9) is None  # small problems run plain cycles
+    monkeypatch.setattr(gs, "MIN_ENTRIES", 0)
+    monkeypatch.setattr(gs, "MIN_SITES", 5)
+    assert gs.shortlist(data, 1, 9) is None  # ... and so do cuts over few sites
 
 
 def test_config_checks_the_short_list() -> None:
