@@ -57,3 +57,30 @@ def test_saved_costs_in_blocks_are_the_whole_table_sums_bit_for_bit() -> None:
         table = rng.uniform(0, 20, (n, size + 5))[:, :size]  # a view, as the solver passes
         want = np.maximum(now[:, None] - table, 0.0).sum(0)
         assert np.array_equal(saved_costs(now, table, elements), want)
+
+
+def test_symmetric_sums_are_np_add_at_bit_for_bit() -> None:
+    from toonrig.core.solver.joints import symmetric_sums
+
+    rng = np.random.default_rng(4)
+    a, b = rng.integers(0, 9, 20000), rng.integers(0, 9, 20000)
+    values = rng.normal(size=20000) * 1e3
+    want = np.zeros((9, 9))
+    np.add.at(want, (a, b), values)
+    np.add.at(want, (b, a), values)
+    assert np.array_equal(symmetric_sums(a, b, values, 9), want)
+
+
+def test_symmetric_minima_are_np_minimum_at() -> None:
+    from toonrig.core.solver.joints import symmetric_minima
+
+    rng = np.random.default_rng(5)
+    a, b = rng.integers(0, 12, 5000), rng.integers(0, 12, 5000)
+    a[a == 3] = 4  # a row and column with no pair: inf
+    b[b == 3] = 4
+    values = rng.uniform(0, 10, 5000)
+    want = np.full((12, 12), np.inf)
+    np.minimum.at(want, (a, b), values)
+    np.minimum.at(want, (b, a), values)
+    assert np.array_equal(symmetric_minima(a, b, values, 12), want)
+    assert np.isinf(symmetric_minima(a[:0], b[:0], values[:0], 3)).all()

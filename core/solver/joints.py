@@ -85,10 +85,9 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
             cross = la != lb
             la, lb, pairs = la[cross], lb[cross], pairs[cross]
             mid = 0.5 * (xy[pairs[:, 0]] + xy[pairs[:, 1]])
-            np.add.at(contact, (la, lb), 1.0)
-            np.add.at(contact, (lb, la), 1.0)
-            np.add.at(middle, (la, lb), mid)
-            np.add.at(middle, (lb, la), mid)
+            contact = symmetric_sums(la, lb, np.ones(la.size), n_handles)
+            middle = np.stack([symmetric_sums(la, lb, mid[:, k], n_handles) for k in (0, 1)],
+                              -1)
     if transforms is not None and angle_scale > 0.0:
         # Prefer to hang a handle from the neighbour it moves with (a head from the torso it
         # barely turns against, not from the arm drawn over its chin).
@@ -106,9 +105,7 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
                                + transforms[la, :, 2]
                                - np.einsum("kij,kj->ki", transforms[lb, :, :2], mid)
                                - transforms[lb, :, 2], axis=1)
-        gap = np.full((n_handles, n_handles), np.inf)
-        np.minimum.at(gap, (la, lb), apart)
-        np.minimum.at(gap, (lb, la), apart)
+        gap = symmetric_minima(la, lb, apart, n_handles)
         weight = weight * np.exp(-np.where(np.isfinite(gap), gap, 0.0) / gap_scale)
     parents = spanning_tree(weight, sizes)
     pivots = centroid.copy()
@@ -140,8 +137,20 @@ def merge_pairs(pairs: NDArray[np.int64], edges: NDArray[np.int64], n: int
     by one packed integer per row, many times faster on a dense drawing's millions of
     contacts (boy.svg: 2 M within the contact radius)."""
     both = np.sort(np.concatenate([pairs.reshape(-1, 2), edges]), axis=1).astype(np.int64)
-    packed = np.unique(both[:, 0] * n + both[:, 1])
+    packed = np.sort(both[:, 0] * n + both[:, 1])
+    # Distinct by sorting: numpy 2.4's np.unique of a plain 1-D array hashes, 6 s for 4 M
+    # integers here against 0.1 s for the sort.
+    packed = packed[np.concatenate([[True], packed[1:] != packed[:-1]])]
     return np.stack([packed // n, packed % n], 1)
+
+
+def symmetric_sums(a: NDArray[np.int64], b: NDArray[np.int64], values: Array, n: int
+                   ) -> Array:
+    """``(n, n)`` table with ``values[k]`` added at ``[a[k], b[k]]`` and at ``[b[k], a[k]]``:
+    ``np.add.at`` at both, in the same order (so the same float sums), by one ``np.bincount``
+    (``np.add.at`` took seconds on a dense drawing's millions of contacts)."""
+    flat = np.concatenate([a * n + b, b * n + a])
+    return np.bincount(flat, np.concatenate([values, values]), minlength=n * n).reshape(n, n)
 
 
 def free_from_mirrors(transforms: Array, parents: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -171,6 +180,19 @@ def free_from_mirrors(transforms: Array, parents: NDArray[np.int64]) -> NDArray[
     unhook = child[(det[child] > 0.0) & (det[out[child]] < 0.0)]
     out[unhook] = -1
     return out
+
+
+def symmetric_minima(a: NDArray[np.int64], b: NDArray[np.int64], values: Array, n: int
+                     ) -> Array:
+    """``(n, n)`` table of the least ``values[k]`` at ``[a[k], b[k]]`` and ``[b[k], a[k]]``
+    (``inf`` where none): ``np.minimum.at`` at both, by one sort and ``reduceat``."""
+    out = np.full(n * n, np.inf)
+    flat = np.concatenate([a * n + b, b * n + a])
+    if flat.size:
+        order = np.argsort(flat, kind="stable")
+        cell, start = np.unique(flat[order], return_index=True)
+        out[cell] = np.minimum.reduceat(np.concatenate([values, values])[order], start)
+    return out.reshape(n, n)
 
 
 def spanning_tree(contact: Array, sizes: Array) -> NDArray[np.int64]:
