@@ -278,6 +278,11 @@ class Config:
     #: a root turning about its joint (``joints.free_from_mirrors``), so a wrongly mirrored
     #: body cannot swing a correctly solved limb through its in-betweens (issue 12).
     free_from_mirrors: bool = True
+    #: ``child_flip_tolerance`` and ``child_merge_tolerance`` take an option only if it keeps
+    #: the child's joint with its parent at most this many contact radii more open than the
+    #: current transform does (an arm that really turned 150° keeps its shoulder only the right
+    #: way round; negative: no test).
+    child_flip_joint: float = 1.0
 
     # --- corrections (core/solver/constraints.py, issue 13) -----------------------------------
     #: Data cost per unit a label misses a pin by (beyond ``pin_tolerance``), on the samples
