@@ -277,6 +277,11 @@ class Config:
     #: a root turning about its joint (``joints.free_from_mirrors``), so a wrongly mirrored
     #: body cannot swing a correctly solved limb through its in-betweens (issue 12).
     free_from_mirrors: bool = True
+    #: In the final handle tree two handles whose motions put every contact point farther apart
+    #: than this many ``tree_gap_scale`` × contact radii are not joined (negative: always
+    #: joined): a handle solved in a look-alike's place cannot be the parent that swings
+    #: correctly solved neighbours through the in-betweens (issue 12).
+    tree_open_joint: float = 2.0
 
     # --- corrections (core/solver/constraints.py, issue 13) -----------------------------------
     #: Data cost per unit a label misses a pin by (beyond ``pin_tolerance``), on the samples

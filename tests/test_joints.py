@@ -151,3 +151,23 @@ def test_a_turning_limb_is_freed_from_a_mirrored_parent():
     hooked = interpolate_handles(targets, pivots, 0.5, parents)
     assert np.linalg.norm(geo.apply(hooked[1], tip) - want) > 1.0  # what it fixes
     np.testing.assert_allclose(interpolate_handles(targets, pivots, 1.0, freed), targets)
+
+
+def test_a_torn_contact_is_no_joint():
+    """A small handle between two others, solved in a look-alike's place far away: by its
+    contacts it would be their root and swing both through the in-betweens; with ``max_gap``
+    its torn contacts are no joints and the two correct handles stay roots of their own."""
+    left = np.stack([np.linspace(0, 9, 10), np.zeros(10)], 1)
+    middle = np.stack([np.linspace(10, 12, 3), np.zeros(3)], 1)
+    right = np.stack([np.linspace(13, 22, 10), np.zeros(10)], 1)
+    xy = np.concatenate([left, middle, right])
+    labels = np.repeat([0, 1, 2], [10, 3, 10])
+    turn = geo.rigid(0.3, [0.0, 0.0], pivot=[11.0, 0.0])
+    transforms = np.stack([turn, geo.rigid(2.5, [40.0, 30.0]), turn])
+    joined, _ = handle_tree(xy, labels, 3, 1.5, transforms, 0.1, 1.0, np.pi, 6.0)
+    assert joined.tolist() == [1, -1, 1]  # the misplaced handle is everybody's parent
+    torn, _ = handle_tree(xy, labels, 3, 1.5, transforms, 0.1, 1.0, np.pi, 6.0, max_gap=12.0)
+    assert torn.tolist() == [-1, -1, -1]
+    held, _ = handle_tree(xy, labels, 3, 1.5, np.stack([turn] * 3), 0.1, 1.0, np.pi, 6.0,
+                          max_gap=12.0)
+    assert (held >= 0).sum() == 2  # joints that hold are kept

@@ -23,7 +23,8 @@ from ..geometry import Array, apply, compose, invert, rotation_angle
 def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: float,
                 transforms: Array | None = None, min_turn: float = 0.0,
                 angle_scale: float = 0.0, mirror_turn: float | None = None,
-                gap_scale: float = 0.0, edges: NDArray[np.int64] | None = None
+                gap_scale: float = 0.0, edges: NDArray[np.int64] | None = None,
+                max_gap: float | None = None
                 ) -> tuple[NDArray[np.int64], Array]:
     """Parents and pivots of the handles from their reference clusters.
 
@@ -58,6 +59,11 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
         Neighbour pairs of samples (eq. 4.5's graph) that are in contact whatever their
         distance: two handles meeting inside one curve, where consecutive samples lie
         farther apart than ``radius``.
+    max_gap : float, optional
+        With ``gap_scale``, two handles whose motions put every contact point farther apart
+        than this are not joined at all (the child becomes a root): a handle solved in the
+        wrong place (a look-alike's) then carries no correctly solved neighbour through the
+        in-betweens, as it would as their parent.
 
     Returns
     -------
@@ -110,6 +116,8 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
         np.minimum.at(gap, (la, lb), apart)
         np.minimum.at(gap, (lb, la), apart)
         weight = weight * np.exp(-np.where(np.isfinite(gap), gap, 0.0) / gap_scale)
+        if max_gap is not None:  # a contact the two motions tear this far apart is no joint
+            weight = np.where(np.isfinite(gap) & (gap > max_gap), 0.0, weight)
     parents = spanning_tree(weight, sizes)
     pivots = centroid.copy()
     for child in np.flatnonzero(parents >= 0).tolist():

@@ -449,7 +449,9 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
     radius = setup.touch / setup.norm.scale if config.handle_tree else 0.0
     parents, pivots = handle_tree(setup.ref_samples.xy, ref_ids, len(handles), radius, handles,
                                   config.joint_min_turn, config.tree_angle_scale, np.pi,
-                                  config.tree_gap_scale * radius, _along(setup, config))
+                                  config.tree_gap_scale * radius, _along(setup, config),
+                                  None if config.tree_open_joint < 0
+                                  else config.tree_open_joint * config.tree_gap_scale * radius)
     if parents is not None and config.free_from_mirrors:
         parents = free_from_mirrors(handles, parents)
     if parents is not None:
