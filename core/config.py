@@ -283,6 +283,11 @@ class Config:
     #: current transform does (an arm that really turned 150° keeps its shoulder only the right
     #: way round; negative: no test).
     child_flip_joint: float = 1.0
+    #: In the final handle tree two handles whose motions put every contact point farther apart
+    #: than this many ``tree_gap_scale`` × contact radii are not joined (negative: always
+    #: joined): a handle solved in a look-alike's place cannot be the parent that swings
+    #: correctly solved neighbours through the in-betweens (issue 12).
+    tree_open_joint: float = 2.0
 
     # --- corrections (core/solver/constraints.py, issue 13) -----------------------------------
     #: Data cost per unit a label misses a pin by (beyond ``pin_tolerance``), on the samples
