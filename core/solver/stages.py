@@ -474,7 +474,8 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
         if config.child_flip_tolerance >= 0:
             handles_units = upright_children(handles_units, parents_now, p, ref_ids, costs_of,
                                              config.child_flip_tolerance,
-                                             config.child_merge_tolerance)
+                                             config.child_merge_tolerance, setup.touch,
+                                             config.child_flip_joint)
         handles_units = constraints.keep_locked(handles_units, ref_ids, active)
     handles = setup.norm.transforms_to_root(handles_units)
     moved = _moved(handles_units, ref_ids, p)
@@ -482,7 +483,9 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
     radius = setup.touch / setup.norm.scale if config.handle_tree else 0.0
     parents, pivots = handle_tree(setup.ref_samples.xy, ref_ids, len(handles), radius, handles,
                                   config.joint_min_turn, config.tree_angle_scale, np.pi,
-                                  config.tree_gap_scale * radius, _along(setup, config))
+                                  config.tree_gap_scale * radius, _along(setup, config),
+                                  None if config.tree_open_joint < 0
+                                  else config.tree_open_joint * config.tree_gap_scale * radius)
     if parents is not None and config.free_from_mirrors:
         parents = free_from_mirrors(handles, parents)
     if parents is not None:
