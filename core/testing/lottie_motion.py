@@ -363,7 +363,7 @@ def lottie_case(path: Path, frame_a: float, frame_b: float, *, seed: int = 0,
     found, size = evaluate_frames(path, frames)
     scale = max(size)
     names: list[str] = []
-    kept: list[tuple[int, dict[float, Array], str]] = []
+    kept: list[tuple[int, dict[Any, Array], str]] = []
     for layer, cubics, style, _ in found:
         keep = _nondegenerate(cubics, frames[0], scale) & _nondegenerate(cubics, frames[1], scale)
         if not keep.any():
@@ -384,7 +384,7 @@ def lottie_case(path: Path, frame_a: float, frame_b: float, *, seed: int = 0,
     true_curves = np.concatenate([c[frames[1]] for _, c, _ in kept])
     half_curves = np.concatenate([c[frames[2]] for _, c, _ in kept])
     mid_curves = np.concatenate([c[frames[3]] for _, c, _ in kept])
-    worlds = {layer: w for layer, _, _, w in found}
+    worlds: dict[str, dict[Any, Array]] = {layer: w for layer, _, _, w in found}
     motion = np.stack([(worlds[n][frames[1]] @ np.linalg.inv(worlds[n][frames[0]]))[:2]
                        for n in names])
     rng = np.random.default_rng(seed)
