@@ -150,7 +150,8 @@ def symmetric_sums(a: NDArray[np.int64], b: NDArray[np.int64], values: Array, n:
     ``np.add.at`` at both, in the same order (so the same float sums), by one ``np.bincount``
     (``np.add.at`` took seconds on a dense drawing's millions of contacts)."""
     flat = np.concatenate([a * n + b, b * n + a])
-    return np.bincount(flat, np.concatenate([values, values]), minlength=n * n).reshape(n, n)
+    out = np.bincount(flat, np.concatenate([values, values]), minlength=n * n)
+    return np.asarray(out, dtype=np.float64).reshape(n, n)
 
 
 def free_from_mirrors(transforms: Array, parents: NDArray[np.int64]) -> NDArray[np.int64]:
