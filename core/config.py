@@ -326,7 +326,7 @@ class Config:
     #: 5000 samples 49 s / 0.5 GB peak RSS; 10000 took 181 s / 1.4 GB, so 20000 was lowered.
     #: Not raised yet (issue 16): the candidate stages grow about linearly and the data costs
     #: are compiled, but the graph cuts of ~2000 first-iteration labels still make 10000
-    #: samples minutes long.
+    #: samples minutes long (session 5: 5000 samples 70 s CPU, boy.svg's 5654 148 s, 85 % cuts).
     max_samples: int = 5000
     #: A drawing over ``max_samples`` is sampled more coarsely, down to this many per curve,
     #: before it is refused.

@@ -188,12 +188,14 @@ def symmetric_minima(a: NDArray[np.int64], b: NDArray[np.int64], values: Array, 
     """``(n, n)`` table of the least ``values[k]`` at ``[a[k], b[k]]`` and ``[b[k], a[k]]``
     (``inf`` where none): ``np.minimum.at`` at both, by one sort and ``reduceat``."""
     out = np.full(n * n, np.inf)
-    flat = np.concatenate([a * n + b, b * n + a])
-    if flat.size:
-        order = np.argsort(flat, kind="stable")
-        cell, start = np.unique(flat[order], return_index=True)
-        out[cell] = np.minimum.reduceat(np.concatenate([values, values])[order], start)
-    return out.reshape(n, n)
+    if a.size:
+        key = np.minimum(a, b) * n + np.maximum(a, b)  # one entry per unordered pair
+        order = np.argsort(key)  # any order: a minimum does not depend on it
+        ranked = key[order]
+        start = np.flatnonzero(np.concatenate([[True], ranked[1:] != ranked[:-1]]))
+        out[ranked[start]] = np.minimum.reduceat(values[order], start)
+    table = out.reshape(n, n)
+    return np.minimum(table, table.T)
 
 
 def spanning_tree(contact: Array, sizes: Array) -> NDArray[np.int64]:
