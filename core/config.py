@@ -143,10 +143,11 @@ class Config:
     #: Alpha-expansion backend: ``"gco"`` (research-only licence), ``"maxflow"`` (SciPy's
     #: max-flow, BSD; docs/solver.md) or ``"auto"`` (gco when installed, else maxflow).
     graphcut_backend: str = "auto"
-    #: gco: the first expansion cycle tries only the labels among this many cheapest (data
-    #: cost) at some sample; then only labels whose move a lower bound says could lower the
-    #: energy are tried, until none can (docs/solver.md, "Short-list cuts"). 0: every label in
-    #: every cycle (as before; the same labellings on the benchmarks, 2-4x slower).
+    #: gco, cuts over 500 sites or more: the first expansion cycle tries only the labels among
+    #: this many cheapest (data cost) at some sample; then only labels whose move a lower bound
+    #: says could lower the energy are tried, until none can (docs/solver.md, "Round 4"). 0:
+    #: every label in every cycle (as before: on Kenney idle -> cheer the same labellings, 4x
+    #: slower).
     cut_shortlist: int = 1
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
@@ -277,6 +278,16 @@ class Config:
     #: a root turning about its joint (``joints.free_from_mirrors``), so a wrongly mirrored
     #: body cannot swing a correctly solved limb through its in-betweens (issue 12).
     free_from_mirrors: bool = True
+    #: ``child_flip_tolerance`` and ``child_merge_tolerance`` take an option only if it keeps
+    #: the child's joint with its parent at most this many contact radii more open than the
+    #: current transform does (an arm that really turned 150° keeps its shoulder only the right
+    #: way round; negative: no test).
+    child_flip_joint: float = 1.0
+    #: In the final handle tree two handles whose motions put every contact point farther apart
+    #: than this many ``tree_gap_scale`` × contact radii are not joined (negative: always
+    #: joined): a handle solved in a look-alike's place cannot be the parent that swings
+    #: correctly solved neighbours through the in-betweens (issue 12).
+    tree_open_joint: float = 2.0
 
     # --- corrections (core/solver/constraints.py, issue 13) -----------------------------------
     #: Data cost per unit a label misses a pin by (beyond ``pin_tolerance``), on the samples
@@ -301,6 +312,11 @@ class Config:
     alternative_separation: float = 1.5
     #: ... with a mean data cost on the cluster below this share of ``data_cost_cap``.
     alternative_cost: float = 0.5
+    #: A re-solve with other corrections (a pin, a merge...) in the app starts from the previous
+    #: solve's handles and labels and runs only this many last iterations (core/solver/reuse.py:
+    #: about a second on a 250-curve sprite). 0: every iteration from the initial pool, exactly
+    #: as a solve from scratch (``toonrig rig --corrections`` always solves from scratch).
+    resolve_iterations: int = 2
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
     #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.
@@ -422,6 +438,8 @@ class Config:
             problems.append("gco_max_cycles must be at least 1")
         if self.cut_shortlist < 0:
             problems.append("cut_shortlist must be at least 0")
+        if self.resolve_iterations < 0:
+            problems.append("resolve_iterations must be at least 0")
         if not 1 <= self.animation_digits <= 17:
             problems.append("animation_digits must be between 1 and 17")
         for name in ("animation_rigid_tolerance", "animation_key_tolerance"):

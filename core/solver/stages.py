@@ -377,6 +377,21 @@ def next_pool(setup: Setup, state: State, initial: cand.Candidates, config: Conf
     return state.but(pool=cand.concat(pools))
 
 
+def warm_start(setup: Setup, state: State, initial: cand.Candidates, config: Config,
+               rng: np.random.Generator) -> State:
+    """A re-solve's first pool from a previous solve's last state (``Config.resolve_iterations``,
+    :mod:`.reuse`): its handles in use, then as :func:`next_pool` (labels that could fit the
+    samples those handles fit worst, half-turns, joint-keeping alternatives)."""
+    handles = state.handles
+    d_fwd = _cluster_costs(setup, config, handles, np.arange(setup.n))
+    if state.initial_costs is None:
+        state = state.but(initial_costs=_cluster_costs(setup, config, initial.matrices(),
+                                                       np.arange(setup.n)))
+    start = state.but(pool=cand.from_matrices(handles), d_fwd=d_fwd, fwd_labels=state.ref_ids)
+    return next_pool(setup, start, initial, config, rng).but(d_fwd=None, fwd_labels=None,
+                                                             energies=())
+
+
 def _cluster_costs(setup: Setup, config: Config, matrices: Array, rows: IntArray) -> Array:
     """Data costs ``(len(rows), K)`` of transforms ``(K, 2, 3)`` on some reference samples."""
     costs = cand.cost_matrix(cand.from_matrices(matrices), setup.p[rows], setup.v[rows],
@@ -459,7 +474,8 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
         if config.child_flip_tolerance >= 0:
             handles_units = upright_children(handles_units, parents_now, p, ref_ids, costs_of,
                                              config.child_flip_tolerance,
-                                             config.child_merge_tolerance)
+                                             config.child_merge_tolerance, setup.touch,
+                                             config.child_flip_joint)
         handles_units = constraints.keep_locked(handles_units, ref_ids, active)
     handles = setup.norm.transforms_to_root(handles_units)
     moved = _moved(handles_units, ref_ids, p)
@@ -467,7 +483,9 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
     radius = setup.touch / setup.norm.scale if config.handle_tree else 0.0
     parents, pivots = handle_tree(setup.ref_samples.xy, ref_ids, len(handles), radius, handles,
                                   config.joint_min_turn, config.tree_angle_scale, np.pi,
-                                  config.tree_gap_scale * radius, _along(setup, config))
+                                  config.tree_gap_scale * radius, _along(setup, config),
+                                  None if config.tree_open_joint < 0
+                                  else config.tree_open_joint * config.tree_gap_scale * radius)
     if parents is not None and config.free_from_mirrors:
         parents = free_from_mirrors(handles, parents)
     if parents is not None:
