@@ -143,10 +143,11 @@ class Config:
     #: Alpha-expansion backend: ``"gco"`` (research-only licence), ``"maxflow"`` (SciPy's
     #: max-flow, BSD; docs/solver.md) or ``"auto"`` (gco when installed, else maxflow).
     graphcut_backend: str = "auto"
-    #: gco: the first expansion cycle tries only the labels among this many cheapest (data
-    #: cost) at some sample; then only labels whose move a lower bound says could lower the
-    #: energy are tried, until none can (docs/solver.md, "Short-list cuts"). 0: every label in
-    #: every cycle (as before: on Kenney idle -> cheer the same labellings, 3x slower).
+    #: gco, cuts over 500 sites or more: the first expansion cycle tries only the labels among
+    #: this many cheapest (data cost) at some sample; then only labels whose move a lower bound
+    #: says could lower the energy are tried, until none can (docs/solver.md, "Round 4"). 0:
+    #: every label in every cycle (as before: on Kenney idle -> cheer the same labellings, 4x
+    #: slower).
     cut_shortlist: int = 1
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
@@ -283,6 +284,11 @@ class Config:
     #: current transform does (an arm that really turned 150° keeps its shoulder only the right
     #: way round; negative: no test).
     child_flip_joint: float = 1.0
+    #: In the final handle tree two handles whose motions put every contact point farther apart
+    #: than this many ``tree_gap_scale`` × contact radii are not joined (negative: always
+    #: joined): a handle solved in a look-alike's place cannot be the parent that swings
+    #: correctly solved neighbours through the in-betweens (issue 12).
+    tree_open_joint: float = 2.0
 
     # --- corrections (core/solver/constraints.py, issue 13) -----------------------------------
     #: Data cost per unit a label misses a pin by (beyond ``pin_tolerance``), on the samples
@@ -337,7 +343,7 @@ class Config:
     #: 5000 samples 49 s / 0.5 GB peak RSS; 10000 took 181 s / 1.4 GB, so 20000 was lowered.
     #: Not raised yet (issue 16): the candidate stages grow about linearly and the data costs
     #: are compiled, but the graph cuts of ~2000 first-iteration labels still make 10000
-    #: samples minutes long.
+    #: samples minutes long (session 5: 5000 samples 70 s CPU, boy.svg's 5654 148 s, 85 % cuts).
     max_samples: int = 5000
     #: A drawing over ``max_samples`` is sampled more coarsely, down to this many per curve,
     #: before it is refused.
