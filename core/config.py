@@ -321,8 +321,9 @@ class Config:
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
     #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.
     weight_smoothness: float = 1.0
-    #: At most this many handles influence a point (``None``: no cap).
-    max_handles_per_point: int | None = None
+    #: At most this many handles influence a point (``None``: no cap): the QP's unknowns per
+    #: sample (its own handle and the nearest fits) and each control point's weights.
+    max_handles_per_point: int | None = 3
     #: Pull of each sample's weights towards its own handle (units² per sample for a full
     #: switch): where two handles fit a sample equally well at t = 1 the data term cannot
     #: choose, and a blend there bends a rigid part in every in-between (0: the thesis's QP).

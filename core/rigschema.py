@@ -190,7 +190,7 @@ def _params_model() -> type[BaseModel]:
         elif isinstance(default, int) or (default is None and "max_handles" in f.name):
             lo, hi = PARAM_INT_BOUNDS.get(f.name, (0, PARAM_INT_MAX))
             kind = Annotated[int, Field(strict=True, ge=lo, le=hi)]
-            if default is None:
+            if default is None or "max_handles" in f.name:  # None: no cap (older rigs' value)
                 kind = kind | None
         elif isinstance(default, float) or default is None:
             low = -PARAM_FLOAT_MAX if f.name in PARAM_FLOAT_SIGNED else 0.0

@@ -371,7 +371,12 @@ def control_weights(samples: Samples, sample_weights: Array, curves: Array,
         missing = np.flatnonzero(~has)
         _, nearest = cKDTree(samples.xy).query(curves[missing].reshape(-1, 2))
         out[missing] = sample_weights[nearest].reshape(len(missing), 4, n_handles)
-    return share_joint_weights(out, curves, user_tolerance(samples.xy, config))
+    shared = share_joint_weights(out, curves, user_tolerance(samples.xy, config))
+    # the cap holds for control points too: interpolating between samples and averaging a
+    # joint unite the samples' supports (coinciding endpoints have equal rows, so they stay
+    # equal after the cap)
+    return cap_handles(shared.reshape(n * 4, n_handles),
+                       config.max_handles_per_point).reshape(shared.shape)
 
 
 def share_joint_weights(weights: Array, curves: Array, tolerance: float) -> Array:
