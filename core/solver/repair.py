@@ -27,7 +27,7 @@ from ..config import Config
 from ..geometry import Array, rotation_angle
 from .candidates import first_rows
 from .distance import NearestField
-from .joints import depth_order, spanning_tree
+from .joints import depth_order, spanning_tree, symmetric_sums
 from .progress import checkpoint
 
 
@@ -164,9 +164,7 @@ def cluster_tree(labels: NDArray[np.int64], clusters: NDArray[np.int64],
     compact = np.searchsorted(clusters, labels)
     la, lb = compact[pairs[:, 0]], compact[pairs[:, 1]]
     cross = la != lb
-    contact = np.zeros((k, k))
-    np.add.at(contact, (la[cross], lb[cross]), 1.0)
-    np.add.at(contact, (lb[cross], la[cross]), 1.0)
+    contact = symmetric_sums(la[cross], lb[cross], np.ones(int(cross.sum())), k)
     return spanning_tree(contact, np.bincount(compact, minlength=k).astype(np.float64))
 
 
