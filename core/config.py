@@ -146,9 +146,11 @@ class Config:
     #: gco, cuts over 500 sites or more: the first expansion cycle tries only the labels among
     #: this many cheapest (data cost) at some sample; then only labels whose move a lower bound
     #: says could lower the energy are tried, until none can (docs/solver.md, "Round 4"). 0:
-    #: every label in every cycle (as before: on Kenney idle -> cheer the same labellings, 4x
-    #: slower).
-    cut_shortlist: int = 1
+    #: every label in every cycle. Default 0 (off): the short list's other local minima lost
+    #: quality on the in-betweens benchmark (``turns.py``, within 2 % at t = 1: tuning 0.902 ->
+    #: 0.816, held out 0.920 -> 0.861), although it gives Kenney idle -> cheer the same
+    #: labellings with its cuts 4x faster; ``--set cut_shortlist=1`` for big drawings.
+    cut_shortlist: int = 0
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
     #: Iterations of the main loop (thesis 4.8 used 5).

@@ -159,6 +159,7 @@ def test_short_list_is_the_cheapest_labels_plus_the_start(monkeypatch) -> None:
 
 
 def test_config_checks_the_short_list() -> None:
-    assert Config().cut_shortlist == 1
+    assert Config().cut_shortlist == 0  # off by default: docs/solver.md, "Round 4"
+    assert Config(cut_shortlist=1).cut_shortlist == 1
     with pytest.raises(ValueError, match="cut_shortlist"):
         Config(cut_shortlist=-1)
