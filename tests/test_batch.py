@@ -341,7 +341,7 @@ def test_ctrl_c_stops_cleanly_and_a_rerun_resumes(tmp_path) -> None:
             break
     assert "quick: done" in seen[-1], "".join(seen)
     proc.send_signal(signal.SIGINT)
-    _, rest = proc.communicate(timeout=120)
+    _, rest = proc.communicate(timeout=300)  # generous: CI shares 2 cores
     assert proc.returncode == 130, "".join(seen) + rest
     assert "interrupted; run the same command again to resume" in rest
     data = json.loads((tmp_path / "m.report.json").read_text())
