@@ -8,8 +8,10 @@ from pathlib import Path
 
 import pytest
 
-# GUI tests run offscreen, with no display (set before anything imports Qt).
-os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+# GUI tests run offscreen, with no display (set before anything imports Qt; an empty value
+# counts as unset: Qt would abort looking for a display).
+if not os.environ.get("QT_QPA_PLATFORM"):
+    os.environ["QT_QPA_PLATFORM"] = "offscreen"
 # ... and never read or write the user's own settings, autosave or cache: an autosave the
 # app left in the real data folder would open its recovery question in a test and wait forever.
 _HOME = tempfile.mkdtemp(prefix="toonrig-tests-")
