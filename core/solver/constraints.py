@@ -314,6 +314,20 @@ def keep_locked(handles: Array, ref_ids: NDArray[np.int64], active: Active | Non
     return out
 
 
+def keep_pinned(handles: Array, solved: Array, ref_ids: NDArray[np.int64],
+                active: Active | None) -> Array:
+    """Handles ``(H, 2, 3)`` with every handle that holds a pinned reference sample put back
+    to its ``solved`` transform (both solver units): the finishing half-turns and merges
+    (``upright_roots``, ``upright_children``) choose between look-alike fits by the data
+    alone, so they must not undo a fit the animator asked for with a pin."""
+    if active is None or active.ref_site.size == 0:
+        return handles
+    out = handles.copy()
+    held = np.unique(ref_ids[active.ref_site])
+    out[held] = solved[held]
+    return out
+
+
 def _handle(group: Group, labels: NDArray[np.int64]) -> int:
     return int(np.bincount(labels[group.samples]).argmax()) if group.samples.size else -1
 

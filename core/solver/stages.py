@@ -469,6 +469,7 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
         def costs_of(matrices: Array, rows: IntArray) -> Array:
             return _cluster_costs(setup, config, matrices, rows)
 
+        solved = handles_units
         handles_units = upright_roots(handles_units, parents_now, p, ref_ids, costs_of,
                                       config.root_flip_tolerance)
         if config.child_flip_tolerance >= 0:
@@ -476,6 +477,7 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
                                              config.child_flip_tolerance,
                                              config.child_merge_tolerance, setup.touch,
                                              config.child_flip_joint)
+        handles_units = constraints.keep_pinned(handles_units, solved, ref_ids, active)
         handles_units = constraints.keep_locked(handles_units, ref_ids, active)
     handles = setup.norm.transforms_to_root(handles_units)
     moved = _moved(handles_units, ref_ids, p)
