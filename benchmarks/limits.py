@@ -49,16 +49,9 @@ print(json.dumps(out))
 
 def strokes(n_curves: int) -> np.ndarray:
     """``n_curves`` short curved strokes on a square grid, ``(n, 4, 2)``, deterministic."""
-    side = int(np.ceil(np.sqrt(n_curves)))
-    idx = np.arange(n_curves)
-    origin = np.stack([idx % side, idx // side], 1) * 10.0
-    rng = np.random.default_rng(1)
-    bend = rng.uniform(-3, 3, (n_curves, 2))
-    p0 = origin
-    p3 = origin + np.array([6.0, 2.0])
-    p1 = p0 + np.array([2.0, 0.0]) + bend
-    p2 = p3 - np.array([2.0, 0.0]) + bend
-    return np.stack([p0, p1, p2, p3], 1)
+    from toonrig.core.testing.drawings import grid_strokes
+
+    return grid_strokes(n_curves, seed=1)
 
 
 def main() -> None:

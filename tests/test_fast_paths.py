@@ -17,16 +17,11 @@ from toonrig.core.drawing import drawing_from_curves
 from toonrig.core.solver import candidates as cand
 from toonrig.core.solver import distance, stages
 from toonrig.core.solver.state import prepare
+from toonrig.core.testing.drawings import grid_strokes
 
 
-def strokes(n_curves: int, seed: int = 2) -> np.ndarray:
-    """Short bent strokes on a grid, ``(n, 4, 2)``."""
-    side = int(np.ceil(np.sqrt(n_curves)))
-    idx = np.arange(n_curves)
-    origin = np.stack([idx % side, idx // side], 1) * 10.0
-    bend = np.random.default_rng(seed).uniform(-3, 3, (n_curves, 2))
-    p3 = origin + [6.0, 2.0]
-    return np.stack([origin, origin + [2.0, 0.0] + bend, p3 - [2.0, 0.0] + bend, p3], 1)
+def strokes(n_curves: int) -> np.ndarray:
+    return grid_strokes(n_curves, seed=2)
 
 
 @pytest.fixture(scope="module")

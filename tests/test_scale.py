@@ -15,18 +15,13 @@ from toonrig.core.solver import candidates as cand
 from toonrig.core.solver import kernels, stages
 from toonrig.core.solver.graphcut import expand, gco_available
 from toonrig.core.solver.state import prepare
+from toonrig.core.testing.drawings import grid_strokes
 
 needs_numba = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
 
 
-def strokes(n_curves: int, seed: int = 1) -> np.ndarray:
-    """Short bent strokes on a grid (as benchmarks/limits.py), ``(n, 4, 2)``."""
-    side = int(np.ceil(np.sqrt(n_curves)))
-    idx = np.arange(n_curves)
-    origin = np.stack([idx % side, idx // side], 1) * 10.0
-    bend = np.random.default_rng(seed).uniform(-3, 3, (n_curves, 2))
-    p3 = origin + [6.0, 2.0]
-    return np.stack([origin, origin + [2.0, 0.0] + bend, p3 - [2.0, 0.0] + bend, p3], 1)
+def strokes(n_curves: int) -> np.ndarray:
+    return grid_strokes(n_curves, seed=1)
 
 
 @pytest.fixture(scope="module")

@@ -26,6 +26,18 @@ SILHOUETTE_STYLE = 'fill="#f2c6a0" stroke="#3a2a20" stroke-width="1.5"'
 LINE_STYLE = 'fill="none" stroke="#202020" stroke-width="2.5" stroke-linecap="round"'
 
 
+def grid_strokes(n_curves: int, seed: int = 1) -> Array:
+    """``n_curves`` short bent strokes on a square grid, ``(n, 4, 2)`` control points, the same
+    for the same ``seed`` (the scale benchmarks' and tests' drawing of any size)."""
+    side = int(np.ceil(np.sqrt(n_curves)))
+    idx = np.arange(n_curves)
+    origin = np.stack([idx % side, idx // side], 1) * 10.0
+    bend = np.random.default_rng(seed).uniform(-3, 3, (n_curves, 2))
+    p3 = origin + np.array([6.0, 2.0])
+    return np.stack([origin, origin + np.array([2.0, 0.0]) + bend,
+                     p3 - np.array([2.0, 0.0]) + bend, p3], 1)
+
+
 def _catmull_rom(points: Array, closed: bool) -> Array:
     """Cubics ``(k, 4, 2)`` through ``points`` ``(N, 2)`` (uniform Catmull-Rom)."""
     pts = np.asarray(points, dtype=np.float64)
