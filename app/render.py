@@ -115,6 +115,21 @@ def to_pil(image: QImage):  # -> PIL.Image.Image
                             rgb.bytesPerLine(), 1).copy()
 
 
+def side_by_side(documents: list[bytes], size: int | None = None):  # -> PIL.Image.Image
+    """SVG documents rendered (:func:`render_svg`) and set side by side on white, as one
+    Pillow RGB image (the comparison sheets of tools/ and benchmarks/)."""
+    from PIL import Image
+
+    panels = [to_pil(render_svg(doc, size)).convert("RGBA") for doc in documents]
+    sheet = Image.new("RGBA", (sum(p.width for p in panels), max(p.height for p in panels)),
+                      "white")
+    x = 0
+    for panel in panels:
+        sheet.alpha_composite(panel, (x, 0))
+        x += panel.width
+    return sheet.convert("RGB")
+
+
 def export_png_frames(rig: Rig, folder: str | os.PathLike[str], inbetweens: int,
                       easing: str = "linear", target: Pose | None = None,
                       size: int | None = None, progress: Progress | None = None,

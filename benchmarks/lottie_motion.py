@@ -230,9 +230,8 @@ def evaluate(case, config: Config, renders: Path | None = None) -> dict[str, flo
 def render_case(case, rig, path: Path, size: int = 240) -> Path:
     """Panels: the rig at t = 0, ½, 1, then the true in-between and frame B (the truth at ½
     and 1, framed by the same camera as the rig's frames)."""
-    from PIL import Image
 
-    from toonrig.app.render import ensure_gui, render_svg, to_pil
+    from toonrig.app.render import ensure_gui, side_by_side
     from toonrig.core.export import frame_document, motion_padding
 
     ensure_gui()
@@ -240,15 +239,9 @@ def render_case(case, rig, path: Path, size: int = 240) -> Path:
     docs = [frame_document(rig, rig.frame(t), t, pad=pad) for t in (0.0, 0.5, 1.0)]
     docs += [frame_document(rig, case.half_curves, 0.5, pad=pad),
              frame_document(rig, case.true_curves, 1.0, pad=pad)]
-    panels = [to_pil(render_svg(doc, size)).convert("RGBA") for doc in docs]
-    sheet = Image.new("RGBA", (sum(p.width for p in panels), max(p.height for p in panels)),
-                      "white")
-    x = 0
-    for panel in panels:
-        sheet.alpha_composite(panel, (x, 0))
-        x += panel.width
+    sheet = side_by_side(docs, size)
     path.parent.mkdir(parents=True, exist_ok=True)
-    sheet.convert("RGB").save(path)
+    sheet.save(path)
     return path
 
 

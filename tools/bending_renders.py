@@ -30,9 +30,8 @@ CASES = (("bending-hand.png", "hand", 1, 4), ("bending-leg.png", "limb", 1, 3))
 def render(name: str, drawing: str, seed: int, parts: int, config: Config, out: Path,
            size: int = 260) -> Path:
     """Rig one case and write its four panels (t = 0, ½, 1, the true key) side by side."""
-    from PIL import Image
 
-    from toonrig.app.render import ensure_gui, render_svg, to_pil
+    from toonrig.app.render import ensure_gui, side_by_side
 
     ensure_gui()
     reference = dr.hand(config=config) if drawing == "hand" else dr.limb(config=config)
@@ -41,15 +40,9 @@ def render(name: str, drawing: str, seed: int, parts: int, config: Config, out: 
     assert result is not None
     rig = build_rig(case.reference, case.deformed, result, config)
     documents = [frame_svg(rig, t) for t in (0.0, 0.5, 1.0)] + [case.deformed_svg]
-    panels = [to_pil(render_svg(doc, size)).convert("RGBA") for doc in documents]
-    sheet = Image.new("RGBA", (sum(p.width for p in panels), max(p.height for p in panels)),
-                      "white")
-    x = 0
-    for panel in panels:
-        sheet.alpha_composite(panel, (x, 0))
-        x += panel.width
+    sheet = side_by_side(documents, size)
     path = out / name
-    sheet.convert("RGB").save(path)
+    sheet.save(path)
     return path
 
 
