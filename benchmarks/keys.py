@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from toonrig.core.config import Config, parse_setting
+from toonrig.core.config import Config
 from toonrig.core.geometry import apply, bezier_points, compose, diagonal, invert, kabsch
 from toonrig.core.rig import build_key_rig, build_rig
 from toonrig.core.solver import solve
@@ -62,7 +62,7 @@ from toonrig.core.testing.multikey import (
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from kenney_cells import DATA, SHEET, WALK_CELLS, cut_cells, default_cache  # noqa: E402
-from quality import adjusted_rand_index  # noqa: E402
+from quality import adjusted_rand_index, parse_sets  # noqa: E402
 from soft import soft_drawings  # noqa: E402
 
 #: Case seeds of each set.
@@ -342,10 +342,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quiet", action="store_true", help="means only")
     parser.add_argument("--json", help="also write everything to this JSON file")
     args = parser.parse_args(argv)
-    sets: dict[str, object] = {}
-    for item in args.set:
-        sets.update(parse_setting(item))
-    config = Config(**sets)
+    config = Config(**parse_sets(args.set))
     report: dict[str, object] = {"config": config.to_dict()}
     if args.part in ("all", "synthetic"):
         splits = ["held-out", "tuning"] if args.split == "both" else [args.split]

@@ -51,13 +51,13 @@ from pathlib import Path
 
 import numpy as np
 
-from toonrig.core.config import Config, parse_setting
+from toonrig.core.config import Config
 from toonrig.core.geometry import bezier_points, diagonal, kabsch, rotation_angle
 from toonrig.core.rig import build_rig
 from toonrig.core.solver import solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from quality import adjusted_rand_index  # noqa: E402
+from quality import adjusted_rand_index, parse_sets  # noqa: E402
 
 CACHE = Path.home() / ".cache" / "toonrig-bench" / "lottie"
 
@@ -284,10 +284,7 @@ def main(argv: list[str] | None = None) -> int:
     except (Unavailable, OSError, subprocess.SubprocessError) as exc:
         print(f"skipped: the animation files are not available here ({exc})")
         return 0
-    sets: dict[str, object] = {}
-    for item in args.set:
-        sets.update(parse_setting(item))
-    config = Config(**sets)
+    config = Config(**parse_sets(args.set))
     for src in sorted({s for _, s, _, _, _ in FILES}):
         info = SOURCES[src]
         print(f"source: {info.package} {info.version} ({info.kind}), licence {info.licence}")

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from toonrig.core.config import Config, parse_setting
+from toonrig.core.config import Config
 from toonrig.core.drawing import Drawing
 from toonrig.core.geometry import bezier_points, diagonal
 from toonrig.core.rig import build_rig
@@ -41,7 +41,7 @@ from toonrig.core.testing import drawings as dr
 from toonrig.core.testing.soft import SoftCase, make_soft_case
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from quality import adjusted_rand_index  # noqa: E402
+from quality import adjusted_rand_index, parse_sets  # noqa: E402
 
 #: Kenney's sprites (third-party, not shipped; see benchmarks/kenney.py): held-out cut-outs.
 KENNEY = Path(__file__).resolve().parents[2] / "shared" / "data" / "kenney_platformer_characters"
@@ -172,10 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quiet", action="store_true", help="means only")
     parser.add_argument("--json", help="also write everything to this JSON file")
     args = parser.parse_args(argv)
-    sets: dict[str, object] = {}
-    for item in args.set:
-        sets.update(parse_setting(item))
-    config = Config(**sets)
+    config = Config(**parse_sets(args.set))
     splits = ("tuning", "held-out") if args.split == "both" else (args.split,)
     seeds = seed_list(args.solver_seeds)
     if not args.quiet:

@@ -27,13 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from toonrig.core.config import Config, parse_setting
+from toonrig.core.config import Config
 from toonrig.core.geometry import bezier_points, diagonal
 from toonrig.core.rig import build_rig
 from toonrig.core.solver import solve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from quality import adjusted_rand_index  # noqa: E402
+from quality import adjusted_rand_index, parse_sets  # noqa: E402
 from soft import soft_cases  # noqa: E402
 
 
@@ -112,10 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     parser.add_argument("--cases", default="", help="comma-separated case names (default all)")
     args = parser.parse_args(argv)
-    sets: dict[str, object] = {}
-    for item in args.set:
-        sets.update(parse_setting(item))
-    config = Config(**sets)
+    config = Config(**parse_sets(args.set))
     wanted = {c for c in args.cases.split(",") if c}
     print("| case | " + " | ".join(COLS) + " |")
     print("|---" * (1 + len(COLS)) + "|")

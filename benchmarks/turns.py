@@ -21,15 +21,19 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from toonrig.core.config import Config, parse_setting
+from toonrig.core.config import Config
 from toonrig.core.geometry import bezier_points, diagonal, rotation_angle
 from toonrig.core.rig import build_rig
 from toonrig.core.solver import solve
 from toonrig.core.testing.groundtruth import GroundTruthCase
 from toonrig.core.testing.turns import turn_case
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from quality import parse_sets  # noqa: E402
 
 SEEDS = {"tuning": (0, 1, 2, 3), "held-out": (100, 101, 102, 103)}
 KEYS = ("t1@2%", "half@2%", "t1", "half", "wrong", "seconds")
@@ -85,10 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     parser.add_argument("--quiet", action="store_true", help="means only")
     args = parser.parse_args(argv)
-    sets: dict[str, object] = {}
-    for item in args.set:
-        sets.update(parse_setting(item))
-    config = Config(**sets)
+    config = Config(**parse_sets(args.set))
     splits = ("held-out", "tuning") if args.split == "both" else (args.split,)
     if not args.quiet:
         print("| set | case | handles | " + " | ".join(KEYS) + " |")
