@@ -13,8 +13,8 @@ import os
 import sys
 from pathlib import Path
 
-from PySide6.QtCore import QBuffer, QByteArray, QIODevice, QRectF, Qt
-from PySide6.QtGui import QGuiApplication, QImage, QPainter
+from PySide6.QtCore import QBuffer, QByteArray, QIODevice, QRectF
+from PySide6.QtGui import QColor, QGuiApplication, QImage, QPainter
 from PySide6.QtSvg import QSvgRenderer
 from PySide6.QtWidgets import QApplication
 
@@ -50,8 +50,9 @@ def ensure_gui() -> None:
     _APP = QApplication(sys.argv[:1])
 
 
-def render_svg(data: bytes, size: int | None = None, name: str = "<svg>") -> QImage:
-    """Render an SVG document on white.
+def render_svg(data: bytes, size: int | None = None, name: str = "<svg>",
+               background: str = "white") -> QImage:
+    """Render an SVG document on ``background`` (a colour name or ``#rrggbb``; white).
 
     Parameters
     ----------
@@ -61,6 +62,8 @@ def render_svg(data: bytes, size: int | None = None, name: str = "<svg>") -> QIm
         Pixels of the longer side (default: the document's own size).
     name : str
         For error messages.
+    background : str
+        What shows where the drawing leaves the canvas empty.
 
     Returns
     -------
@@ -86,7 +89,7 @@ def render_svg(data: bytes, size: int | None = None, name: str = "<svg>") -> QIm
     scale = (size / max(w, h)) if size else 1.0
     width, height = max(1, round(w * scale)), max(1, round(h * scale))
     image = QImage(width, height, QImage.Format.Format_RGB32)
-    image.fill(Qt.GlobalColor.white)
+    image.fill(QColor(background))
     painter = QPainter(image)
     try:
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
@@ -115,14 +118,17 @@ def to_pil(image: QImage):  # -> PIL.Image.Image
                             rgb.bytesPerLine(), 1).copy()
 
 
-def side_by_side(documents: list[bytes], size: int | None = None):  # -> PIL.Image.Image
-    """SVG documents rendered (:func:`render_svg`) and set side by side on white, as one
-    Pillow RGB image (the comparison sheets of tools/ and benchmarks/)."""
+def side_by_side(documents: list[bytes], size: int | None = None,
+                 background: str = "white"):  # -> PIL.Image.Image
+    """SVG documents rendered (:func:`render_svg`) and set side by side on ``background``
+    (a colour Pillow knows), as one Pillow RGB image (the comparison sheets of tools/ and
+    benchmarks/)."""
     from PIL import Image
 
-    panels = [to_pil(render_svg(doc, size)).convert("RGBA") for doc in documents]
+    panels = [to_pil(render_svg(doc, size, background=background)).convert("RGBA")
+              for doc in documents]
     sheet = Image.new("RGBA", (sum(p.width for p in panels), max(p.height for p in panels)),
-                      "white")
+                      background)
     x = 0
     for panel in panels:
         sheet.alpha_composite(panel, (x, 0))

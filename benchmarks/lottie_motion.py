@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import re
 import shutil
 import subprocess
 import sys
@@ -239,10 +240,20 @@ def render_case(case, rig, path: Path, size: int = 240) -> Path:
     docs = [frame_document(rig, rig.frame(t), t, pad=pad) for t in (0.0, 0.5, 1.0)]
     docs += [frame_document(rig, case.half_curves, 0.5, pad=pad),
              frame_document(rig, case.true_curves, 1.0, pad=pad)]
-    sheet = side_by_side(docs, size)
+    sheet = side_by_side(docs, size, sheet_background(docs[0]))
     path.parent.mkdir(parents=True, exist_ok=True)
     sheet.save(path)
     return path
+
+
+def sheet_background(document: bytes) -> str:
+    """Dark grey behind a drawing whose colours are mostly light (the dalek is drawn in
+    white, for a dark backdrop the SVG does not carry), white otherwise."""
+    colours = re.findall(rb'(?:fill|stroke)="#([0-9a-fA-F]{6})"', document)
+    if not colours:
+        return "white"
+    light = [sum(int(c[i:i + 2], 16) for i in (0, 2, 4)) > 3 * 200 for c in colours]
+    return "#404040" if np.mean(light) > 0.5 else "white"
 
 
 def run(split: str, files: dict[str, Path], config: Config, verbose: bool,

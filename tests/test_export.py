@@ -126,6 +126,13 @@ def test_render_png_and_gif(rig, tmp_path) -> None:
     assert not (tmp_path / "b.gif").exists()
     with pytest.raises(OutputError, match="cannot render"):
         render.render_svg(b"not svg at all")
+    # a white drawing on a dark sheet (the comparison sheets' background)
+    white = (b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
+             b'<rect x="4" y="4" width="2" height="2" fill="#ffffff"/></svg>')
+    sheet = np.asarray(render.side_by_side([white, white], 20, "#404040"))
+    assert sheet.shape == (20, 40, 3)
+    assert tuple(sheet[0, 0]) == (64, 64, 64) and tuple(sheet[10, 10]) == (255, 255, 255)
+    assert tuple(sheet[10, 30]) == (255, 255, 255)
 
 
 def test_frames_are_widened_alike_to_hold_the_whole_motion(tmp_path) -> None:
