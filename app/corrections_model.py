@@ -9,7 +9,7 @@ here imports Qt, so the editing logic is tested without a display.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -18,6 +18,7 @@ from toonrig.core.corrections import EMPTY, Corrections, CurveRef, Lock, Pin
 from toonrig.core.rigreuse import preview_rig
 
 from .events import Event
+from .history import History
 
 __all__ = ["HISTORY", "LASSO_SHARE", "CorrectionsModel", "Event", "curves_in_lasso", "describe",
            "preview_rig"]
@@ -101,8 +102,7 @@ class CorrectionsModel:
         self.selection_changed = Event()
         self.pending_changed = Event()
         self._state = corrections
-        self._undo: list[Step] = []
-        self._redo: list[Step] = []
+        self._history: History[Step] = History(HISTORY)
         self.selected: tuple[int, ...] = ()
         self.pending: tuple[float, float] | None = None
 
@@ -113,7 +113,8 @@ class CorrectionsModel:
 
     def reset(self, corrections: Corrections = EMPTY) -> None:
         """Start over from ``corrections`` (a rig opened or a new pair): no history."""
-        self._state, self._undo, self._redo = corrections, [], []
+        self._state = corrections
+        self._history.clear()
         self.selected, self.pending = (), None
         self.changed.emit("Reset corrections")
         self.selection_changed.emit()
@@ -128,9 +129,7 @@ class CorrectionsModel:
         self.changed.emit(text)
 
     def _push(self, text: str) -> None:
-        self._undo.append((self._state, self.selected, text))
-        del self._undo[:-HISTORY]
-        self._redo.clear()
+        self._history.record((self._state, self.selected, text))
 
     def _restore(self, step: Step) -> None:
         state, selected, _ = step
@@ -142,33 +141,31 @@ class CorrectionsModel:
     # --- undo ----------------------------------------------------------------------------------
     @property
     def can_undo(self) -> bool:
-        return bool(self._undo)
+        return self._history.can_undo
 
     @property
     def can_redo(self) -> bool:
-        return bool(self._redo)
+        return self._history.can_redo
 
     def undo_text(self) -> str:
-        return self._undo[-1][2] if self._undo else ""
+        last = self._history.last()
+        return last[2] if last is not None else ""
 
     def undo(self) -> bool:
         """Undo the last edit, or region selection (``False`` if there is none)."""
-        if not self._undo:
-            return False
-        before = self._undo.pop()
-        self._redo.append((self._state, self.selected, before[2]))
-        self._restore(before)
-        self.changed.emit(f"Undo {before[2]}")
-        return True
+        return self._move(self._history.last(), self._history.undo, "Undo")
 
     def redo(self) -> bool:
         """Redo the last undone edit."""
-        if not self._redo:
+        return self._move(self._history.following(), self._history.redo, "Redo")
+
+    def _move(self, step: Step | None, move: Callable[[Step], Step | None], verb: str) -> bool:
+        """Restore ``step`` (the history's next one that way), keeping the present with its text."""
+        if step is None:
             return False
-        after = self._redo.pop()
-        self._undo.append((self._state, self.selected, after[2]))
-        self._restore(after)
-        self.changed.emit(f"Redo {after[2]}")
+        move((self._state, self.selected, step[2]))
+        self._restore(step)
+        self.changed.emit(f"{verb} {step[2]}")
         return True
 
     # --- selection and the half-made pin -------------------------------------------------------

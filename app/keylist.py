@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from toonrig.core.drawing import Drawing
 
 from .events import Event
+from .history import History
 
 #: The number of edits kept for undo.
 UNDO_LIMIT = 100
@@ -42,8 +43,7 @@ class KeyList:
         self.changed = Event("changed")
         keys = tuple(keys)
         self._state = _State(keys, 1 if len(keys) > 1 else 0, "")
-        self._undo: list[_State] = []
-        self._redo: list[_State] = []
+        self._history: History[_State] = History(UNDO_LIMIT)
 
     # --- reading -------------------------------------------------------------------------------
 
@@ -125,36 +125,31 @@ class KeyList:
 
     @property
     def can_undo(self) -> bool:
-        return bool(self._undo)
+        return self._history.can_undo
 
     @property
     def can_redo(self) -> bool:
-        return bool(self._redo)
+        return self._history.can_redo
 
     def undo_text(self) -> str:
         """What Undo would take back (``""``: nothing)."""
-        return self._state.text if self._undo else ""
+        return self._state.text if self._history.can_undo else ""
 
     def undo(self) -> bool:
-        if not self._undo:
-            return False
-        self._redo.append(self._state)
-        self._state = self._undo.pop()
-        self.changed.emit("keys")
-        return True
+        return self._move(self._history.undo(self._state))
 
     def redo(self) -> bool:
-        if not self._redo:
+        return self._move(self._history.redo(self._state))
+
+    def _move(self, state: _State | None) -> bool:
+        if state is None:
             return False
-        self._undo.append(self._state)
-        self._state = self._redo.pop()
+        self._state = state
         self.changed.emit("keys")
         return True
 
     def _push(self, state: _State) -> None:
-        self._undo.append(self._state)
-        del self._undo[:-UNDO_LIMIT]
-        self._redo.clear()
+        self._history.record(self._state)
         self._state = state
         self.changed.emit("keys")
 
