@@ -24,7 +24,8 @@ from numpy.typing import NDArray
 
 from ..errors import ToonrigError
 from ..geometry import Array
-from .graphcut_shortlist import Certificate
+from .graphcut_shortlist import SKIP_TOLERANCE, Certificate, big_problem
+from .graphcut_skip import TreeBounds
 from .graphcut_shortlist import shortlist as short_labels
 
 
@@ -108,6 +109,7 @@ def expand(
     *,
     backend: str = "auto",
     shortlist: int = 0,
+    skip: bool = False,
 ) -> Labelling:
     """Minimise the multi-label energy by alpha-expansion.
 
@@ -132,6 +134,10 @@ def expand(
         gco: expand first only the labels among the ``shortlist`` cheapest at some site, then
         certify the rest by a bound (:mod:`.graphcut_shortlist`); 0 tries every label in
         every cycle.
+    skip : bool
+        gco, big problems, no short list: after the first cycle, skip each label whose
+        expansion move the forest bound proves cannot lower the energy (the same labellings
+        as plain cycles, from fewer moves; :func:`_skipping_cycles`).
 
     Raises
     ------
@@ -148,11 +154,12 @@ def expand(
         labels, _, cancelled = expand_maxflow(data, edges, weights, label_cost, max_cycles,
                                               cancel)
         return Labelling(labels, energy(data, edges, weights, label_cost, labels), cancelled)
-    return _expand_gco(data, edges, weights, label_cost, max_cycles, cancel, shortlist)
+    return _expand_gco(data, edges, weights, label_cost, max_cycles, cancel, shortlist, skip)
 
 
 def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
-                max_cycles: int, cancel=None, shortlist: int = 0) -> Labelling:
+                max_cycles: int, cancel=None, shortlist: int = 0,
+                skip: bool = False) -> Labelling:
     """:func:`expand` by the ``gco`` package (research-only licence)."""
     import gco  # local: keeps ``import toonrig.core`` light
 
@@ -168,8 +175,13 @@ def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
     for s in range(sites):
         graph.set_label(s, start)
     short = short_labels(data, shortlist, start)
-    if short is None:
-        cancelled = _cycles(graph, np.arange(n_labels), max_cycles, cancel)
+    order = np.arange(n_labels)
+    if short is None and skip and big_problem(data):
+        cancelled = (_cycles(graph, order, 1, cancel)
+                     or _skipping_cycles(graph, data, edges, weights, label_cost, max_cycles - 1,
+                                         cancel))
+    elif short is None:
+        cancelled = _cycles(graph, order, max_cycles, cancel)
     else:  # one cycle over the short list, then only the labels that could still help
         cancelled = (_cycles(graph, short, 1, cancel)
                      or _certify(graph, data, edges, weights, label_cost, max_cycles, cancel))
@@ -197,6 +209,47 @@ def _cycles(graph, order: NDArray[np.int64], max_cycles: int, cancel) -> bool:
             if cancel is not None and cancel.is_set():
                 return True
             graph.alpha_expansion(alpha)
+        current = graph.energy
+        if _converged(current, previous):
+            break
+        previous = current
+    return False
+
+
+def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Array,
+                     label_cost: float, max_cycles: int, cancel) -> bool:
+    """The cycles after the first, as :func:`_cycles` over every label in order, but a label
+    whose forest bound (:class:`.TreeBounds`) is not negative is skipped: its expansion
+    cannot lower the energy, so gco would leave the labelling as it is (it applies a move
+    only when the energy drops). After each move that changed the labelling, the bounds of
+    the trees it touched are recomputed before the next label is judged. So the labellings
+    are those of plain cycles (tested), from the few moves that can change them; whether
+    cancel stopped it."""
+    sites, n_labels = data.shape
+    labels = _read(graph, sites)
+    bounds = TreeBounds(data, edges, weights, label_cost, labels)
+    counts = np.bincount(labels, minlength=n_labels)
+    previous = graph.energy
+    stale = np.zeros(0, np.int64)  # trees whose bounds of labels already passed are old
+    for cycle in range(max_cycles):
+        if cycle > 0:
+            bounds.update(labels, stale, 0)
+            stale = np.zeros(0, np.int64)
+        dirty = np.zeros(0, np.int64)
+        tolerance = SKIP_TOLERANCE * max(1.0, abs(previous))
+        for alpha in range(n_labels):
+            if dirty.size:
+                bounds.update(labels, dirty, alpha)
+                stale = np.union1d(stale, dirty)
+                dirty = np.zeros(0, np.int64)
+            if bounds.lower(alpha, counts) >= -tolerance:
+                continue
+            if cancel is not None and cancel.is_set():
+                return True
+            if graph.alpha_expansion(alpha):
+                before, labels = labels, _read(graph, sites)
+                counts = np.bincount(labels, minlength=n_labels)
+                dirty = bounds.moved(before, labels)
         current = graph.energy
         if _converged(current, previous):
             break

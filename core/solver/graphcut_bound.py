@@ -166,8 +166,10 @@ def _levels(depth: NDArray[np.int64], parent: NDArray[np.int64],
 
 def move_bound(data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
                labels: NDArray[np.int64], counts: NDArray[np.int64], tree: Forest,
-               alphas: NDArray[np.int64]) -> Array:
-    """(A,) lower bounds of the best expansion move's energy change, one per label in alphas."""
+               alphas: NDArray[np.int64], by_tree: bool = False) -> Array:
+    """(A,) lower bounds of the best expansion move's energy change, one per label in alphas;
+    ``by_tree``: (R, A) each tree's share of it, without the label cost of unused labels
+    (:mod:`.graphcut_skip`)."""
     sites = labels.size
     column = np.full(data.shape[1], -1, np.int64)
     column[alphas] = np.arange(alphas.size)
@@ -196,5 +198,8 @@ def move_bound(data: Array, edges: NDArray[np.int64], weights: Array, label_cost
         par = tree.parent[level]
         keep[par] += to0
         take[par] += to1
-    best = np.minimum(keep[tree.roots], take[tree.roots]).sum(0)
+    shares = np.minimum(keep[tree.roots], take[tree.roots])
+    if by_tree:
+        return shares
+    best = shares.sum(0)
     return best + np.where(counts[alphas] == 0, label_cost, 0.0)

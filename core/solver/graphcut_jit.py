@@ -74,3 +74,53 @@ def tree_bounds(data: Any, alphas: Any, labels: Any, base: Any, cut_p: Any, cut_
                 total += label_cost
             out[lo + k] = total
     return out
+
+
+@njit
+def root_bounds(data: Any, alphas: Any, labels: Any, base: Any, cut_p: Any, cut_q: Any,
+                cut_w: Any, sites: Any, order: Any, parent: Any, weight: Any,
+                roots: Any) -> Any:  # pragma: no cover - compiled
+    """(R, A) the forest minimum of :func:`tree_bounds` per tree, for the trees ``roots``
+    only: ``sites`` lists their sites, ``order`` their non-root sites deepest first and
+    ``cut_p``/``cut_q``/``cut_w`` their different-label edges (both directions). No label
+    cost term: the caller sums the trees and adds ``h`` for unused labels."""
+    n_alpha = alphas.shape[0]
+    out = np.empty((roots.shape[0], n_alpha))
+    m0 = np.empty((data.shape[0], BLOCK))
+    m1 = np.empty((data.shape[0], BLOCK))
+    for lo in range(0, n_alpha, BLOCK):
+        hi = min(lo + BLOCK, n_alpha)
+        width = hi - lo
+        for i in range(sites.shape[0]):
+            p = sites[i]
+            own = labels[p]
+            for k in range(width):
+                a = alphas[lo + k]
+                m0[p, k] = 0.0
+                m1[p, k] = np.inf if own == a else data[p, a] - base[p]
+        for e in range(cut_p.shape[0]):  # a neighbour labelled α saves the whole weight
+            q_label = labels[cut_q[e]]
+            p = cut_p[e]
+            for k in range(width):
+                if alphas[lo + k] == q_label:
+                    m1[p, k] -= cut_w[e]
+        for i in range(order.shape[0]):
+            p = order[i]
+            par = parent[p]
+            w = weight[p]
+            same = labels[p] == labels[par]
+            for k in range(width):
+                x0 = m0[p, k]
+                x1 = m1[p, k]
+                if same:  # w [x_child != x_parent]
+                    t0 = min(x0, x1 + w)
+                    t1 = min(x0 + w, x1)
+                else:  # -w x_child x_parent
+                    t0 = min(x0, x1)
+                    t1 = min(x0, x1 - w)
+                m0[par, k] += t0
+                m1[par, k] += t1
+        for r in range(roots.shape[0]):
+            for k in range(width):
+                out[r, lo + k] = min(m0[roots[r], k], m1[roots[r], k])
+    return out

@@ -42,6 +42,18 @@ MIN_SITES = 500
 MAX_SHARE = 0.5
 
 
+#: A label is skipped when its bound is at least ``-SKIP_TOLERANCE * |E|``: far below any
+#: energy change gco applies, far above the bound's rounding.
+SKIP_TOLERANCE = 1e-12
+
+
+def big_problem(data: Array) -> bool:
+    """Whether a cut with data costs ``data`` (S, L) is big enough for the bound's set-up to
+    pay (:data:`MIN_ENTRIES`, :data:`MIN_SITES`)."""
+    sites, n_labels = data.shape
+    return sites * n_labels >= MIN_ENTRIES and sites >= MIN_SITES
+
+
 def shortlist(data: Array, k: int, start: int) -> NDArray[np.int64] | None:
     """The labels among the ``k`` cheapest at some site, plus ``start`` (sorted), or ``None``
     when the short list is not used (a small problem, few sites, or not much shorter).
@@ -80,6 +92,7 @@ class Certificate:
         inner = np.flatnonzero(self.tree.depth > 1)
         self.order = inner[np.argsort(-self.tree.depth[inner], kind="stable")]
         self._kernel: Any = None
+        self._data = np.ascontiguousarray(data, dtype=np.float64)  # once, not per call
         if os.environ.get("TOONRIG_NO_NUMBA"):  # as kernels.py: the numpy bound
             return
         try:
@@ -89,13 +102,16 @@ class Certificate:
         except Exception:  # pragma: no cover - numba missing: the numpy bound
             pass
 
-    def bounds(self, labels: NDArray[np.int64]) -> Array:
-        """(L,) lower bound of the energy change of each label's best expansion move from
-        ``labels`` (``>= 0``: that move cannot lower the energy)."""
+    def bounds(self, labels: NDArray[np.int64],
+               alphas: NDArray[np.int64] | None = None) -> Array:
+        """(A,) lower bound of the energy change of each label's best expansion move from
+        ``labels`` (``>= 0``: that move cannot lower the energy), for the labels ``alphas``
+        (default: every label, ``A = L``)."""
         data, edges, weights, h = self.data, self.edges, self.weights, self.label_cost
         sites, n_labels = data.shape
         counts = np.bincount(labels, minlength=n_labels)
-        alphas = np.arange(n_labels)
+        if alphas is None:
+            alphas = np.arange(n_labels)
         if self._kernel is None:
             tree = relabel(self.tree, edges, weights, labels)
             return move_bound(data, edges, weights, h, labels, counts, tree, alphas)
@@ -108,6 +124,6 @@ class Certificate:
         cut_p = np.concatenate([edges[cut, 0], edges[cut, 1]])
         cut_q = np.concatenate([edges[cut, 1], edges[cut, 0]])
         cut_w = np.concatenate([weights[cut], weights[cut]]).astype(np.float64)
-        return self._kernel(np.ascontiguousarray(data, dtype=np.float64), alphas, labels,
+        return self._kernel(self._data, np.ascontiguousarray(alphas, dtype=np.int64), labels,
                             base, cut_p, cut_q, cut_w, self.order, self.tree.parent,
                             self.tree.weight, self.tree.roots, counts, float(h))

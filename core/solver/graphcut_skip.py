@@ -1,0 +1,115 @@
+"""Per-tree move bounds kept up to date across expansion moves (issue 16).
+
+Plain alpha-expansion (:func:`.graphcut._cycles`) tries every label in every cycle; after the
+first cycle almost every move changes nothing (on the 250-curve Kenney sprite, 31 of 4,278 moves
+of its first cut's later cycles do), yet each costs a max-flow. :mod:`.graphcut_bound`'s forest
+bound proves, for all labels at once, which moves cannot lower the energy, and gco applies a
+move only when it lowers the energy; so a cycle that skips those labels makes the moves of a
+plain cycle, in the same order, with the same results. The bound holds for one labelling,
+though, and a cycle changes the labelling many times.
+
+The forest bound is a sum over the forest's trees, one per connected part of the neighbour
+graph (14 on that sprite): :class:`TreeBounds` keeps each tree's share per label and after a
+move recomputes only the trees it can have loosened — those holding a site that changed label
+and those holding a site of a label that lost sites (whose label-cost share ``h / n_l`` per
+site grew). Elsewhere nothing in a tree's share changed except the shares of labels that
+*gained* sites, which only shrank: the kept value is still a lower bound.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..geometry import Array
+from .graphcut_bound import _loose, forest, move_bound, relabel
+
+
+class TreeBounds:
+    """Each forest tree's share of every label's move bound, for one cut's problem.
+
+    Parameters
+    ----------
+    data : (S, L) float64
+        Data costs.
+    edges : (E, 2) int64
+    weights : (E,) float64
+    label_cost : float
+    labels : (S,) int64
+        The labelling the forest is built from (its same-label edges preferred) and the
+        shares are first computed for.
+    """
+
+    def __init__(self, data: Array, edges: NDArray[np.int64], weights: Array,
+                 label_cost: float, labels: NDArray[np.int64]) -> None:
+        self.data = np.ascontiguousarray(data, dtype=np.float64)
+        self.edges, self.weights, self.label_cost = edges, weights, label_cost
+        tree = self.tree = forest(edges, weights, labels)
+        sites, n_labels = data.shape
+        inner = np.flatnonzero(tree.depth > 1)
+        self.order = inner[np.argsort(-tree.depth[inner], kind="stable")]
+        #: (S,) index (into ``tree.roots``) of each site's tree
+        self.tree_of = np.empty(sites, np.int64)
+        self.tree_of[tree.roots] = np.arange(tree.roots.size)
+        for depth in range(2, int(tree.depth.max(initial=1)) + 1):
+            at = np.flatnonzero(tree.depth == depth)
+            self.tree_of[at] = self.tree_of[tree.parent[at]]
+        self._kernel: Any = None
+        if not os.environ.get("TOONRIG_NO_NUMBA"):  # as kernels.py: else the numpy bound
+            try:
+                from .graphcut_jit import root_bounds
+
+                self._kernel = root_bounds
+            except Exception:  # pragma: no cover - numba missing: the numpy bound
+                pass
+        #: (R, L) each tree's share of each label's bound
+        self.shares = np.zeros((tree.roots.size, n_labels))
+        self.update(labels, np.arange(tree.roots.size), 0)
+
+    def update(self, labels: NDArray[np.int64], trees: NDArray[np.int64], first: int) -> None:
+        """Recompute the shares of the trees ``trees`` (indices into ``tree.roots``) for the
+        labels ``first, ..., L - 1``, for the labelling ``labels``."""
+        data, edges, weights, h = self.data, self.edges, self.weights, self.label_cost
+        sites, n_labels = data.shape
+        if trees.size == 0 or first >= n_labels:
+            return
+        alphas = np.arange(first, n_labels)
+        counts = np.bincount(labels, minlength=n_labels)
+        if self._kernel is None:
+            tree = relabel(self.tree, edges, weights, labels)
+            self.shares[:, first:] = move_bound(data, edges, weights, h, labels, counts, tree,
+                                                alphas, by_tree=True)
+            return
+        inside = np.zeros(self.tree.roots.size, bool)
+        inside[trees] = True
+        site_in = inside[self.tree_of]
+        same_edge = labels[edges[:, 0]] == labels[edges[:, 1]]
+        loose = _loose(edges, weights, self.tree.in_tree, same_edge, sites)
+        base = data[np.arange(sites), labels] + loose
+        if h > 0.0:
+            base = base + h / counts[labels]
+        cut = np.flatnonzero(~same_edge & site_in[edges[:, 0]])  # both ends in one tree
+        cut_p = np.concatenate([edges[cut, 0], edges[cut, 1]])
+        cut_q = np.concatenate([edges[cut, 1], edges[cut, 0]])
+        cut_w = np.concatenate([weights[cut], weights[cut]]).astype(np.float64)
+        self.shares[trees, first:] = self._kernel(
+            data, alphas, labels, base, cut_p, cut_q, cut_w, np.flatnonzero(site_in),
+            self.order[site_in[self.order]], self.tree.parent, self.tree.weight,
+            self.tree.roots[trees])
+
+    def lower(self, alpha: int, counts: NDArray[np.int64]) -> float:
+        """A lower bound of the energy change of label ``alpha``'s best expansion move
+        (``counts``: sites per label now)."""
+        extra = self.label_cost if counts[alpha] == 0 else 0.0
+        return float(self.shares[:, alpha].sum()) + extra
+
+    def moved(self, before: NDArray[np.int64], after: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The trees whose shares a move from ``before`` to ``after`` can have loosened."""
+        changed = before != after
+        lost = np.zeros(self.shares.shape[1], bool)
+        lost[before[changed]] = True
+        touched = changed | lost[after]
+        return np.unique(self.tree_of[touched])
