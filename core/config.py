@@ -151,6 +151,12 @@ class Config:
     #: 0.816, held out 0.920 -> 0.861), although it gives Kenney idle -> cheer the same
     #: labellings with its cuts 4x faster; ``--set cut_shortlist=1`` for big drawings.
     cut_shortlist: int = 0
+    #: gco, the same big cuts, no short list: after the first expansion cycle, skip each label
+    #: whose move a lower bound (per neighbour-graph tree, recomputed where a move changed
+    #: labels) proves cannot lower the energy. gco applies a move only when it lowers the
+    #: energy, so the labellings are those of plain cycles, from about half the cut time on
+    #: Kenney idle -> cheer (docs/solver.md, "Round 5"). False: every label in every cycle.
+    cut_skip: bool = True
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
     #: Iterations of the main loop (thesis 4.8 used 5).

@@ -25,8 +25,8 @@ from numpy.typing import NDArray
 from ..errors import ToonrigError
 from ..geometry import Array
 from .graphcut_shortlist import SKIP_TOLERANCE, Certificate, big_problem
-from .graphcut_skip import TreeBounds
 from .graphcut_shortlist import shortlist as short_labels
+from .graphcut_skip import TreeBounds
 
 
 @dataclass(frozen=True, eq=False)

@@ -185,17 +185,17 @@ class Reuse:
 
     def expand(self, data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
                max_cycles: int, cancel: threading.Event | None = None, *,
-               backend: str = "auto", shortlist: int = 0) -> Labelling:
+               backend: str = "auto", shortlist: int = 0, skip: bool = False) -> Labelling:
         """``graphcut.expand``, answered from the last solve when the problem is the same."""
         run = self._require()
         key = _problem_key(data, edges, weights, label_cost, max_cycles,
-                           f"{backend}/{shortlist}")
+                           f"{backend}/{shortlist}/{skip}")
         if run.old is not None and key in run.old.cuts:
             self.stats["cuts"] += 1
             result = run.old.cuts[key]
         else:
             result = expand(data, edges, weights, label_cost, max_cycles, cancel,
-                            backend=backend, shortlist=shortlist)
+                            backend=backend, shortlist=shortlist, skip=skip)
         if not result.cancelled:
             run.cuts.pop(key, None)
             run.cuts[key] = result

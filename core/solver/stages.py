@@ -175,7 +175,7 @@ def unidirectional(setup: Setup, state: State, direction: str, config: Config,
     cut = expand if reuse is None else reuse.expand
     run = cut(costs, edges, np.full(len(edges), config.smooth_weight), config.label_cost,
               config.gco_max_cycles, cancel, backend=config.graphcut_backend,
-              shortlist=config.cut_shortlist)
+              shortlist=config.cut_shortlist, skip=config.cut_skip)
     if run.cancelled:
         return None
     if direction == "forward":
@@ -235,7 +235,8 @@ def bidirectional(setup: Setup, state: State, config: Config,
                                                                      setup.q))[0]]
     cross = cross_pairs(fwd_near, rev_near, config.mutual_pairs_only)
     data = np.concatenate([state.d_fwd[:, used], state.d_rev[:, used]])
-    edges = np.concatenate([setup.ref_edges, setup.def_edges + n, cross + [0, n]])
+    edges = np.concatenate([setup.ref_edges, setup.def_edges + n,
+                            cross + np.array([0, n], dtype=np.int64)])
     def within(edges_: IntArray, curve: IntArray) -> Array:
         # eq. 4.9's reliable weight; with labels below the curve, a cheaper cut INSIDE a curve
         same = curve[edges_[:, 0]] == curve[edges_[:, 1]]
@@ -249,7 +250,8 @@ def bidirectional(setup: Setup, state: State, config: Config,
     ])
     cut = expand if reuse is None else reuse.expand
     bi = cut(data, edges, edge_w, config.label_cost, config.gco_max_cycles, cancel,
-             backend=config.graphcut_backend, shortlist=config.cut_shortlist)
+             backend=config.graphcut_backend, shortlist=config.cut_shortlist,
+             skip=config.cut_skip)
     if bi.cancelled:
         return None
     local = bi.labels

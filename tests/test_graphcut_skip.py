@@ -1,0 +1,141 @@
+"""Skipping cycles (graphcut_skip, graphcut._skipping_cycles): bounds per tree, same labellings.
+
+* each tree's share of the forest bound, summed (plus the label cost of unused labels), is the
+  bound of graphcut_bound.move_bound, compiled and in numpy;
+* after a move, the shares kept for the trees it did not touch are still lower bounds (never
+  above the fresh ones), and the trees it touched are recomputed;
+* expansion with ``skip`` gives the labelling and energy of plain cycles, on problems of many
+  strokes (several neighbour-graph trees), with and without label costs;
+* ``Config.cut_skip`` is on by default.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toonrig.core.config import Config
+from toonrig.core.solver import graphcut
+from toonrig.core.solver import graphcut_shortlist as gs
+from toonrig.core.solver.graphcut_bound import move_bound, relabel
+from toonrig.core.solver.graphcut_skip import TreeBounds
+
+needs_gco = pytest.mark.skipif(not graphcut.gco_available(), reason="gco is not installed")
+
+
+def chains(seed: int, sites: int, labels: int, label_cost: float = 8.0, joints: bool = True):
+    """Strokes of 12 sites, each fitting one of a few labels well (a part's transform), capped
+    gamma costs elsewhere (eq. 4.3's shape); ``joints``: a few random edges join strokes."""
+    rng = np.random.default_rng(seed)
+    data = np.minimum(rng.gamma(2.0, 3.0, (sites, labels)) + 2.0, 10.0)
+    true = rng.integers(0, max(2, labels // 8), sites // 12 + 1)
+    rows = np.arange(sites)
+    data[rows, true[rows // 12]] = rng.gamma(1.0, 1.0, sites)
+    chain = np.arange(sites - 1)
+    edges = np.stack([chain, chain + 1], 1)[chain % 12 != 11]
+    if joints:
+        pairs = rng.integers(0, sites, (sites // 20, 2))
+        edges = np.concatenate([edges, pairs[pairs[:, 0] != pairs[:, 1]]])
+    weights = rng.uniform(2.0, 12.0, len(edges))
+    return data, edges.astype(np.int64), weights, label_cost
+
+
+def strokes(seed: int, sites: int, labels: int, label_cost: float = 8.0):
+    """Separate figures of 36 sites (three strokes joined end to end): one tree each."""
+    data, edges, weights, label_cost = chains(seed, sites, labels, label_cost, joints=False)
+    ends = np.arange(11, sites - 1, 12)
+    ends = ends[(ends + 1) % 36 != 0]
+    edges = np.concatenate([edges, np.stack([ends, ends + 1], 1)])
+    weights = np.concatenate([weights, np.full(ends.size, 5.0)])
+    return data, edges, weights, label_cost
+
+
+def fresh_bound(data, edges, weights, label_cost, labels, tree):
+    counts = np.bincount(labels, minlength=data.shape[1])
+    return move_bound(data, edges, weights, label_cost, labels, counts,
+                      relabel(tree, edges, weights, labels), np.arange(data.shape[1]))
+
+
+@pytest.mark.parametrize("numba", [True, False])
+@pytest.mark.parametrize("seed", range(4))
+def test_tree_shares_sum_to_the_forest_bound(monkeypatch, seed, numba) -> None:
+    if numba:
+        pytest.importorskip("numba")
+    else:
+        monkeypatch.setenv("TOONRIG_NO_NUMBA", "1")
+    data, edges, weights, label_cost = strokes(seed, 180, 30, [0.0, 8.0][seed % 2])
+    rng = np.random.default_rng(seed)
+    labels = rng.integers(0, 5, data.shape[0])
+    bounds = TreeBounds(data, edges, weights, label_cost, labels)
+    assert (bounds._kernel is not None) == numba
+    assert bounds.shares.shape == (5, 30)  # 180 sites in strokes of 36: five trees
+    counts = np.bincount(labels, minlength=30)
+    ours = [bounds.lower(a, counts) for a in range(30)]
+    np.testing.assert_allclose(ours, fresh_bound(data, edges, weights, label_cost, labels,
+                                                 bounds.tree), rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_kept_shares_stay_lower_bounds_after_a_move(seed) -> None:
+    data, edges, weights, label_cost = strokes(seed, 180, 30)
+    rng = np.random.default_rng(10 + seed)
+    figure = np.arange(data.shape[0]) // 36  # figure f labelled f (and 7 on half of the last)
+    before = np.where((figure == 4) & (rng.random(data.shape[0]) < 0.5), 7, figure)
+    before[(figure == 2) & (np.arange(data.shape[0]) % 36 < 6)] = 1  # label 1 in two trees
+    bounds = TreeBounds(data, edges, weights, label_cost, before)
+    after = before.copy()
+    after[np.flatnonzero(figure == 1)[:20]] = 7  # part of figure 1 takes label 7
+    trees = bounds.moved(before, after)
+    # the tree that changed, and the one holding the rest of label 1 (it lost sites); not
+    # the last, though label 7 gained sites there
+    assert trees.tolist() == [1, 2]
+    bounds.update(after, trees, 0)
+    kept = bounds.shares.copy()
+    fresh = TreeBounds(data, edges, weights, label_cost, after)
+    fresh.tree = bounds.tree  # the same forest, so the shares compare tree by tree
+    fresh.update(after, np.arange(bounds.shares.shape[0]), 0)
+    np.testing.assert_allclose(kept[trees], fresh.shares[trees], rtol=1e-12, atol=1e-9)
+    assert np.all(kept <= fresh.shares + 1e-9)
+    assert not np.allclose(kept, fresh.shares)  # label 7 gained sites: its shares changed
+
+
+@needs_gco
+@pytest.mark.parametrize("label_cost", [0.0, 8.0])
+@pytest.mark.parametrize("seed", range(4))
+def test_skipping_cycles_give_the_labelling_of_plain_cycles(monkeypatch, seed,
+                                                            label_cost) -> None:
+    monkeypatch.setattr(gs, "MIN_ENTRIES", 0)
+    monkeypatch.setattr(gs, "MIN_SITES", 0)
+    make = chains if seed % 2 else strokes
+    data, edges, weights, label_cost = make(seed, 360, 120, label_cost)
+    plain = graphcut.expand(data, edges, weights, label_cost, 8, backend="gco")
+    fast = graphcut.expand(data, edges, weights, label_cost, 8, backend="gco", skip=True)
+    assert fast.labels.tolist() == plain.labels.tolist()
+    assert fast.energy == plain.energy
+
+
+@needs_gco
+def test_skipping_moves_fewer_labels(monkeypatch) -> None:
+    monkeypatch.setattr(gs, "MIN_ENTRIES", 0)
+    monkeypatch.setattr(gs, "MIN_SITES", 0)
+    data, edges, weights, label_cost = strokes(0, 360, 120)
+    import gco
+
+    tried: list[int] = []
+    original = gco.GCOGeneralGraph.alpha_expansion
+
+    def counting(self, alpha):
+        tried.append(alpha)
+        return original(self, alpha)
+
+    monkeypatch.setattr(gco.GCOGeneralGraph, "alpha_expansion", counting)
+    graphcut.expand(data, edges, weights, label_cost, 8, backend="gco")
+    plain = len(tried)
+    tried.clear()
+    graphcut.expand(data, edges, weights, label_cost, 8, backend="gco", skip=True)
+    assert 120 <= len(tried) < plain  # the first cycle tries every label
+
+
+def test_skip_is_on_by_default() -> None:
+    assert Config().cut_skip is True
+    assert Config(cut_skip=False).cut_skip is False
