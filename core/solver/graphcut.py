@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from ..errors import ToonrigError
 from ..geometry import Array
-from .graphcut_shortlist import SKIP_TOLERANCE, Certificate, big_problem
+from .graphcut_shortlist import Certificate, big_problem
 from .graphcut_shortlist import shortlist as short_labels
 from .graphcut_skip import TreeBounds
 
@@ -190,7 +190,7 @@ def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
 
 
 def _read(graph, sites: int) -> NDArray[np.int64]:
-    return np.fromiter((graph.get_label(s) for s in range(sites)), dtype=np.int64, count=sites)
+    return np.fromiter(map(graph.get_label, range(sites)), dtype=np.int64, count=sites)
 
 
 def _converged(current: float, previous: float) -> bool:
@@ -236,13 +236,12 @@ def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Arra
             bounds.update(labels, stale, 0)
             stale = np.zeros(0, np.int64)
         dirty = np.zeros(0, np.int64)
-        tolerance = SKIP_TOLERANCE * max(1.0, abs(previous))
         for alpha in range(n_labels):
             if dirty.size:
                 bounds.update(labels, dirty, alpha)
                 stale = np.union1d(stale, dirty)
                 dirty = np.zeros(0, np.int64)
-            if bounds.lower(alpha, counts) >= -tolerance:
+            if bounds.lower(alpha, counts) >= 0.0:  # no tolerance: ties are tried, as gco
                 continue
             if cancel is not None and cancel.is_set():
                 return True

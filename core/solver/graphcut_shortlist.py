@@ -42,11 +42,6 @@ MIN_SITES = 500
 MAX_SHARE = 0.5
 
 
-#: A label is skipped when its bound is at least ``-SKIP_TOLERANCE * |E|``: far below any
-#: energy change gco applies, far above the bound's rounding.
-SKIP_TOLERANCE = 1e-12
-
-
 def big_problem(data: Array) -> bool:
     """Whether a cut with data costs ``data`` (S, L) is big enough for the bound's set-up to
     pay (:data:`MIN_ENTRIES`, :data:`MIN_SITES`)."""
