@@ -135,5 +135,5 @@ def l1_table(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     assert kernels is not None
     out = np.empty((a.shape[0], b.shape[0]), np.float32)
     kernels["l1_table"](np.ascontiguousarray(a, dtype=np.float32),
-                        np.ascontiguousarray(b, dtype=np.float32), out)
+                        np.ascontiguousarray(b.T, dtype=np.float32), out)
     return out

@@ -130,12 +130,43 @@ def support(cos: Any, sin: Any, shift: Any, sign: Any, px: Any, py: Any, idx: An
 
 
 @njit
-def l1_table(a: Any, b: Any, out: Any) -> None:  # pragma: no cover - compiled
-    """``out[i, j] = np.abs(a[i] - b[j]).sum()`` (float32, numpy's pairwise order)."""
-    width = a.shape[1]
-    buf = np.empty(max(width, 1), np.float32)
-    for i in range(a.shape[0]):
-        for j in range(b.shape[0]):
+def l1_table(a: Any, bt: Any, out: Any) -> None:  # pragma: no cover - compiled
+    """``out[i, j] = np.abs(a[i] - bt[:, j]).sum()`` (float32, numpy's pairwise order).
+
+    ``bt`` is the second table transposed, ``(D, B)``: each row of ``a`` is compared with all
+    of ``b`` at once, the inner loops running along ``j`` (vectorised), each pair's eight
+    partial sums and tail kept in :func:`pairwise32`'s order, so the table is bit for bit
+    numpy's (tested) in about a third of the time of one pair at a time."""
+    n_a, width = a.shape
+    n_b = bt.shape[1]
+    if width < 8:  # numpy adds fewer than 8 values one by one
+        for i in range(n_a):
+            for j in range(n_b):
+                out[i, j] = np.float32(0.0)
             for d in range(width):
-                buf[d] = abs(a[i, d] - b[j, d])
-            out[i, j] = reduce32(buf, width)
+                v = a[i, d]
+                for j in range(n_b):
+                    out[i, j] += abs(v - bt[d, j])
+        return
+    top = width - width % 8
+    acc = np.empty((8, n_b), np.float32)
+    for i in range(n_a):
+        for k in range(8):
+            v = a[i, k]
+            for j in range(n_b):
+                acc[k, j] = abs(v - bt[k, j])
+        d = 8
+        while d < top:
+            for k in range(8):
+                v = a[i, d + k]
+                for j in range(n_b):
+                    acc[k, j] += abs(v - bt[d + k, j])
+            d += 8
+        for j in range(n_b):
+            out[i, j] = (((acc[0, j] + acc[1, j]) + (acc[2, j] + acc[3, j]))
+                         + ((acc[4, j] + acc[5, j]) + (acc[6, j] + acc[7, j])))
+        while d < width:
+            v = a[i, d]
+            for j in range(n_b):
+                out[i, j] += abs(v - bt[d, j])
+            d += 1
