@@ -6,9 +6,12 @@ Two backends minimise the same :func:`energy` (``Config.graphcut_backend``, docs
   use only): ``GCOGeneralGraph`` with per-edge Potts weights from ``set_neighbors`` and one cost
   per label in use (Delong et al. 2012). The pitfalls measured on this stack (DESIGN): expansion
   is always run with a finite cycle cap (it can loop on real-valued energies), and labels are
-  read with ``get_label``. On big problems (``Config.cut_shortlist``) one cycle runs over each
-  site's cheapest labels, then only the labels a lower bound says could lower the energy
-  (:mod:`.graphcut_shortlist`).
+  read with ``get_label``. On big problems the cycles after the first skip the labels whose
+  move a lower bound proves cannot lower the energy (``Config.cut_skip``, default;
+  :mod:`.graphcut_skip`): the labellings of plain cycles, from fewer moves. Or, as an option
+  (``Config.cut_shortlist``), one cycle runs over each site's cheapest labels, then only the
+  labels a lower bound says could lower the energy (:mod:`.graphcut_shortlist`; other
+  labellings).
 * ``"maxflow"``: :mod:`.graphcut_maxflow`, the same moves on SciPy's max-flow (BSD licence).
 * ``"auto"`` (default): gco when it can be imported, else maxflow (:func:`resolve_backend` says
   so in one line).

@@ -43,8 +43,9 @@ MAX_SHARE = 0.5
 
 
 def big_problem(data: Array) -> bool:
-    """Whether a cut with data costs ``data`` (S, L) is big enough for the bound's set-up to
-    pay (:data:`MIN_ENTRIES`, :data:`MIN_SITES`)."""
+    """Whether a cut with data costs ``data`` (S, L) is big enough for a bound's set-up to pay
+    (:data:`MIN_ENTRIES`, :data:`MIN_SITES`): the short list here, the skipping cycles of
+    :mod:`.graphcut_skip`."""
     sites, n_labels = data.shape
     return sites * n_labels >= MIN_ENTRIES and sites >= MIN_SITES
 
@@ -63,7 +64,7 @@ def shortlist(data: Array, k: int, start: int) -> NDArray[np.int64] | None:
         The label every site starts with.
     """
     sites, n_labels = data.shape
-    if k <= 0 or sites * n_labels < MIN_ENTRIES or sites < MIN_SITES or k >= n_labels:
+    if k <= 0 or not big_problem(data) or k >= n_labels:
         return None
     if k == 1:
         best = np.argmin(data, axis=1)
@@ -87,7 +88,6 @@ class Certificate:
         inner = np.flatnonzero(self.tree.depth > 1)
         self.order = inner[np.argsort(-self.tree.depth[inner], kind="stable")]
         self._kernel: Any = None
-        self._data = np.ascontiguousarray(data, dtype=np.float64)  # once, not per call
         if os.environ.get("TOONRIG_NO_NUMBA"):  # as kernels.py: the numpy bound
             return
         try:
@@ -97,16 +97,13 @@ class Certificate:
         except Exception:  # pragma: no cover - numba missing: the numpy bound
             pass
 
-    def bounds(self, labels: NDArray[np.int64],
-               alphas: NDArray[np.int64] | None = None) -> Array:
-        """(A,) lower bound of the energy change of each label's best expansion move from
-        ``labels`` (``>= 0``: that move cannot lower the energy), for the labels ``alphas``
-        (default: every label, ``A = L``)."""
+    def bounds(self, labels: NDArray[np.int64]) -> Array:
+        """(L,) lower bound of the energy change of each label's best expansion move from
+        ``labels`` (``>= 0``: that move cannot lower the energy)."""
         data, edges, weights, h = self.data, self.edges, self.weights, self.label_cost
         sites, n_labels = data.shape
         counts = np.bincount(labels, minlength=n_labels)
-        if alphas is None:
-            alphas = np.arange(n_labels)
+        alphas = np.arange(n_labels)
         if self._kernel is None:
             tree = relabel(self.tree, edges, weights, labels)
             return move_bound(data, edges, weights, h, labels, counts, tree, alphas)
@@ -119,6 +116,6 @@ class Certificate:
         cut_p = np.concatenate([edges[cut, 0], edges[cut, 1]])
         cut_q = np.concatenate([edges[cut, 1], edges[cut, 0]])
         cut_w = np.concatenate([weights[cut], weights[cut]]).astype(np.float64)
-        return self._kernel(self._data, np.ascontiguousarray(alphas, dtype=np.int64), labels,
+        return self._kernel(np.ascontiguousarray(data, dtype=np.float64), alphas, labels,
                             base, cut_p, cut_q, cut_w, self.order, self.tree.parent,
                             self.tree.weight, self.tree.roots, counts, float(h))
