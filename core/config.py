@@ -149,7 +149,8 @@ class Config:
     #: every label in every cycle. Default 0 (off): the short list's other local minima lost
     #: quality on the in-betweens benchmark (``turns.py``, within 2 % at t = 1: tuning 0.902 ->
     #: 0.816, held out 0.920 -> 0.861), although it gives Kenney idle -> cheer the same
-    #: labellings with its cuts 4x faster; ``--set cut_shortlist=1`` for big drawings.
+    #: labellings with its cuts 4x faster; ``--set cut_shortlist=1`` for big drawings (no
+    #: need for speed alone: ``cut_skip`` keeps plain's labellings at half its cut time).
     cut_shortlist: int = 0
     #: gco, the same big cuts, no short list: after the first expansion cycle, skip each label
     #: whose move a lower bound (per neighbour-graph tree, recomputed where a move changed
