@@ -42,6 +42,14 @@ MIN_SITES = 500
 MAX_SHARE = 0.5
 
 
+def big_problem(data: Array) -> bool:
+    """Whether a cut with data costs ``data`` (S, L) is big enough for a bound's set-up to pay
+    (:data:`MIN_ENTRIES`, :data:`MIN_SITES`): the short list here, the skipping cycles of
+    :mod:`.graphcut_skip`."""
+    sites, n_labels = data.shape
+    return sites * n_labels >= MIN_ENTRIES and sites >= MIN_SITES
+
+
 def shortlist(data: Array, k: int, start: int) -> NDArray[np.int64] | None:
     """The labels among the ``k`` cheapest at some site, plus ``start`` (sorted), or ``None``
     when the short list is not used (a small problem, few sites, or not much shorter).
@@ -56,7 +64,7 @@ def shortlist(data: Array, k: int, start: int) -> NDArray[np.int64] | None:
         The label every site starts with.
     """
     sites, n_labels = data.shape
-    if k <= 0 or sites * n_labels < MIN_ENTRIES or sites < MIN_SITES or k >= n_labels:
+    if k <= 0 or not big_problem(data) or k >= n_labels:
         return None
     if k == 1:
         best = np.argmin(data, axis=1)
