@@ -320,6 +320,15 @@ class Config:
     #: about a second on a 250-curve sprite). 0: every iteration from the initial pool, exactly
     #: as a solve from scratch (``toonrig rig --corrections`` always solves from scratch).
     resolve_iterations: int = 2
+    #: Coarse to fine (issue 16, core/solver/coarse.py): a frame of more samples than this runs
+    #: the iterations on an evenly spaced subset of each curve's samples (about this many in
+    #: all), then ``refine_iterations`` at full resolution from the coarse handles and their
+    #: alternatives. 0: every drawing at full resolution. Smaller drawings are unchanged.
+    coarse_samples: int = 0
+    #: ... every curve keeps at least this many of its samples in the subset.
+    coarse_min_per_curve: int = 2
+    #: ... iterations at full resolution after the coarse ones (at least 1).
+    refine_iterations: int = 1
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
     #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.
@@ -444,6 +453,12 @@ class Config:
             problems.append("cut_shortlist must be at least 0")
         if self.resolve_iterations < 0:
             problems.append("resolve_iterations must be at least 0")
+        if self.coarse_samples < 0:
+            problems.append("coarse_samples must be at least 0")
+        if self.coarse_min_per_curve < 1:
+            problems.append("coarse_min_per_curve must be at least 1")
+        if not 1 <= self.refine_iterations <= 100:
+            problems.append("refine_iterations must be between 1 and 100")
         if not 1 <= self.animation_digits <= 17:
             problems.append("animation_digits must be between 1 and 17")
         for name in ("animation_rigid_tolerance", "animation_key_tolerance"):

@@ -18,6 +18,7 @@ from ..config import DEFAULT_CONFIG, Config
 from ..corrections import Corrections
 from ..drawing import Drawing
 from . import constraints, stages
+from .coarse import applies, coarse_problem
 from .progress import ProgressCallback, Watch
 from .result import STAGES, Snapshot, SolveResult
 from .reuse import Reuse
@@ -87,17 +88,34 @@ def iter_solve(
     rng = np.random.default_rng(config.seed)
     active = constraints.prepare(corrections, reference, setup.ref_samples, setup.def_samples,
                                  setup.norm, config)
+    done = reuse.finished_state(corrections) if reuse is not None else None
+    warm = (reuse.warm_state(config) if reuse is not None and not fine and done is None
+            else None)
+    # Coarse to fine (issue 16, :mod:`.coarse`): a big drawing's iterations on a subset of its
+    # samples, then ``refine_iterations`` more at full resolution.
+    small = (coarse_problem(reference, deformed, setup, config)
+             if applies(setup, config) and warm is None and done is None else None)
+    if small is not None:
+        runs_all = runs + config.refine_iterations
+        total = runs_all * len(STAGES)
+        small_coarse = small.setup
+        small_fine = below_the_curve(small_coarse) if fine else small_coarse
+        small_active = constraints.prepare(corrections, reference, small_coarse.ref_samples,
+                                           small_coarse.def_samples, small_coarse.norm, config)
+    else:
+        runs_all = runs
     clock.tick("sampling")
     if enter("candidates", 0, 0, 0.2, 1.0):
         return None
+    pool_setup = small.setup if small is not None else setup
     if reuse is None:
-        initial = stages.initial_pool(setup, config, rng, watch)
+        initial = stages.initial_pool(pool_setup, config, rng, watch)
     else:
-        initial = reuse.initial_pool(lambda: stages.initial_pool(setup, config, rng, watch), rng)
+        initial = reuse.initial_pool(lambda: stages.initial_pool(pool_setup, config, rng, watch),
+                                     rng)
     clock.tick("candidates")
     if initial is None:
         return None
-    done = reuse.finished_state(corrections) if reuse is not None else None
     if reuse is not None and done is not None:
         # only parents or names changed since that solve: finish it again, with the set-up and
         # settings of its last iteration (below the curve when ``fine``)
@@ -109,27 +127,43 @@ def iter_solve(
         reuse.keep_state(corrections, done)
         reuse.finish()
         return replace(result, cpu_timings=clock.cpu)
-    warm = reuse.warm_state(config) if reuse is not None and not fine else None
     first = 0
+    here = small_active if small is not None else active
     if warm is None:
         # ``initial`` is the pool random labels are drawn from in later iterations (4.8).
-        state = State(pool=constraints.with_candidates(initial, active),
-                      ref_ids=np.full(setup.n, -1, np.int64),
-                      def_ids=np.full(setup.m, -1, np.int64))
+        state = State(pool=constraints.with_candidates(initial, here),
+                      ref_ids=np.full(pool_setup.n, -1, np.int64),
+                      def_ids=np.full(pool_setup.m, -1, np.int64))
     else:  # another correction: the last iterations again, from where the last solve ended
         first = runs - config.resolve_iterations
         state = stages.warm_start(setup, warm, initial, config, rng)
         state = state.but(pool=constraints.with_candidates(state.pool, active))
+    full = small is None  # whether the iterations run at full resolution yet
 
     def snap(state: State, stage: str, it: int, energy: float) -> Snapshot:
-        return stages.snapshot(setup, state, stage, it, config.replace(iterations=runs), energy,
-                               clock.elapsed(),
+        # the coarse iterations' labels are shown on every sample (carried along the curves)
+        shown = state if full or small is None else small.labels(state)
+        return stages.snapshot(setup, shown, stage, it, config.replace(iterations=runs_all),
+                               energy, clock.elapsed(),
                                with_samples=(it == first and stage == "candidates"))
 
-    for it in range(first, runs):
-        setup, config = ((fine_setup, fine_config) if it >= coarse.iterations
-                         else (coarse_setup, coarse))
-        hook = constraints.cost_hook(active, config)
+    for it in range(first, runs_all):
+        if not full and it == runs:  # the coarse solve is done: on to every sample
+            assert small is not None
+            full, here = True, active
+            setup, config = (fine_setup, fine_config) if fine else (coarse_setup, coarse)
+            energies = state.energies
+            state = stages.warm_start(setup, small.carry(state), initial, config,
+                                      rng).but(energies=energies)
+            state = state.but(pool=constraints.with_candidates(state.pool, active))
+        if full:
+            setup, config = ((fine_setup, fine_config) if it >= coarse.iterations
+                             else (coarse_setup, coarse))
+        else:
+            assert small is not None
+            setup, config = ((small_fine, fine_config) if it >= coarse.iterations
+                             else (small_coarse, coarse))
+        hook = constraints.cost_hook(here, config)
         if it >= coarse.iterations:  # a sample leaves its handle only for a clearly better fit
             hook = stages.stay_hook(state, config.sample_label_margin,
                                     config.sample_label_free_cost, config.data_cost_cap, hook)
@@ -150,18 +184,19 @@ def iter_solve(
         if step is None or stopped(watch):
             return None
         state, energy = step
-        state = stages.enforce(setup, state, active, config)
+        state = stages.enforce(setup, state, here, config)
         yield snap(state, "bidirectional", it, energy)
         if enter("refit", it, 4):
             return None
-        state = stages.lock(stages.refit(setup, state, config), active)
+        state = stages.lock(stages.refit(setup, state, config), here)
         clock.tick("refit")
         yield snap(state, "refit", it, energy)
         if stopped(watch):
             return None
-        if it + 1 < runs:  # the last iteration builds no next pool
+        if it + 1 < runs_all and (full or it + 1 < runs):
+            # the last iteration builds no next pool, nor the last coarse one (warm_start does)
             state = stages.next_pool(setup, state, initial, config, rng)
-            state = state.but(pool=constraints.with_candidates(state.pool, active))
+            state = state.but(pool=constraints.with_candidates(state.pool, here))
     state = stages.prefer_rotations(setup, state, config, initial)
     if reuse is not None:
         reuse.keep_state(corrections, state)

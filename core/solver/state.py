@@ -168,15 +168,23 @@ def contact_radius(points: Array, curve: IntArray, config: Config) -> float:
     return max(config.joint_radius, config.joint_spacing * spacing)
 
 
-def prepare(reference: Drawing, deformed: Drawing, config: Config) -> Setup:
+def prepare(reference: Drawing, deformed: Drawing, config: Config,
+            samples: tuple[Samples, Samples, int] | None = None,
+            norm: Normalization | None = None) -> Setup:
     """Stage 2-3 and the fixed indexes: sample both frames (within the sample budget), scale
     them to solver units, build the neighbour graphs (eq. 4.5), nearest-point fields and shape
-    contexts, and the reference's contact pairs."""
+    contexts, and the reference's contact pairs.
+
+    ``samples`` (reference samples, deformed samples, samples per curve) and ``norm`` replace
+    the sampling and the normalisation (the coarse solve of :mod:`.coarse`: a subset of the
+    full samples in the full solve's units)."""
     for drawing in (reference, deformed):
         if drawing.n_curves == 0:
             raise ToonrigError(f"{drawing.name}: no curves to solve with")
-    ref_s, def_s, per_curve = sample_within_budget(reference, deformed, config)
-    norm = shared_normalization(ref_s.xy, config.scale_size)
+    ref_s, def_s, per_curve = (sample_within_budget(reference, deformed, config)
+                               if samples is None else samples)
+    if norm is None:
+        norm = shared_normalization(ref_s.xy, config.scale_size)
     p, v = norm.to_units(ref_s.xy), ref_s.tangent
     q, u = norm.to_units(def_s.xy), def_s.tangent
     ref_curves = norm.to_units(reference.curves)
