@@ -141,30 +141,32 @@ def iter_solve(
     full = small is None  # whether the iterations run at full resolution yet
 
     def snap(state: State, stage: str, it: int, energy: float) -> Snapshot:
-        # the coarse iterations' labels are shown on every sample (carried along the curves)
+        # always on every sample: the coarse iterations' labels carried along the curves
         shown = state if full or small is None else small.labels(state)
-        return stages.snapshot(setup, shown, stage, it, config.replace(iterations=runs_all),
-                               energy, clock.elapsed(),
+        return stages.snapshot(coarse_setup, shown, stage, it,
+                               config.replace(iterations=runs_all), energy, clock.elapsed(),
                                with_samples=(it == first and stage == "candidates"))
 
     for it in range(first, runs_all):
+        # labels below the curve from ``coarse.iterations`` on; the refinement (``it >=
+        # runs``) as the last coarse iteration
+        below = it >= coarse.iterations and (it < runs or fine > 0)
+        config = fine_config if below else coarse
         if not full and it == runs:  # the coarse solve is done: on to every sample
             assert small is not None
             full, here = True, active
-            setup, config = (fine_setup, fine_config) if fine else (coarse_setup, coarse)
+        if full:
+            setup = fine_setup if below else coarse_setup
+        else:
+            assert small is not None
+            setup = small_fine if below else small_coarse
+        if small is not None and it == runs:  # from the coarse handles and labels
             energies = state.energies
             state = stages.warm_start(setup, small.carry(state), initial, config,
                                       rng).but(energies=energies)
             state = state.but(pool=constraints.with_candidates(state.pool, active))
-        if full:
-            setup, config = ((fine_setup, fine_config) if it >= coarse.iterations
-                             else (coarse_setup, coarse))
-        else:
-            assert small is not None
-            setup, config = ((small_fine, fine_config) if it >= coarse.iterations
-                             else (small_coarse, coarse))
         hook = constraints.cost_hook(here, config)
-        if it >= coarse.iterations:  # a sample leaves its handle only for a clearly better fit
+        if below:  # a sample leaves its handle only for a clearly better fit
             hook = stages.stay_hook(state, config.sample_label_margin,
                                     config.sample_label_free_cost, config.data_cost_cap, hook)
         yield snap(state, "candidates", it, float("nan"))
