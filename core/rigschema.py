@@ -41,6 +41,8 @@ PARAM_INT_BOUNDS: dict[str, tuple[int, int]] = {
     "export_max_pieces": (1, 64),
     "sample_label_iterations": (0, 100),
     "refine_iterations": (1, 100),
+    "coarse_budget": (1, MAX_SAMPLES),
+    "coarse_min_per_curve": (1, 1000),
     "samples_per_curve": (1, 1000),
     "min_samples_per_curve": (1, 1000),
     "arclength_resolution": (2, 100_000),

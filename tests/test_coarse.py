@@ -43,7 +43,7 @@ def test_evenly_keeps_every_curve_spread_along_it():
 
 def test_coarse_labels_reach_every_sample(pair):
     ref, dfm, left = pair
-    config = SMALL.replace(coarse_samples=200)
+    config = SMALL.replace(coarse_samples=200, coarse_budget=200)
     run = iter_solve(ref, dfm, config)
     snaps = []
     while True:
@@ -72,7 +72,7 @@ def test_coarse_labels_reach_every_sample(pair):
 
 def test_coarse_identity_pose_is_the_identity(pair):
     ref, _, _ = pair
-    result = solve(ref, ref, SMALL.replace(coarse_samples=200))
+    result = solve(ref, ref, SMALL.replace(coarse_samples=200, coarse_budget=200))
     assert result is not None
     np.testing.assert_array_equal(result.correspondence, np.arange(60 * 8))
     # (a stroke that fits itself turned a little may keep that handle, as at full resolution)

@@ -1,13 +1,15 @@
 """Coarse to fine (issue 16): a big drawing's iterations on a subset of its samples.
 
 Above ``Config.coarse_samples`` samples per frame, the iterations of Algorithm 1 run on an
-evenly spaced subset of every curve's samples (every curve keeps at least
-``coarse_min_per_curve``), in the full solve's units; then ``Config.refine_iterations`` more
-run at full resolution, their first pool the coarse solve's handles and their alternatives
-(:func:`.stages.warm_start`, as a warm re-solve starts), their first labels the coarse labels
-carried to every sample along its curve. The graph cuts of the first iteration, whose
-~2,000 labels made the cost grow with the samples, then see only the subset, and the full
-samples only tens to hundreds of labels.
+evenly spaced subset of every curve's samples (about ``coarse_budget`` in all; every curve
+keeps at least ``coarse_min_per_curve``), in the full solve's units; then
+``Config.refine_iterations`` more run at full resolution, their first pool the coarse solve's
+handles and their alternatives (:func:`.stages.warm_start`, as a warm re-solve starts, with
+``refine_random_labels`` of the initial pool), their first labels the coarse labels carried
+to every sample along its curve (and their cuts start from them, ``refine_warm_cuts``).
+The graph cuts of the first iteration, whose ~2,000 labels made the cost grow with the
+samples, then see only the subset, and the full samples only the handles and their
+alternatives.
 """
 
 from __future__ import annotations
@@ -116,7 +118,7 @@ def applies(setup: Setup, config: Config) -> bool:
 def coarse_problem(reference: Drawing, deformed: Drawing, setup: Setup, config: Config
                    ) -> Coarse:
     """The subset set-up of the full ``setup`` (see :func:`applies`)."""
-    budget, least = config.coarse_samples, config.coarse_min_per_curve
+    budget, least = config.coarse_budget, config.coarse_min_per_curve
     ref_keep = evenly(setup.ref_samples.curve, budget, least)
     def_keep = evenly(setup.def_samples.curve, budget, least)
     small = prepare(reference, deformed, config,

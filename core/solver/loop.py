@@ -160,9 +160,14 @@ def iter_solve(
         else:
             assert small is not None
             setup = small_fine if below else small_coarse
+        # the refinement's cuts start from the coarse labels, then its own
+        refining = small is not None and it >= runs and config.refine_warm_cuts
         if small is not None and it == runs:  # from the coarse handles and labels
             energies = state.energies
-            state = stages.warm_start(setup, small.carry(state), initial, config,
+            # its pool: the coarse handles, their half-turns and joint-keeping alternatives and
+            # ``refine_random_labels`` of the initial pool
+            state = stages.warm_start(setup, small.carry(state), initial,
+                                      config.replace(random_labels=config.refine_random_labels),
                                       rng).but(energies=energies)
             state = state.but(pool=constraints.with_candidates(state.pool, active))
         hook = constraints.cost_hook(here, config)
@@ -173,7 +178,8 @@ def iter_solve(
         for index, direction in enumerate(("forward", "reverse"), start=1):
             if enter(direction, it, index):
                 return None
-            step = stages.unidirectional(setup, state, direction, config, watch, hook, reuse)
+            step = stages.unidirectional(setup, state, direction, config, watch, hook, reuse,
+                                         warm=refining)
             clock.tick(direction)
             if step is None or stopped(watch):
                 return None
@@ -181,7 +187,7 @@ def iter_solve(
             yield snap(state, direction, it, energy)
         if enter("bidirectional", it, 3):
             return None
-        step = stages.bidirectional(setup, state, config, watch, reuse)
+        step = stages.bidirectional(setup, state, config, watch, reuse, warm=refining)
         clock.tick("bidirectional")
         if step is None or stopped(watch):
             return None

@@ -154,11 +154,14 @@ def initial_pool(setup: Setup, config: Config, rng: np.random.Generator,
 
 def unidirectional(setup: Setup, state: State, direction: str, config: Config,
                    cancel: threading.Event | None, adjust: CostHook | None = None,
-                   reuse: Reuse | None = None) -> tuple[State, float] | None:
+                   reuse: Reuse | None = None, warm: bool = False
+                   ) -> tuple[State, float] | None:
     """Eqs. 4.1-4.5 in one direction: ``"forward"`` labels the reference samples with the
     pool's transforms, ``"reverse"`` the deformed samples with their inverses (same label ids).
     ``adjust(costs, labels, reverse)`` may change the data costs (the animator's pins);
     ``reuse`` answers the data costs and the cut from the previous solve where they are the same.
+    ``warm``: the cut starts from the state's labels (``graphcut.expand(init=...)``; the
+    refinement of a coarse solve, :mod:`.coarse`).
     Returns the new state and the labelling's energy, ``None`` if cancelled."""
     if direction == "forward":
         labels_of, pts, tangents = state.pool, setup.p, setup.v
@@ -173,9 +176,10 @@ def unidirectional(setup: Setup, state: State, direction: str, config: Config,
     if adjust is not None:
         costs = adjust(costs, labels_of, direction == "reverse")
     cut = expand if reuse is None else reuse.expand
+    start = (state.ref_ids if direction == "forward" else state.def_ids) if warm else None
     run = cut(costs, edges, np.full(len(edges), config.smooth_weight), config.label_cost,
               config.gco_max_cycles, cancel, backend=config.graphcut_backend,
-              shortlist=config.cut_shortlist)
+              shortlist=config.cut_shortlist, init=start)
     if run.cancelled:
         return None
     if direction == "forward":
@@ -219,10 +223,12 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
 
 
 def bidirectional(setup: Setup, state: State, config: Config,
-                  cancel: threading.Event | None, reuse: Reuse | None = None
-                  ) -> tuple[State, float] | None:
+                  cancel: threading.Event | None, reuse: Reuse | None = None,
+                  warm: bool = False) -> tuple[State, float] | None:
     """Eqs. 4.6-4.9 and Algorithm 4 over both frames, then clusters tidied (whole curves when
-    ``curve_level_clusters``, small ones dissolved, orphans dropped) and the joint repair."""
+    ``curve_level_clusters``, small ones dissolved, orphans dropped) and the joint repair.
+    ``warm``: the cut starts from the two unidirectional labellings (as in
+    :func:`unidirectional`)."""
     assert state.d_fwd is not None and state.d_rev is not None
     assert state.fwd_labels is not None and state.rev_labels is not None
     n = setup.n
@@ -235,7 +241,7 @@ def bidirectional(setup: Setup, state: State, config: Config,
                                                                      setup.q))[0]]
     cross = cross_pairs(fwd_near, rev_near, config.mutual_pairs_only)
     data = np.concatenate([state.d_fwd[:, used], state.d_rev[:, used]])
-    edges = np.concatenate([setup.ref_edges, setup.def_edges + n, cross + [0, n]])
+    edges = np.concatenate([setup.ref_edges, setup.def_edges + n, cross + np.array([0, n])])
     def within(edges_: IntArray, curve: IntArray) -> Array:
         # eq. 4.9's reliable weight; with labels below the curve, a cheaper cut INSIDE a curve
         same = curve[edges_[:, 0]] == curve[edges_[:, 1]]
@@ -248,8 +254,11 @@ def bidirectional(setup: Setup, state: State, config: Config,
         np.full(len(cross), config.unreliable_weight),
     ])
     cut = expand if reuse is None else reuse.expand
+    start: IntArray | None = None
+    if warm:
+        start = np.searchsorted(used, np.concatenate([fwd_labels, rev_labels])).astype(np.int64)
     bi = cut(data, edges, edge_w, config.label_cost, config.gco_max_cycles, cancel,
-             backend=config.graphcut_backend, shortlist=config.cut_shortlist)
+             backend=config.graphcut_backend, shortlist=config.cut_shortlist, init=start)
     if bi.cancelled:
         return None
     local = bi.labels
