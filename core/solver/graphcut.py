@@ -108,7 +108,6 @@ def expand(
     *,
     backend: str = "auto",
     shortlist: int = 0,
-    init: NDArray[np.int64] | None = None,
 ) -> Labelling:
     """Minimise the multi-label energy by alpha-expansion.
 
@@ -133,11 +132,6 @@ def expand(
         gco: expand first only the labels among the ``shortlist`` cheapest at some site, then
         certify the rest by a bound (:mod:`.graphcut_shortlist`); 0 tries every label in
         every cycle.
-    init : (S,) int64, optional
-        gco: start from this labelling (a refinement's, issue 16: the coarse solve's labels
-        carried to every sample) and expand only the labels whose move the bound says could
-        lower the energy, until none can (the guarantee of plain cycles, from few moves;
-        ``shortlist`` is then not used). The maxflow backend ignores it.
 
     Raises
     ------
@@ -154,12 +148,11 @@ def expand(
         labels, _, cancelled = expand_maxflow(data, edges, weights, label_cost, max_cycles,
                                               cancel)
         return Labelling(labels, energy(data, edges, weights, label_cost, labels), cancelled)
-    return _expand_gco(data, edges, weights, label_cost, max_cycles, cancel, shortlist, init)
+    return _expand_gco(data, edges, weights, label_cost, max_cycles, cancel, shortlist)
 
 
 def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
-                max_cycles: int, cancel=None, shortlist: int = 0,
-                init: NDArray[np.int64] | None = None) -> Labelling:
+                max_cycles: int, cancel=None, shortlist: int = 0) -> Labelling:
     """:func:`expand` by the ``gco`` package (research-only licence)."""
     import gco  # local: keeps ``import toonrig.core`` light
 
@@ -170,12 +163,6 @@ def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
         graph.set_neighbors(a, b, w)
     if label_cost > 0.0:
         graph.set_label_cost(float(label_cost))
-    if init is not None:  # a refinement: from that labelling, only the moves that could help
-        for s, label in enumerate(init.tolist()):
-            graph.set_label(s, label)
-        cancelled = _certify(graph, data, edges, weights, label_cost, max_cycles, cancel)
-        labels = _read(graph, sites)
-        return Labelling(labels, energy(data, edges, weights, label_cost, labels), cancelled)
     # Start from the best label overall so the first expansions have a sensible base.
     start = int(np.argmin(data.sum(0)))
     for s in range(sites):

@@ -160,8 +160,6 @@ def iter_solve(
         else:
             assert small is not None
             setup = small_fine if below else small_coarse
-        # the refinement's cuts start from the coarse labels, then its own
-        refining = small is not None and it >= runs and config.refine_warm_cuts
         if small is not None and it == runs:  # from the coarse handles and labels
             energies = state.energies
             # its pool: the coarse handles, their half-turns and joint-keeping alternatives and
@@ -178,8 +176,7 @@ def iter_solve(
         for index, direction in enumerate(("forward", "reverse"), start=1):
             if enter(direction, it, index):
                 return None
-            step = stages.unidirectional(setup, state, direction, config, watch, hook, reuse,
-                                         warm=refining)
+            step = stages.unidirectional(setup, state, direction, config, watch, hook, reuse)
             clock.tick(direction)
             if step is None or stopped(watch):
                 return None
@@ -187,7 +184,7 @@ def iter_solve(
             yield snap(state, direction, it, energy)
         if enter("bidirectional", it, 3):
             return None
-        step = stages.bidirectional(setup, state, config, watch, reuse, warm=refining)
+        step = stages.bidirectional(setup, state, config, watch, reuse)
         clock.tick("bidirectional")
         if step is None or stopped(watch):
             return None

@@ -185,20 +185,17 @@ class Reuse:
 
     def expand(self, data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
                max_cycles: int, cancel: threading.Event | None = None, *,
-               backend: str = "auto", shortlist: int = 0,
-               init: NDArray[np.int64] | None = None) -> Labelling:
+               backend: str = "auto", shortlist: int = 0) -> Labelling:
         """``graphcut.expand``, answered from the last solve when the problem is the same."""
         run = self._require()
-        start = "" if init is None else hashlib.blake2b(
-            np.ascontiguousarray(init, np.int64).tobytes(), digest_size=20).hexdigest()
         key = _problem_key(data, edges, weights, label_cost, max_cycles,
-                           f"{backend}/{shortlist}/{start}")
+                           f"{backend}/{shortlist}")
         if run.old is not None and key in run.old.cuts:
             self.stats["cuts"] += 1
             result = run.old.cuts[key]
         else:
             result = expand(data, edges, weights, label_cost, max_cycles, cancel,
-                            backend=backend, shortlist=shortlist, init=init)
+                            backend=backend, shortlist=shortlist)
         if not result.cancelled:
             run.cuts.pop(key, None)
             run.cuts[key] = result

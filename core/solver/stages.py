@@ -154,14 +154,11 @@ def initial_pool(setup: Setup, config: Config, rng: np.random.Generator,
 
 def unidirectional(setup: Setup, state: State, direction: str, config: Config,
                    cancel: threading.Event | None, adjust: CostHook | None = None,
-                   reuse: Reuse | None = None, warm: bool = False
-                   ) -> tuple[State, float] | None:
+                   reuse: Reuse | None = None) -> tuple[State, float] | None:
     """Eqs. 4.1-4.5 in one direction: ``"forward"`` labels the reference samples with the
     pool's transforms, ``"reverse"`` the deformed samples with their inverses (same label ids).
     ``adjust(costs, labels, reverse)`` may change the data costs (the animator's pins);
     ``reuse`` answers the data costs and the cut from the previous solve where they are the same.
-    ``warm``: the cut starts from the state's labels (``graphcut.expand(init=...)``; the
-    refinement of a coarse solve, :mod:`.coarse`).
     Returns the new state and the labelling's energy, ``None`` if cancelled."""
     if direction == "forward":
         labels_of, pts, tangents = state.pool, setup.p, setup.v
@@ -176,10 +173,9 @@ def unidirectional(setup: Setup, state: State, direction: str, config: Config,
     if adjust is not None:
         costs = adjust(costs, labels_of, direction == "reverse")
     cut = expand if reuse is None else reuse.expand
-    start = (state.ref_ids if direction == "forward" else state.def_ids) if warm else None
     run = cut(costs, edges, np.full(len(edges), config.smooth_weight), config.label_cost,
               config.gco_max_cycles, cancel, backend=config.graphcut_backend,
-              shortlist=config.cut_shortlist, init=start)
+              shortlist=config.cut_shortlist)
     if run.cancelled:
         return None
     if direction == "forward":
@@ -223,12 +219,10 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
 
 
 def bidirectional(setup: Setup, state: State, config: Config,
-                  cancel: threading.Event | None, reuse: Reuse | None = None,
-                  warm: bool = False) -> tuple[State, float] | None:
+                  cancel: threading.Event | None, reuse: Reuse | None = None
+                  ) -> tuple[State, float] | None:
     """Eqs. 4.6-4.9 and Algorithm 4 over both frames, then clusters tidied (whole curves when
-    ``curve_level_clusters``, small ones dissolved, orphans dropped) and the joint repair.
-    ``warm``: the cut starts from the two unidirectional labellings (as in
-    :func:`unidirectional`)."""
+    ``curve_level_clusters``, small ones dissolved, orphans dropped) and the joint repair."""
     assert state.d_fwd is not None and state.d_rev is not None
     assert state.fwd_labels is not None and state.rev_labels is not None
     n = setup.n
@@ -254,11 +248,8 @@ def bidirectional(setup: Setup, state: State, config: Config,
         np.full(len(cross), config.unreliable_weight),
     ])
     cut = expand if reuse is None else reuse.expand
-    start: IntArray | None = None
-    if warm:
-        start = np.searchsorted(used, np.concatenate([fwd_labels, rev_labels])).astype(np.int64)
     bi = cut(data, edges, edge_w, config.label_cost, config.gco_max_cycles, cancel,
-             backend=config.graphcut_backend, shortlist=config.cut_shortlist, init=start)
+             backend=config.graphcut_backend, shortlist=config.cut_shortlist)
     if bi.cancelled:
         return None
     local = bi.labels
