@@ -338,7 +338,6 @@ class Config:
     #: (with 200, motions that fit symmetric parts of boy.svg at full resolution as well as the
     #: identity split its self-pair into 6 handles).
     refine_random_labels: int = 0
-    refine_warm_cuts: bool = True
 
     # --- 12. weights (eq. 4.10) ---------------------------------------------------------------
     #: Smoothness of the weights over the neighbour graph; 0 gives the thesis's pure QP.

@@ -6,7 +6,7 @@ keeps at least ``coarse_min_per_curve``), in the full solve's units; then
 ``Config.refine_iterations`` more run at full resolution, their first pool the coarse solve's
 handles and their alternatives (:func:`.stages.warm_start`, as a warm re-solve starts, with
 ``refine_random_labels`` of the initial pool), their first labels the coarse labels carried
-to every sample along its curve (and their cuts start from them, ``refine_warm_cuts``).
+to every sample along its curve.
 The graph cuts of the first iteration, whose ~2,000 labels made the cost grow with the
 samples, then see only the subset, and the full samples only the handles and their
 alternatives.
