@@ -269,6 +269,12 @@ class Config:
     #: 0.1 lifts the synthetic cases 0.975 -> 0.983 but breaks the real zombie pair (ARI 0.74 ->
     #: 0.49), which turns a part more than its look-alike does.
     repair_turn_weight: float = 0.0
+    #: Count ``mirror_penalty`` in the joint repair's data costs too. Off (the default): the
+    #: repair weighs a cluster's mirrored and rigid alternatives by data and joints alone; the
+    #: penalty breaks ties with a rotation in the same place, which ``prefer_rotations`` decides
+    #: after the last iteration, and in the repair it paid Kenney's zombie arms to take their
+    #: look-alikes' places turned 160 degrees, shoulders open (within 2 %: 0.703 -> 1.000).
+    repair_mirror_penalty: bool = False
     #: Contact points per pair of touching clusters kept to measure their joint.
     repair_contact_points: int = 24
     #: Weight (per sample) of the share of a cluster's matches already claimed by another.

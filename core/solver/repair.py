@@ -183,9 +183,27 @@ def _distinct(ranked: NDArray[np.int64], matrices: Array, centre: Array, config:
     return ranked[np.sort(first_rows(key.astype(np.int64)))]
 
 
+def cluster_data(costs: Array, members: NDArray[np.int64] | NDArray[np.bool_],
+                 relief: Array | None, cap: float) -> Array:
+    """A cluster's data cost under every label: ``costs[members].sum(0)`` ``(L,)``, less
+    ``relief[l]`` per member whose cost under ``l`` is below the cap ``cap`` (where the cap cut
+    the relief off, nothing is taken back).
+
+    The repair passes the mirror penalty of each mirrored label as ``relief``
+    (:func:`repair_joints`).
+    """
+    block = costs[members]
+    data = block.sum(0)
+    if relief is not None:
+        cols = np.flatnonzero(relief > 0.0)
+        if cols.size:
+            data[cols] -= relief[cols] * (block[:, cols] < cap).sum(0)
+    return data
+
+
 def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
-                pairs: NDArray[np.int64], middle: Array, config: Config, points: Array
-                ) -> NDArray[np.int64]:
+                pairs: NDArray[np.int64], middle: Array, config: Config, points: Array,
+                relief: Array | None = None) -> NDArray[np.int64]:
     """Relabel all clusters at once to keep every child joined to its parent (exact on a tree).
 
     Iterated conditional modes (:func:`repair_joints`) changes one cluster at a time and gets
@@ -204,6 +222,8 @@ def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
         As :func:`repair_joints`.
     points : (n, 2) float64
         The reference samples.
+    relief : (L,) float64, optional
+        As :func:`repair_joints`.
 
     Returns
     -------
@@ -220,7 +240,7 @@ def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
     for a in clusters.tolist():
         members = labels == a
         size = int(members.sum())
-        data = costs[members].sum(0)
+        data = cluster_data(costs, members, relief, cap)
         allowed = np.flatnonzero(data <= data.min() + config.repair_ambiguity * size)
         allowed = allowed[np.argsort(data[allowed], kind="stable")]
         allowed = _distinct(allowed, matrices, points[members].mean(0), config)
@@ -287,9 +307,9 @@ class _Terms:
     hits: NDArray[np.int32] | None = None
 
     @classmethod
-    def of(cls, own: int, members: NDArray[np.int64], costs: Array, ambiguity: float
-           ) -> _Terms:
-        data = costs[members].sum(0)  # (L,)
+    def of(cls, own: int, members: NDArray[np.int64], costs: Array, ambiguity: float,
+           relief: Array | None = None, cap: float = np.inf) -> _Terms:
+        data = cluster_data(costs, members, relief, cap)  # (L,)
         allowed = data <= data.min() + ambiguity * members.size
         allowed[own] = True
         return cls(own, members, data, allowed, np.flatnonzero(allowed))
@@ -331,6 +351,7 @@ def repair_joints(
     points: Array | None = None,
     field: NearestField | None = None,
     cancel=None,
+    relief: Array | None = None,
 ) -> NDArray[np.int64]:
     """Re-label ambiguous clusters so that touching clusters stay joined (ICM over clusters).
 
@@ -354,6 +375,15 @@ def repair_joints(
         ``repair_sweeps``, ``data_cost_cap``.
     cancel : threading.Event or checkpoint, optional
         Checked (and progress reported) before every sweep.
+    relief : (L,) float64, optional
+        Data cost per sample included in ``costs`` that the repair leaves out
+        (:func:`cluster_data`): the stages pass each mirrored label's ``mirror_penalty``
+        (``Config.repair_mirror_penalty`` off). The penalty makes exact ties go to rotations;
+        between a mirror in the cluster's own place and a rotation in a look-alike's place,
+        which is what the repair decides, it is no tie-break, and the joints are the judge
+        (Kenney's zombie: with it, both arms were taken by their twins turned 160 degrees,
+        shoulders 20 % of the diagonal open). Mirror against rotation in one place is
+        decided after the last iteration, penalty included (``stages.prefer_rotations``).
 
     Returns
     -------
@@ -363,7 +393,7 @@ def repair_joints(
     labels = labels.copy()
     cap = config.data_cost_cap
     if config.repair_tree_options > 0 and points is not None:
-        labels = tree_repair(labels, costs, matrices, pairs, middle, config, points)
+        labels = tree_repair(labels, costs, matrices, pairs, middle, config, points, relief)
     # What a cluster's terms need is kept while its samples stay the same: a sweep ends at its
     # first change, and the next one meets the same clusters again (issue 16: 20 sweeps redid
     # every cluster's data sums, joint gaps and matches; the numbers are the same ones).
@@ -386,7 +416,8 @@ def repair_joints(
             size = int(members.size)
             terms = cache.get(a)
             if terms is None or not np.array_equal(terms.members, members):
-                terms = cache[a] = _Terms.of(a, members, costs, config.repair_ambiguity)
+                terms = cache[a] = _Terms.of(a, members, costs, config.repair_ambiguity,
+                                             relief, cap)
             rows = terms.rows
             if rows.size < 2:
                 continue

@@ -235,7 +235,8 @@ def bidirectional(setup: Setup, state: State, config: Config,
                                                                      setup.q))[0]]
     cross = cross_pairs(fwd_near, rev_near, config.mutual_pairs_only)
     data = np.concatenate([state.d_fwd[:, used], state.d_rev[:, used]])
-    edges = np.concatenate([setup.ref_edges, setup.def_edges + n, cross + [0, n]])
+    edges = np.concatenate([setup.ref_edges, setup.def_edges + n, cross + [0, n]]).astype(
+        np.int64, copy=False)
     def within(edges_: IntArray, curve: IntArray) -> Array:
         # eq. 4.9's reliable weight; with labels below the curve, a cheaper cut INSIDE a curve
         same = curve[edges_[:, 0]] == curve[edges_[:, 1]]
@@ -262,8 +263,10 @@ def bidirectional(setup: Setup, state: State, config: Config,
     local = drop_orphans(local, n, data)
     ref_ids, def_ids = used[local[:n]], used[local[n:]]
     if config.repair_sweeps > 0:
+        relief = (None if config.repair_mirror_penalty
+                  else np.where(state.pool.mirror, config.mirror_penalty, 0.0))
         repaired = repair_joints(ref_ids, state.d_fwd, mats, setup.contacts, setup.contact_mid,
-                                 config, setup.p, setup.def_field, cancel)
+                                 config, setup.p, setup.def_field, cancel, relief)
         if not np.array_equal(repaired, ref_ids):
             def_ids = follow_repair(ref_ids, repaired, def_ids, state.d_rev,
                                     setup.def_samples.curve, setup.n_def_curves,
