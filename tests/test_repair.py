@@ -51,6 +51,50 @@ def test_tree_repair_keeps_a_fit_that_is_much_better_than_its_joint() -> None:
     assert np.array_equal(fixed, labels)
 
 
+def mirrored_arm() -> tuple[np.ndarray, ...]:
+    """A torso (x = 0) and an arm hanging beside it (x = 1), 10 units each, one sample per
+    unit: Kenney's zombie in the second iteration, by its measured numbers.
+
+    Label 0 keeps the torso; label 1 is the arm drawn mirrored, raised across the shoulder line
+    y = 9.5 onto its own place, where it fits at 3.8 data units per sample plus the mirror
+    penalty (4.3) and holds the shoulder 5.7 units open (the arm is longer in the raised
+    key); label 2 is the other arm's place, reached by a turn of 160 degrees: 3.55 per
+    sample, its shoulder 20 units open. The arm starts on label 2.
+    """
+    torso = np.stack([np.zeros(10), np.arange(10.0)], 1)
+    arm = np.stack([np.ones(10), np.arange(10.0)], 1)
+    xy = np.concatenate([torso, arm])
+    curve = np.repeat([0, 1], 10)
+    mirror = np.array([[1.0, 0.0, 5.7], [0.0, -1.0, 19.0]])
+    turned = rigid(np.radians(160.0), np.array([40.0, 0.0]), pivot=np.array([0.5, 4.5]))
+    matrices = np.stack([rigid(0.0, np.zeros(2)), mirror, turned])
+    penalty = Config().mirror_penalty
+    costs = np.full((20, 3), 10.0)
+    costs[:10, 0] = 0.5
+    costs[10:, [1, 2]] = [3.8 + penalty, 3.55]
+    labels = np.repeat([0, 2], 10)
+    pairs, middle = contact_pairs(xy, curve, 1.5)
+    return xy, matrices, costs, labels, pairs, middle
+
+
+def test_the_repair_weighs_a_mirror_in_its_own_place_without_the_mirror_penalty() -> None:
+    """The penalty would break a tie with a rotation in the same place; charged against a
+    look-alike's place it paid the arm to leave its shoulder (the zombie's 0.703)."""
+    xy, matrices, costs, labels, pairs, middle = mirrored_arm()
+    config = Config()
+    gaps = [np.linalg.norm(m[:, :2] @ middle.T + m[:, 2:] - middle.T, axis=0).min()
+            for m in matrices[1:]]
+    assert 5.0 < gaps[0] < 6.0 and gaps[1] > config.data_cost_cap  # as described
+    charged = repair_joints(labels, costs, matrices, pairs, middle, config, xy)
+    assert np.array_equal(charged, labels)  # the penalty counted: the arm stays turned away
+    relief = np.array([0.0, config.mirror_penalty, 0.0])
+    fixed = repair_joints(labels, costs, matrices, pairs, middle, config, xy, relief=relief)
+    assert np.array_equal(fixed, np.repeat([0, 1], 10))
+    costs[10:, 1] = 4.6 + config.mirror_penalty  # a mirror that fits clearly worse stays out
+    assert np.array_equal(repair_joints(labels, costs, matrices, pairs, middle, config, xy,
+                                        relief=relief), labels)
+
+
 def test_cluster_tree_follows_the_contacts() -> None:
     xy, _, matrices, _, _, pairs, _ = chain()
     labels = np.repeat([4, 7, 9], 10)
@@ -198,3 +242,14 @@ def test_distinct_keeps_the_first_of_each_cell_as_np_unique_did() -> None:
                            np.zeros(200)]).astype(np.int64)
     _, first = np.unique(key, axis=0, return_index=True)
     assert _distinct(ranked, matrices, centre, Config()).tolist() == ranked[np.sort(first)].tolist()
+
+
+def test_cluster_data_takes_the_relief_back_only_below_the_cap() -> None:
+    from toonrig.core.solver.repair import cluster_data
+
+    costs = np.array([[1.0, 2.5, 10.0], [3.0, 10.0, 4.0], [9.0, 9.0, 9.0]])
+    members = np.array([0, 1])
+    relief = np.array([0.0, 0.5, 0.5])
+    np.testing.assert_allclose(cluster_data(costs, members, None, 10.0), [4.0, 12.5, 14.0])
+    # label 1: 2.5 -> 2.0, the capped 10 stays; label 2: the capped 10 stays, 4 -> 3.5
+    np.testing.assert_allclose(cluster_data(costs, members, relief, 10.0), [4.0, 12.0, 13.5])
