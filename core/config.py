@@ -276,6 +276,14 @@ class Config:
     #: 0.1 lifts the synthetic cases 0.975 -> 0.983 but breaks the real zombie pair (ARI 0.74 ->
     #: 0.49), which turns a part more than its look-alike does.
     repair_turn_weight: float = 0.0
+    #: Count ``mirror_penalty`` in the joint repair's data costs too (the default). False:
+    #: the repair weighs a cluster's mirrored and rigid alternatives by data and joints alone
+    #: (the penalty then only breaks ties with a rotation in the same place, in
+    #: ``prefer_rotations``). False mends Kenney's zombie idle -> walk, whose arms otherwise
+    #: take their look-alikes' places turned 160 degrees (within 2 % 0.703 -> 0.997, seeds
+    #: 0-3), but lost on the held-out benchmarks (turns.py 0.920 -> 0.868, lottie_motion
+    #: 0.973 -> 0.938, soft.py skin 0.739 -> 0.709), so it stays an option (issue 12).
+    repair_mirror_penalty: bool = True
     #: Contact points per pair of touching clusters kept to measure their joint.
     repair_contact_points: int = 24
     #: Weight (per sample) of the share of a cluster's matches already claimed by another.

@@ -264,8 +264,10 @@ def bidirectional(setup: Setup, state: State, config: Config,
     local = drop_orphans(local, n, data)
     ref_ids, def_ids = used[local[:n]], used[local[n:]]
     if config.repair_sweeps > 0:
+        relief = (None if config.repair_mirror_penalty
+                  else np.where(state.pool.mirror, config.mirror_penalty, 0.0))
         repaired = repair_joints(ref_ids, state.d_fwd, mats, setup.contacts, setup.contact_mid,
-                                 config, setup.p, setup.def_field, cancel)
+                                 config, setup.p, setup.def_field, cancel, relief)
         if not np.array_equal(repaired, ref_ids):
             def_ids = follow_repair(ref_ids, repaired, def_ids, state.d_rev,
                                     setup.def_samples.curve, setup.n_def_curves,
