@@ -375,12 +375,11 @@ class Config:
     max_file_bytes: int = 50_000_000
     #: Most curves in one drawing.
     max_curves: int = 5000
-    #: Samples per frame the solver accepts. Measured (benchmarks/limits.py, 2 shared cores):
-    #: 5000 samples 49 s / 0.5 GB peak RSS; 10000 took 181 s / 1.4 GB, so 20000 was lowered.
-    #: Not raised yet (issue 16): the candidate stages grow about linearly and the data costs
-    #: are compiled, but the graph cuts of ~2000 first-iteration labels still make 10000
-    #: samples minutes long (session 5: 5000 samples 70 s CPU, boy.svg's 5654 148 s, 85 % cuts).
-    max_samples: int = 5000
+    #: Samples per frame the solver accepts (issue 16). With coarse to fine
+    #: (``coarse_samples``) benchmarks/scale.py's strokes take, on this 2-core machine, 10,000
+    #: samples 46 s CPU / 0.75 GB peak RSS and 20,000 samples 199 s / 2.2 GB (2026-12-24);
+    #: before it, 10,000 took 410 s / 1.75 GB.
+    max_samples: int = 20_000
     #: A drawing over ``max_samples`` is sampled more coarsely, down to this many per curve,
     #: before it is refused.
     budget_min_samples_per_curve: int = 2
