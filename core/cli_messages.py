@@ -15,15 +15,17 @@ from pathlib import Path
 def closest(word: str, choices: Iterable[str], n: int = 3, cutoff: float = 0.6) -> list[str]:
     """Up to ``n`` of ``choices`` that look like ``word``, best first.
 
-    Choices that contain ``word`` (``samples`` -> ``samples_per_curve``) come first, then the
-    ``difflib`` matches above ``cutoff`` (``0`` gives the ``n`` nearest, however far).
+    Choices that start with ``word`` (``samples`` -> ``samples_per_curve``) come first, then
+    those that contain it (``max_samples``), then the ``difflib`` matches above ``cutoff``
+    (``0`` gives the ``n`` nearest, however far).
     """
     pool = list(choices)
 
     def ratio(c: str) -> float:
         return difflib.SequenceMatcher(None, word, c).ratio()
 
-    inside = sorted((c for c in pool if word and word in c), key=ratio, reverse=True)
+    inside = sorted((c for c in pool if word and word in c),
+                    key=lambda c: (not c.startswith(word), -ratio(c)))
     near = [c for c in sorted(pool, key=ratio, reverse=True) if ratio(c) >= cutoff]
     return list(dict.fromkeys(inside + near))[:n]
 
