@@ -113,12 +113,15 @@ def test_a_solver_exception_becomes_a_dialog_and_the_app_solves_again(window, qt
     assert done.args[0].n_handles >= 1 and len(window.dialogs) == 1
 
 
-def test_too_many_samples_fails_in_the_solver_process_with_a_dialog(window, qtbot,
-                                                                    tmp_path) -> None:
+def test_too_many_samples_fails_in_the_solver_process_with_a_dialog(window, qtbot, tmp_path,
+                                                                    monkeypatch) -> None:
     cases = make_corpus.write_generated(tmp_path)
     big = next(c for c in cases if c.name == "too_many_samples.svg")
     assert window.open_pair(big.path, GOOD_DEF)  # it reads; the solver refuses it
     window.panel.editors["samples_per_curve"].setValue(8)
+    panel_config = window.panel.config  # the limits are not in the panel: lowered by hand
+    monkeypatch.setattr(window.panel, "config",
+                        lambda: panel_config().replace(**dict(big.settings)))
     with qtbot.waitSignal(window.solve_failed, timeout=60000) as failed:
         assert window.run_solve()
     assert "samples exceed the limit" in failed.args[0]

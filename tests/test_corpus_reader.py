@@ -127,7 +127,7 @@ def test_too_many_samples_reads_and_the_solver_refuses_it_at_once(generated) -> 
     drawing = read_svg(case.path)
     start = time.process_time()
     with pytest.raises(LimitError, match="samples exceed the limit"):
-        next(iter_solve(drawing, drawing, DEFAULT_CONFIG))
+        next(iter_solve(drawing, drawing, DEFAULT_CONFIG.replace(**dict(case.settings))))
     assert time.process_time() - start < READ_CPU_SECONDS
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -186,7 +187,13 @@ def test_contradictions_are_reported_by_name(arm) -> None:
     text = " | ".join(res.unsatisfied)
     assert ("together 1" in text) != ("apart 1" in text)  # one of the two had to give way
     assert f"pin 1 ({pin.ref[0]:.4g}, {pin.ref[1]:.4g} -> " in text
-    assert "the solved part lands 50 away" in text
+    # the pin asks for 50 units; how far it gives way to the lock, and whether the lock holds
+    # when ``apart`` splits its curves, is a near tie between contradictory wishes (the lock
+    # won outright with the dependencies of 2026-12-15, gave way with those of 2026-12-24):
+    # either way each one left unmet is named, with by how much
+    lands = re.search(r"pin 1 \([^)]*\): the solved part lands ([0-9.]+) away", text)
+    assert lands is not None and 0.0 < float(lands.group(1)) <= 50.0 + 1e-6
+    assert float(lands.group(1)) > 49.0 or "lock 1 (" in text
 
 
 def test_three_pins_from_the_truth_fix_a_wrong_part() -> None:

@@ -24,6 +24,9 @@ NS = 'xmlns="http://www.w3.org/2000/svg"'
 HEAD = f'<svg {NS} viewBox="0 0 100 100">'
 LINE = '<path d="M 10 10 C 30 0 60 0 90 20"/>'
 SVG = f'{HEAD}{LINE}</svg>'.encode()
+#: ``max_samples`` of the too-many-samples case (the default limits cannot be exceeded at the
+#: solver's coarsest sampling without exceeding ``max_curves`` first).
+SAMPLES_CASE_LIMIT = 5000
 
 
 def _doc(body: str) -> bytes:
@@ -189,12 +192,15 @@ class Case:
         Fragment of the one-line error, ``None`` for a file that must work.
     stage : str
         ``"read"`` (the reader refuses it) or ``"solve"`` (it reads, the solver refuses it).
+    settings : tuple of (str, int)
+        ``Config`` fields the case is meant under (``toonrig rig --set NAME=VALUE``).
     """
 
     name: str
     path: Path
     expect: str | None
     stage: str = "read"
+    settings: tuple[tuple[str, int], ...] = ()
 
 
 def write_small(bad_dir: Path = BAD_DIR, good_dir: Path = GOOD_DIR) -> None:
@@ -234,9 +240,10 @@ def write_generated(folder: Path, config=None) -> list[Case]:
     config = config or DEFAULT_CONFIG
     cases = []
 
-    def add(name: str, data: bytes, expect: str, stage: str = "read") -> None:
+    def add(name: str, data: bytes, expect: str, stage: str = "read",
+            settings: tuple[tuple[str, int], ...] = ()) -> None:
         (folder / name).write_bytes(data)
-        cases.append(Case(name, folder / name, expect, stage))
+        cases.append(Case(name, folder / name, expect, stage, settings))
 
     depth = 10_000
     add("deep_nesting.svg", (HEAD + "<g>" * depth + LINE + "</g>" * depth + "</svg>").encode(),
@@ -248,10 +255,13 @@ def write_generated(folder: Path, config=None) -> list[Case]:
     cases.append(Case(big.name, big, "larger than"))
     add("too_many_curves.svg", _many_curves(config.max_curves + 1),
         f"more than {config.max_curves} curves")
-    # Even the coarsest sampling the solver falls back to must not fit.
+    # Even the coarsest sampling the solver falls back to must not fit. The default limits
+    # cannot meet that (max_curves at 2 per curve is below max_samples: the reader's curve
+    # limit binds first), so the case is meant under a lower max_samples.
     coarsest = config.budget_min_samples_per_curve
-    n_curves = min(config.max_curves, config.max_samples // coarsest + 1)
-    add("too_many_samples.svg", _many_curves(n_curves), "samples exceed", "solve")
+    limit = min(config.max_samples, SAMPLES_CASE_LIMIT)
+    add("too_many_samples.svg", _many_curves(limit // coarsest + 1), "samples exceed", "solve",
+        (("max_samples", limit),))
     add("gzip_bomb.svgz", gzip.compress(SVG[:-6] + b" " * (config.max_file_bytes + 10)
                                         + b"</svg>", compresslevel=9, mtime=0),
         "once decompressed")

@@ -129,16 +129,19 @@ def _limit_cpu(pid: int, seconds: float) -> None:
 
 
 def rig(reference: Path, deformed: Path, work: Path, tag: str,
-        cpu_limit: float = CPU_LIMIT) -> tuple[Run, str]:
+        cpu_limit: float = CPU_LIMIT, settings: tuple[tuple[str, int], ...] = ()
+        ) -> tuple[Run, str]:
     """``toonrig rig REF DEF -o <fresh folder>/out.rig.json -q``; returns the run and file name.
 
-    A file rigged against itself gets ``--allow-same`` (which the CLI otherwise asks for).
+    A file rigged against itself gets ``--allow-same`` (which the CLI otherwise asks for);
+    ``settings`` become ``--set NAME=VALUE``.
     """
     out_dir = work / tag
     out_dir.mkdir(parents=True)
     name = "out.rig.json"
     same = ["--allow-same"] if Path(reference) == Path(deformed) else []
-    return run(["rig", reference, deformed, "-o", out_dir / name, "-q", *same], out_dir,
+    sets = [arg for key, value in settings for arg in ("--set", f"{key}={value}")]
+    return run(["rig", reference, deformed, "-o", out_dir / name, "-q", *same, *sets], out_dir,
                cpu_limit), name
 
 
@@ -159,8 +162,8 @@ def run_corpus(work: Path, workers: int = 3) -> list[tuple[make_corpus.Case, lis
         if case.expect is None:
             r, name = rig(case.path, case.path, work, f"{index}-self")
             return case, [r], r.worked(name)
-        as_ref, _ = rig(case.path, PARTNER, work, f"{index}-ref")
-        as_def, _ = rig(PARTNER, case.path, work, f"{index}-def")
+        as_ref, _ = rig(case.path, PARTNER, work, f"{index}-ref", settings=case.settings)
+        as_def, _ = rig(PARTNER, case.path, work, f"{index}-def", settings=case.settings)
         problem = as_ref.refused(case.expect) or as_def.refused(case.expect)
         return case, [as_ref, as_def], problem
 
