@@ -11,6 +11,8 @@
 from __future__ import annotations
 
 import itertools
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,24 +22,11 @@ from toonrig.core.solver import graphcut
 from toonrig.core.solver import graphcut_shortlist as gs
 from toonrig.core.solver.graphcut_bound import move_bound, relabel
 
+sys.path.insert(0, str(Path(__file__).parent))
+from cutkit import chains  # noqa: E402
+
 HAS_GCO = graphcut.gco_available()
 needs_gco = pytest.mark.skipif(not HAS_GCO, reason="gco is not installed")
-
-
-def chains(seed: int, sites: int, labels: int, label_cost: float = 8.0):
-    """Strokes of 12 sites (chains) plus a few joints, gamma data costs capped like eq. 4.3."""
-    rng = np.random.default_rng(seed)
-    data = np.minimum(rng.gamma(2.0, 3.0, (sites, labels)) + 2.0, 10.0)
-    # each stroke fits one of a few labels well (a part's transform), most labels nowhere
-    true = rng.integers(0, max(2, labels // 8), sites // 12 + 1)
-    rows = np.arange(sites)
-    data[rows, true[rows // 12]] = rng.gamma(1.0, 1.0, sites)
-    chain = np.arange(sites - 1)
-    edges = np.stack([chain, chain + 1], 1)[chain % 12 != 11]
-    joints = rng.integers(0, sites, (sites // 20, 2))
-    edges = np.concatenate([edges, joints[joints[:, 0] != joints[:, 1]]])
-    weights = rng.uniform(2.0, 12.0, len(edges))
-    return data, edges.astype(np.int64), weights, label_cost
 
 
 def energies_of_moves(data, edges, weights, label_cost, labels, alpha):

@@ -11,6 +11,9 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -20,24 +23,10 @@ from toonrig.core.solver import graphcut_shortlist as gs
 from toonrig.core.solver.graphcut_bound import move_bound, relabel
 from toonrig.core.solver.graphcut_skip import TreeBounds
 
+sys.path.insert(0, str(Path(__file__).parent))
+from cutkit import chains  # noqa: E402
+
 needs_gco = pytest.mark.skipif(not graphcut.gco_available(), reason="gco is not installed")
-
-
-def chains(seed: int, sites: int, labels: int, label_cost: float = 8.0, joints: bool = True):
-    """Strokes of 12 sites, each fitting one of a few labels well (a part's transform), capped
-    gamma costs elsewhere (eq. 4.3's shape); ``joints``: a few random edges join strokes."""
-    rng = np.random.default_rng(seed)
-    data = np.minimum(rng.gamma(2.0, 3.0, (sites, labels)) + 2.0, 10.0)
-    true = rng.integers(0, max(2, labels // 8), sites // 12 + 1)
-    rows = np.arange(sites)
-    data[rows, true[rows // 12]] = rng.gamma(1.0, 1.0, sites)
-    chain = np.arange(sites - 1)
-    edges = np.stack([chain, chain + 1], 1)[chain % 12 != 11]
-    if joints:
-        pairs = rng.integers(0, sites, (sites // 20, 2))
-        edges = np.concatenate([edges, pairs[pairs[:, 0] != pairs[:, 1]]])
-    weights = rng.uniform(2.0, 12.0, len(edges))
-    return data, edges.astype(np.int64), weights, label_cost
 
 
 def strokes(seed: int, sites: int, labels: int, label_cost: float = 8.0):

@@ -21,6 +21,44 @@ njit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
 @njit
+def _messages(data: Any, alphas: Any, lo: int, width: int, labels: Any, base: Any,
+              cut_p: Any, cut_q: Any, cut_w: Any, sites: Any, order: Any, parent: Any,
+              weight: Any, m0: Any, m1: Any) -> None:  # pragma: no cover - compiled
+    """The forest's min-sum messages for labels ``alphas[lo:lo + width]``, passed up to the
+    roots: ``m0[r, k]``/``m1[r, k]`` the least ΔE of root ``r``'s tree with ``r`` keeping its
+    label / taking the label (:func:`.graphcut_bound.move_bound`), over ``sites``."""
+    for i in range(sites.shape[0]):
+        p = sites[i]
+        own = labels[p]
+        for k in range(width):
+            a = alphas[lo + k]
+            m0[p, k] = 0.0
+            m1[p, k] = np.inf if own == a else data[p, a] - base[p]
+    for e in range(cut_p.shape[0]):  # a neighbour labelled α saves the whole weight
+        q_label = labels[cut_q[e]]
+        p = cut_p[e]
+        for k in range(width):
+            if alphas[lo + k] == q_label:
+                m1[p, k] -= cut_w[e]
+    for i in range(order.shape[0]):
+        p = order[i]
+        par = parent[p]
+        w = weight[p]
+        same = labels[p] == labels[par]
+        for k in range(width):
+            x0 = m0[p, k]
+            x1 = m1[p, k]
+            if same:  # w [x_child != x_parent]
+                t0 = min(x0, x1 + w)
+                t1 = min(x0 + w, x1)
+            else:  # -w x_child x_parent
+                t0 = min(x0, x1)
+                t1 = min(x0, x1 - w)
+            m0[par, k] += t0
+            m1[par, k] += t1
+
+
+@njit
 def tree_bounds(data: Any, alphas: Any, labels: Any, base: Any, cut_p: Any, cut_q: Any,
                 cut_w: Any, order: Any, parent: Any, weight: Any, roots: Any,
                 counts: Any, label_cost: float) -> Any:  # pragma: no cover - compiled
@@ -30,42 +68,15 @@ def tree_bounds(data: Any, alphas: Any, labels: Any, base: Any, cut_p: Any, cut_
     whose sites have different labels, in both directions; ``order`` the non-root sites of
     the forest deepest first; ``parent``/``weight`` the forest edge up from each site.
     """
-    sites = data.shape[0]
+    sites = np.arange(data.shape[0])
     n_alpha = alphas.shape[0]
     out = np.empty(n_alpha)
-    m0 = np.empty((sites, BLOCK))
-    m1 = np.empty((sites, BLOCK))
+    m0 = np.empty((data.shape[0], BLOCK))
+    m1 = np.empty((data.shape[0], BLOCK))
     for lo in range(0, n_alpha, BLOCK):
-        hi = min(lo + BLOCK, n_alpha)
-        width = hi - lo
-        for p in range(sites):
-            own = labels[p]
-            for k in range(width):
-                a = alphas[lo + k]
-                m0[p, k] = 0.0
-                m1[p, k] = np.inf if own == a else data[p, a] - base[p]
-        for e in range(cut_p.shape[0]):  # a neighbour labelled α saves the whole weight
-            q_label = labels[cut_q[e]]
-            p = cut_p[e]
-            for k in range(width):
-                if alphas[lo + k] == q_label:
-                    m1[p, k] -= cut_w[e]
-        for i in range(order.shape[0]):
-            p = order[i]
-            par = parent[p]
-            w = weight[p]
-            same = labels[p] == labels[par]
-            for k in range(width):
-                x0 = m0[p, k]
-                x1 = m1[p, k]
-                if same:  # w [x_child != x_parent]
-                    t0 = min(x0, x1 + w)
-                    t1 = min(x0 + w, x1)
-                else:  # -w x_child x_parent
-                    t0 = min(x0, x1)
-                    t1 = min(x0, x1 - w)
-                m0[par, k] += t0
-                m1[par, k] += t1
+        width = min(lo + BLOCK, n_alpha) - lo
+        _messages(data, alphas, lo, width, labels, base, cut_p, cut_q, cut_w, sites, order,
+                  parent, weight, m0, m1)
         for k in range(width):
             total = 0.0
             for r in range(roots.shape[0]):
@@ -89,37 +100,9 @@ def root_bounds(data: Any, alphas: Any, labels: Any, base: Any, cut_p: Any, cut_
     m0 = np.empty((data.shape[0], BLOCK))
     m1 = np.empty((data.shape[0], BLOCK))
     for lo in range(0, n_alpha, BLOCK):
-        hi = min(lo + BLOCK, n_alpha)
-        width = hi - lo
-        for i in range(sites.shape[0]):
-            p = sites[i]
-            own = labels[p]
-            for k in range(width):
-                a = alphas[lo + k]
-                m0[p, k] = 0.0
-                m1[p, k] = np.inf if own == a else data[p, a] - base[p]
-        for e in range(cut_p.shape[0]):  # a neighbour labelled α saves the whole weight
-            q_label = labels[cut_q[e]]
-            p = cut_p[e]
-            for k in range(width):
-                if alphas[lo + k] == q_label:
-                    m1[p, k] -= cut_w[e]
-        for i in range(order.shape[0]):
-            p = order[i]
-            par = parent[p]
-            w = weight[p]
-            same = labels[p] == labels[par]
-            for k in range(width):
-                x0 = m0[p, k]
-                x1 = m1[p, k]
-                if same:  # w [x_child != x_parent]
-                    t0 = min(x0, x1 + w)
-                    t1 = min(x0 + w, x1)
-                else:  # -w x_child x_parent
-                    t0 = min(x0, x1)
-                    t1 = min(x0, x1 - w)
-                m0[par, k] += t0
-                m1[par, k] += t1
+        width = min(lo + BLOCK, n_alpha) - lo
+        _messages(data, alphas, lo, width, labels, base, cut_p, cut_q, cut_w, sites, order,
+                  parent, weight, m0, m1)
         for r in range(roots.shape[0]):
             for k in range(width):
                 out[r, lo + k] = min(m0[roots[r], k], m1[roots[r], k])
