@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
             else float(value)
     rows = []
     for case in args.cases:
-        config = Config(max_samples=10**9, **sets)
+        config = Config(**{"max_samples": 10**9, **sets})
         if case != "boy":
             config = config.replace(samples_per_curve=8, adaptive_samples=False)
         ref, de = drawings(case, config)

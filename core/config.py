@@ -339,9 +339,12 @@ class Config:
     #: the iterations on an evenly spaced subset of each curve's samples (``coarse_budget`` in
     #: all), then ``refine_iterations`` at full resolution from the coarse handles and labels.
     #: 0: every drawing at full resolution. Drawings at or below it solve exactly as without
-    #: it. 2500: above the scored sprites (Kenney's 1578 and 2250 samples per frame); the
-    #: 720-curve boy.svg (5654) solves against itself 5x faster, every sample within 2 %.
-    coarse_samples: int = 2500
+    #: it. 5000: the old ``max_samples``, so every drawing solved at full resolution before is
+    #: solved as before; above it (sampled more coarsely before) benchmarks/identity.py's
+    #: 10,000-sample strokes go 90 -> 38 s CPU and within 2 % 0.089 -> 0.202, and boy.svg
+    #: against itself (5,654 samples) takes 17 s. Not lower: at 5,000 samples it cost
+    #: quality (strokes within 2 % 0.786 -> 0.410; Kenney's walk, forced coarse, 1.000 -> 0.913).
+    coarse_samples: int = 5000
     #: ... about how many samples the subset keeps.
     coarse_budget: int = 2000
     #: ... every curve keeps at least this many of its samples in the subset.

@@ -97,5 +97,5 @@ def test_at_or_below_the_threshold_nothing_changes(pair, coarse_samples):
 
 def test_the_default_threshold_leaves_the_scored_sprites_alone():
     """Kenney's 247-curve sprite is 1,578 samples per frame at the defaults, its 370-curve
-    zombie 2,250: both under the default threshold, so their benchmarks are unchanged."""
-    assert Config().coarse_samples > 2250
+    zombie 2,250: both under the default threshold (5,000), so their benchmarks are unchanged."""
+    assert Config().coarse_samples >= 5000 > 2250
