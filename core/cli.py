@@ -367,8 +367,9 @@ def _cmd_rig(args: argparse.Namespace) -> int:
         many = len(keys) > 1
 
         def inside_stage(event: Any) -> None:  # solver.progress.Progress, between snapshots
+            total = event.iterations or config.iterations
             solving(event.overall, event.stage, f"iteration {event.iteration + 1}/"
-                    f"{config.iterations}, {event.fraction:.0%} of {event.stage}")
+                    f"{total}, {event.fraction:.0%} of {event.stage}")
 
         generator = iter_solve_keys(reference, keys, config, corrections=corrections,
                                     progress=inside_stage if display.enabled else None)

@@ -99,3 +99,24 @@ def test_the_default_threshold_leaves_the_scored_sprites_alone():
     """Kenney's 247-curve sprite is 1,578 samples per frame at the defaults, its 370-curve
     zombie 2,250: both under the default threshold (5,000), so their benchmarks are unchanged."""
     assert Config().coarse_samples >= 5000 > 2250
+
+
+def test_progress_counts_the_refinement_among_the_iterations(pair):
+    """Every progress event and snapshot of a coarse-to-fine solve says "iteration k of n"
+    with the refinement in n (the CLI said "iteration 6/5" inside the refinement)."""
+    ref, dfm, _ = pair
+    config = SMALL.replace(coarse_samples=200, coarse_budget=200)
+    events = []
+    run = iter_solve(ref, dfm, config, progress=events.append)
+    snaps = []
+    while True:
+        try:
+            snaps.append(next(run))
+        except StopIteration:
+            break
+    total = config.iterations + config.refine_iterations
+    # (sampling is reported before the samples say the solve is coarse to fine)
+    assert {e.iterations for e in events if e.stage != "sampling"} == {total}
+    assert {e.iterations for e in events} <= {config.iterations, total}
+    assert max(e.iteration for e in events) == total - 1
+    assert {s.iterations for s in snaps} == {total}

@@ -74,6 +74,7 @@ def iter_solve(
     fine = config.sample_label_iterations if config.curve_level_clusters else 0
     runs = config.iterations + fine
     total = runs * len(STAGES)
+    watch.iterations = runs  # and the refinement's once the set-up says it is coarse to fine
 
     def enter(stage: str, it: int, index: int, lo: float = 0.0, hi: float = 1.0) -> bool:
         """``stage`` runs as the part ``[lo, hi]`` of snapshot stage ``index`` of ``it``."""
@@ -104,6 +105,7 @@ def iter_solve(
                                            small_coarse.def_samples, small_coarse.norm, config)
     else:
         runs_all = runs
+    watch.iterations = runs_all
     clock.tick("sampling")
     if enter("candidates", 0, 0, 0.2, 1.0):
         return None

@@ -33,6 +33,9 @@ class Progress:
         0-based iteration.
     elapsed : float
         Seconds since the solve started.
+    iterations : int
+        Iterations of the whole solve (a coarse-to-fine solve's refinement included; 0 while
+        not known yet).
     """
 
     stage: str
@@ -40,6 +43,7 @@ class Progress:
     overall: float
     iteration: int
     elapsed: float
+    iterations: int = 0
 
 
 #: A progress callback: receives every :class:`Progress` event (keep it fast).
@@ -69,6 +73,8 @@ class Watch(threading.Event):
         self._span = (0.0, 0.0)
         self._iteration = 0
         self._fraction = 0.0
+        #: Iterations of the whole solve, for the events (set by the solver once it knows).
+        self.iterations = 0
 
     def stage(self, name: str, lo: float, hi: float, iteration: int = 0) -> bool:
         """Enter stage ``name`` covering ``[lo, hi]`` of the solve; ``True`` if cancelled."""
@@ -86,7 +92,7 @@ class Watch(threading.Event):
                 lo, hi = self._span
                 self.callback(Progress(self._stage, self._fraction,
                                        lo + (hi - lo) * self._fraction, self._iteration,
-                                       now - self.start))
+                                       now - self.start, self.iterations))
         return self._stopped()
 
     def is_set(self) -> bool:
