@@ -284,6 +284,12 @@ class Config:
     #: 0-3), but lost on the held-out benchmarks (turns.py 0.920 -> 0.868, lottie_motion
     #: 0.973 -> 0.938, soft.py skin 0.739 -> 0.709), so it stays an option (issue 12).
     repair_mirror_penalty: bool = True
+    #: With ``repair_mirror_penalty`` off, the penalty is still counted for a mirrored label
+    #: that has a rigid rival in its place: a rotation within ``repair_ambiguity`` that lands
+    #: the cluster's centre within this many of its RMS radii of where the mirror does (there
+    #: the penalty is the tie-break it is meant to be). Negative: no rivals, every mirror
+    #: relieved.
+    repair_mirror_place: float = -1.0
     #: Contact points per pair of touching clusters kept to measure their joint.
     repair_contact_points: int = 24
     #: Weight (per sample) of the share of a cluster's matches already claimed by another.

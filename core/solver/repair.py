@@ -201,6 +201,73 @@ def cluster_data(costs: Array, members: NDArray[np.int64] | NDArray[np.bool_],
     return data
 
 
+def placed_data(data: Array, relieved: Array, relief: Array, window: float, matrices: Array,
+                points: Array, tolerance: float) -> Array:
+    """A cluster's repair data: ``relieved`` for a mirrored label without a rigid rival in its
+    place, ``data`` (the mirror penalty counted) for every other label.
+
+    The mirror penalty breaks ties between a mirror and a rotation that put the cluster in the
+    same place (a symmetric part fits itself flipped as well as turned); there it stays
+    counted. A mirrored label with no such rival — every rotation that fits about as well puts
+    the cluster somewhere else, a look-alike's place — is relieved of it, and the joints judge
+    (Kenney's zombie).
+
+    Parameters
+    ----------
+    data : (L,) float64
+        The cluster's data cost under every label, the penalty counted
+        (:func:`cluster_data` without relief).
+    relieved : (L,) float64
+        The same with ``relief`` left out (:func:`cluster_data` with it).
+    relief : (L,) float64
+        Data cost per sample left out, per label (positive on the mirrored labels).
+    window : float
+        Rivals: rigid labels whose ``data`` is within this of the least ``relieved`` (the
+        cluster's ``repair_ambiguity`` times its size).
+    matrices : (L, 2, 3) float64
+        The labels' transforms.
+    points : (k, 2) float64
+        The cluster's reference samples.
+    tolerance : float
+        Same place: a rival lands the cluster's centre within this many of its RMS radii of
+        where the mirrored label lands it (negative: no rivals, every mirror relieved).
+
+    Returns
+    -------
+    (L,) float64
+    """
+    mirrored = np.flatnonzero(relief > 0.0)
+    if mirrored.size == 0 or tolerance < 0.0:
+        return relieved
+    low = relieved.min() + window
+    mine = mirrored[relieved[mirrored] <= low]
+    rivals = np.flatnonzero((data <= low) & (relief <= 0.0))
+    out = data.copy()
+    out[mine] = relieved[mine]
+    if mine.size == 0 or rivals.size == 0:
+        return out
+    centre = points.mean(0)
+    radius = max(float(np.sqrt(((points - centre) ** 2).sum(1).mean())), 1e-12)
+    landed = matrices[:, :, :2] @ centre + matrices[:, :, 2]
+    apart = np.linalg.norm(landed[mine][:, None] - landed[rivals][None], axis=-1)
+    held = mine[(apart <= tolerance * radius).any(1)]
+    out[held] = data[held]
+    return out
+
+
+def repair_data(costs: Array, members: NDArray[np.int64] | NDArray[np.bool_],
+                relief: Array | None, cap: float, window: float, matrices: Array | None = None,
+                points: Array | None = None, tolerance: float = -1.0) -> Array:
+    """A cluster's data cost under every label for the repair: :func:`cluster_data`, the
+    relief given only where :func:`placed_data` gives it (with ``matrices`` and the cluster's
+    reference ``points``; without them, to every label as ``relief`` says)."""
+    if relief is None or matrices is None or points is None:
+        return cluster_data(costs, members, relief, cap)
+    return placed_data(cluster_data(costs, members, None, cap),
+                       cluster_data(costs, members, relief, cap), relief, window, matrices,
+                       points, tolerance)
+
+
 def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
                 pairs: NDArray[np.int64], middle: Array, config: Config, points: Array,
                 relief: Array | None = None) -> NDArray[np.int64]:
@@ -240,7 +307,8 @@ def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
     for a in clusters.tolist():
         members = labels == a
         size = int(members.sum())
-        data = cluster_data(costs, members, relief, cap)
+        data = repair_data(costs, members, relief, cap, config.repair_ambiguity * size,
+                           matrices, points[members], config.repair_mirror_place)
         allowed = np.flatnonzero(data <= data.min() + config.repair_ambiguity * size)
         allowed = allowed[np.argsort(data[allowed], kind="stable")]
         allowed = _distinct(allowed, matrices, points[members].mean(0), config)
@@ -308,8 +376,10 @@ class _Terms:
 
     @classmethod
     def of(cls, own: int, members: NDArray[np.int64], costs: Array, ambiguity: float,
-           relief: Array | None = None, cap: float = np.inf) -> _Terms:
-        data = cluster_data(costs, members, relief, cap)  # (L,)
+           relief: Array | None = None, cap: float = np.inf, matrices: Array | None = None,
+           points: Array | None = None, tolerance: float = -1.0) -> _Terms:
+        data = repair_data(costs, members, relief, cap, ambiguity * members.size, matrices,
+                           points, tolerance)  # (L,)
         allowed = data <= data.min() + ambiguity * members.size
         allowed[own] = True
         return cls(own, members, data, allowed, np.flatnonzero(allowed))
@@ -416,8 +486,9 @@ def repair_joints(
             size = int(members.size)
             terms = cache.get(a)
             if terms is None or not np.array_equal(terms.members, members):
-                terms = cache[a] = _Terms.of(a, members, costs, config.repair_ambiguity,
-                                             relief, cap)
+                terms = cache[a] = _Terms.of(
+                    a, members, costs, config.repair_ambiguity, relief, cap, matrices,
+                    None if points is None else points[members], config.repair_mirror_place)
             rows = terms.rows
             if rows.size < 2:
                 continue
