@@ -276,20 +276,27 @@ class Config:
     #: 0.1 lifts the synthetic cases 0.975 -> 0.983 but breaks the real zombie pair (ARI 0.74 ->
     #: 0.49), which turns a part more than its look-alike does.
     repair_turn_weight: float = 0.0
-    #: Count ``mirror_penalty`` in the joint repair's data costs too (the default). False:
-    #: the repair weighs a cluster's mirrored and rigid alternatives by data and joints alone
-    #: (the penalty then only breaks ties with a rotation in the same place, in
-    #: ``prefer_rotations``). False mends Kenney's zombie idle -> walk, whose arms otherwise
-    #: take their look-alikes' places turned 160 degrees (within 2 % 0.703 -> 0.997, seeds
-    #: 0-3), but lost on the held-out benchmarks (turns.py 0.920 -> 0.868, lottie_motion
-    #: 0.973 -> 0.938, soft.py skin 0.739 -> 0.709), so it stays an option (issue 12).
-    repair_mirror_penalty: bool = True
-    #: With ``repair_mirror_penalty`` off, the penalty is still counted for a mirrored label
-    #: that has a rigid rival in its place: a rotation within ``repair_ambiguity`` that lands
-    #: the cluster's centre within this many of its RMS radii of where the mirror does (there
-    #: the penalty is the tie-break it is meant to be). Negative: no rivals, every mirror
-    #: relieved.
-    repair_mirror_place: float = -1.0
+    #: Count ``mirror_penalty`` in the joint repair's data costs everywhere (issue 12's
+    #: earlier default). False (the default): the repair leaves it out for a mirrored label
+    #: of a cluster whose best rotation turns it end for end (``repair_mirror_turn``) and that
+    #: has no rotation in its own place (``repair_mirror_place``): the penalty is a tie-break
+    #: between a mirror and a rotation in one place, not against a look-alike's place. That
+    #: mends Kenney's zombie idle -> walk, whose arms otherwise take their look-alikes' places
+    #: turned 160 degrees (within 2 % 0.703 -> 0.997, seeds 0-3), held out unchanged; leaving
+    #: the penalty out everywhere (both below negative) lost held out (lottie_motion 0.962 ->
+    #: 0.938, wrong 0.2 -> 0.4; soft.py skin 0.731 -> 0.708; turns.py #100 0.991 -> 0.879).
+    repair_mirror_penalty: bool = False
+    #: With ``repair_mirror_penalty`` off, the penalty still counts for a mirrored label with a
+    #: rigid rival in its place: a rotation within ``repair_ambiguity`` that lands the
+    #: cluster's centre within this many of its RMS radii of where the mirror does (as
+    #: ``mirror_same_place``). Negative: no rivals. Alone (turn negative) it lost soft.py's
+    #: tuning person_ref#2 (0.833 -> 0.453).
+    repair_mirror_place: float = 0.5
+    #: ... and it counts for every label of a cluster whose best-fitting rotation turns it by
+    #: at most this (radians; pi/2: less than end for end, as turns.py's ``wrong``): a small
+    #: turn explains the part, a mirror need not. Negative: any turn. Alone (place negative)
+    #: soft.py tuning 0.645 -> 0.641.
+    repair_mirror_turn: float = 1.5707963267948966
     #: Contact points per pair of touching clusters kept to measure their joint.
     repair_contact_points: int = 24
     #: Weight (per sample) of the share of a cluster's matches already claimed by another.

@@ -63,7 +63,7 @@ PARAM_FLOAT_MAX = 1e15
 #: Float settings where a negative value means "off" (core/config.py says so beside each).
 PARAM_FLOAT_SIGNED = frozenset({"child_flip_tolerance", "child_merge_tolerance",
                                 "child_flip_joint", "tree_open_joint",
-                                "repair_mirror_place"})
+                                "repair_mirror_place", "repair_mirror_turn"})
 
 
 class RigSchemaError(RigFileError):

@@ -253,3 +253,50 @@ def test_cluster_data_takes_the_relief_back_only_below_the_cap() -> None:
     np.testing.assert_allclose(cluster_data(costs, members, None, 10.0), [4.0, 12.5, 14.0])
     # label 1: 2.5 -> 2.0, the capped 10 stays; label 2: the capped 10 stays, 4 -> 3.5
     np.testing.assert_allclose(cluster_data(costs, members, relief, 10.0), [4.0, 12.0, 13.5])
+
+
+def test_the_mirror_penalty_stays_for_a_mirror_with_a_rotation_in_its_place() -> None:
+    """``placed_data``: the penalty is a tie-break within one place, not between places."""
+    from toonrig.core.solver.repair import placed_data
+
+    points = np.stack([np.zeros(10), np.arange(10.0)], 1)  # centre (0, 4.5), RMS radius 2.87
+    flip = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 9.0]])  # a mirror in place
+    half = rigid(np.pi, np.zeros(2), pivot=np.array([0.0, 4.5]))  # a half turn in place
+    away = rigid(np.radians(160.0), np.array([40.0, 0.0]), pivot=np.array([0.0, 4.5]))
+    small = rigid(np.radians(30.0), np.array([40.0, 0.0]), pivot=np.array([0.0, 4.5]))
+    relief = np.array([0.5, 0.0, 0.0])
+    data = np.array([45.0, 42.0, 44.0])  # mirrored, best rotation, second rotation
+    relieved = data - 5.0 * (relief > 0)
+    window = 20.0
+
+    def placed(rotations, tolerance=0.5, turn=np.pi / 2):
+        return placed_data(data, relieved, relief, window, np.stack([flip, *rotations]),
+                           points, tolerance, turn)
+
+    # the best rotation turns 160 degrees elsewhere and no rotation is in the mirror's place
+    np.testing.assert_allclose(placed([away, away]), [40.0, 42.0, 44.0])
+    # a rotation in the mirror's place (even a worse one, within the window): counted
+    np.testing.assert_allclose(placed([away, half]), data)
+    # the best rotation turns only 30 degrees: counted, wherever the others are
+    np.testing.assert_allclose(placed([small, away]), data)
+    # both tests off: every mirror relieved (repair_mirror_penalty=False before them)
+    np.testing.assert_allclose(placed([small, half], -1.0, -1.0), relieved)
+    # a rival outside the window does not hold the mirror back
+    data[2] = 70.0
+    np.testing.assert_allclose(placed([away, half]), [40.0, 42.0, 70.0])
+
+
+def test_the_repair_keeps_the_penalty_where_a_small_turn_explains_the_arm() -> None:
+    """The zombie's arm again, but its look-alike's place is reached by a turn of 30 degrees:
+    a small turn needs no mirror, and the default rule keeps the penalty (the arm stays)."""
+    xy, matrices, costs, labels, pairs, middle = mirrored_arm()
+    config = Config()
+    relief = np.array([0.0, config.mirror_penalty, 0.0])
+    fixed = repair_joints(labels, costs, matrices, pairs, middle, config, xy, relief=relief)
+    assert np.array_equal(fixed, np.repeat([0, 1], 10))  # 160 degrees: relieved, mirrored
+    matrices[2] = rigid(np.radians(30.0), np.array([40.0, 0.0]), pivot=np.array([0.5, 4.5]))
+    kept = repair_joints(labels, costs, matrices, pairs, middle, config, xy, relief=relief)
+    assert np.array_equal(kept, labels)
+    anyway = dataclasses.replace(config, repair_mirror_turn=-1.0)
+    assert np.array_equal(repair_joints(labels, costs, matrices, pairs, middle, anyway, xy,
+                                        relief=relief), np.repeat([0, 1], 10))

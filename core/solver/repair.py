@@ -202,7 +202,7 @@ def cluster_data(costs: Array, members: NDArray[np.int64] | NDArray[np.bool_],
 
 
 def placed_data(data: Array, relieved: Array, relief: Array, window: float, matrices: Array,
-                points: Array, tolerance: float) -> Array:
+                points: Array, tolerance: float, turn: float = -1.0) -> Array:
     """A cluster's repair data: ``relieved`` for a mirrored label without a rigid rival in its
     place, ``data`` (the mirror penalty counted) for every other label.
 
@@ -210,7 +210,10 @@ def placed_data(data: Array, relieved: Array, relief: Array, window: float, matr
     same place (a symmetric part fits itself flipped as well as turned); there it stays
     counted. A mirrored label with no such rival — every rotation that fits about as well puts
     the cluster somewhere else, a look-alike's place — is relieved of it, and the joints judge
-    (Kenney's zombie).
+    (Kenney's zombie: its arms' best rotations turn them 160 degrees onto their twins). So is
+    none of a cluster whose best-fitting rotation turns it by at most ``turn``: a small turn
+    explains the part without a mirror (soft.py's person_ref#2 lost its limbs to mirrors in
+    other places, rotations of 13-62 degrees given up).
 
     Parameters
     ----------
@@ -230,14 +233,24 @@ def placed_data(data: Array, relieved: Array, relief: Array, window: float, matr
         The cluster's reference samples.
     tolerance : float
         Same place: a rival lands the cluster's centre within this many of its RMS radii of
-        where the mirrored label lands it (negative: no rivals, every mirror relieved).
+        where the mirrored label lands it (negative: no rivals).
+    turn : float
+        Radians; no relief at all where the best rigid label (least ``data``) turns the
+        cluster by at most this (negative: any turn).
 
     Returns
     -------
     (L,) float64
     """
     mirrored = np.flatnonzero(relief > 0.0)
-    if mirrored.size == 0 or tolerance < 0.0:
+    rigid = np.flatnonzero(relief <= 0.0)
+    if mirrored.size == 0:
+        return relieved
+    if rigid.size and turn >= 0.0:
+        best = rigid[np.argmin(data[rigid])]
+        if abs(np.arctan2(matrices[best, 1, 0], matrices[best, 0, 0])) <= turn:
+            return data  # the best rotation turns the cluster less than end for end
+    if tolerance < 0.0:
         return relieved
     low = relieved.min() + window
     mine = mirrored[relieved[mirrored] <= low]
@@ -257,15 +270,32 @@ def placed_data(data: Array, relieved: Array, relief: Array, window: float, matr
 
 def repair_data(costs: Array, members: NDArray[np.int64] | NDArray[np.bool_],
                 relief: Array | None, cap: float, window: float, matrices: Array | None = None,
-                points: Array | None = None, tolerance: float = -1.0) -> Array:
-    """A cluster's data cost under every label for the repair: :func:`cluster_data`, the
-    relief given only where :func:`placed_data` gives it (with ``matrices`` and the cluster's
-    reference ``points``; without them, to every label as ``relief`` says)."""
+                points: Array | None = None, tolerance: float = -1.0, turn: float = -1.0
+                ) -> Array:
+    """A cluster's data cost under every label for the repair.
+
+    Parameters
+    ----------
+    costs, members, relief, cap
+        As :func:`cluster_data`.
+    window, tolerance, turn
+        As :func:`placed_data`.
+    matrices : (L, 2, 3) float64, optional
+        The labels' transforms.
+    points : (k, 2) float64, optional
+        The cluster's reference samples.
+
+    Returns
+    -------
+    (L,) float64
+        :func:`cluster_data`, the relief given only where :func:`placed_data` gives it (with
+        ``matrices`` and ``points``; without them, to every label as ``relief`` says).
+    """
     if relief is None or matrices is None or points is None:
         return cluster_data(costs, members, relief, cap)
     return placed_data(cluster_data(costs, members, None, cap),
                        cluster_data(costs, members, relief, cap), relief, window, matrices,
-                       points, tolerance)
+                       points, tolerance, turn)
 
 
 def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
@@ -308,7 +338,8 @@ def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
         members = labels == a
         size = int(members.sum())
         data = repair_data(costs, members, relief, cap, config.repair_ambiguity * size,
-                           matrices, points[members], config.repair_mirror_place)
+                           matrices, points[members], config.repair_mirror_place,
+                           config.repair_mirror_turn)
         allowed = np.flatnonzero(data <= data.min() + config.repair_ambiguity * size)
         allowed = allowed[np.argsort(data[allowed], kind="stable")]
         allowed = _distinct(allowed, matrices, points[members].mean(0), config)
@@ -377,9 +408,10 @@ class _Terms:
     @classmethod
     def of(cls, own: int, members: NDArray[np.int64], costs: Array, ambiguity: float,
            relief: Array | None = None, cap: float = np.inf, matrices: Array | None = None,
-           points: Array | None = None, tolerance: float = -1.0) -> _Terms:
+           points: Array | None = None, tolerance: float = -1.0, turn: float = -1.0
+           ) -> _Terms:
         data = repair_data(costs, members, relief, cap, ambiguity * members.size, matrices,
-                           points, tolerance)  # (L,)
+                           points, tolerance, turn)  # (L,)
         allowed = data <= data.min() + ambiguity * members.size
         allowed[own] = True
         return cls(own, members, data, allowed, np.flatnonzero(allowed))
@@ -448,7 +480,9 @@ def repair_joints(
     relief : (L,) float64, optional
         Data cost per sample included in ``costs`` that the repair leaves out
         (:func:`cluster_data`): the stages pass each mirrored label's ``mirror_penalty``
-        (``Config.repair_mirror_penalty`` off). The penalty makes exact ties go to rotations;
+        (``Config.repair_mirror_penalty`` off), and each cluster takes it only where
+        :func:`placed_data` says (``repair_mirror_turn``, ``repair_mirror_place``; with
+        ``points``). The penalty makes exact ties go to rotations;
         between a mirror in the cluster's own place and a rotation in a look-alike's place,
         which is what the repair decides, it is no tie-break, and the joints are the judge
         (Kenney's zombie: with it, both arms were taken by their twins turned 160 degrees,
@@ -488,7 +522,8 @@ def repair_joints(
             if terms is None or not np.array_equal(terms.members, members):
                 terms = cache[a] = _Terms.of(
                     a, members, costs, config.repair_ambiguity, relief, cap, matrices,
-                    None if points is None else points[members], config.repair_mirror_place)
+                    None if points is None else points[members], config.repair_mirror_place,
+                    config.repair_mirror_turn)
             rows = terms.rows
             if rows.size < 2:
                 continue
