@@ -287,10 +287,11 @@ class Config:
     #: 0.938, wrong 0.2 -> 0.4; soft.py skin 0.731 -> 0.708; turns.py #100 0.991 -> 0.879).
     repair_mirror_penalty: bool = False
     #: With ``repair_mirror_penalty`` off, the penalty still counts for a mirrored label with a
-    #: rigid rival in its place: a rotation within ``repair_ambiguity`` that lands the
-    #: cluster's centre within this many of its RMS radii of where the mirror does (as
-    #: ``mirror_same_place``). Negative: no rivals. Alone (turn negative) it lost soft.py's
-    #: tuning person_ref#2 (0.833 -> 0.453).
+    #: rigid rival in its place: a rotation within ``repair_ambiguity``, fitting no worse than
+    #: the mirror with its penalty, that lands the cluster's centre within this many of its RMS
+    #: radii of where the mirror does (as ``mirror_same_place``; the zombie mends for 0.25-2).
+    #: Negative: no rivals. Alone (turn negative) it lost soft.py's tuning person_ref#2 (0.833
+    #: -> 0.453).
     repair_mirror_place: float = 0.5
     #: ... and it counts for every label of a cluster whose best-fitting rotation turns it by
     #: at most this (radians; pi/2: less than end for end, as turns.py's ``wrong``): a small

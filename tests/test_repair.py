@@ -275,8 +275,12 @@ def test_the_mirror_penalty_stays_for_a_mirror_with_a_rotation_in_its_place() ->
 
     # the best rotation turns 160 degrees elsewhere and no rotation is in the mirror's place
     np.testing.assert_allclose(placed([away, away]), [40.0, 42.0, 44.0])
-    # a rotation in the mirror's place (even a worse one, within the window): counted
+    # a rotation in the mirror's place that the penalty puts ahead of it (44 < 45): counted
     np.testing.assert_allclose(placed([away, half]), data)
+    # ... but one that fits worse than the mirror with its penalty (46) does not hold it back
+    data[2] = 46.0
+    np.testing.assert_allclose(placed([away, half]), [40.0, 42.0, 46.0])
+    data[2] = 44.0
     # the best rotation turns only 30 degrees: counted, wherever the others are
     np.testing.assert_allclose(placed([small, away]), data)
     # both tests off: every mirror relieved (repair_mirror_penalty=False before them)

@@ -208,8 +208,10 @@ def placed_data(data: Array, relieved: Array, relief: Array, window: float, matr
 
     The mirror penalty breaks ties between a mirror and a rotation that put the cluster in the
     same place (a symmetric part fits itself flipped as well as turned); there it stays
-    counted. A mirrored label with no such rival — every rotation that fits about as well puts
-    the cluster somewhere else, a look-alike's place — is relieved of it, and the joints judge
+    counted, if the rotation fits no worse than the mirror with its penalty (where the penalty
+    decides between them; a rotation that fits worse anyway is no tie). A mirrored label with
+    no such rival — every rotation that fits about as well puts the cluster somewhere else, a
+    look-alike's place — is relieved of it, and the joints judge
     (Kenney's zombie: its arms' best rotations turn them 160 degrees onto their twins). So is
     none of a cluster whose best-fitting rotation turns it by at most ``turn``: a small turn
     explains the part without a mirror (soft.py's person_ref#2 lost its limbs to mirrors in
@@ -226,7 +228,7 @@ def placed_data(data: Array, relieved: Array, relief: Array, window: float, matr
         Data cost per sample left out, per label (positive on the mirrored labels).
     window : float
         Rivals: rigid labels whose ``data`` is within this of the least ``relieved`` (the
-        cluster's ``repair_ambiguity`` times its size).
+        cluster's ``repair_ambiguity`` times its size) and at most the mirrored label's.
     matrices : (L, 2, 3) float64
         The labels' transforms.
     points : (k, 2) float64
@@ -263,7 +265,8 @@ def placed_data(data: Array, relieved: Array, relief: Array, window: float, matr
     radius = max(float(np.sqrt(((points - centre) ** 2).sum(1).mean())), 1e-12)
     landed = matrices[:, :, :2] @ centre + matrices[:, :, 2]
     apart = np.linalg.norm(landed[mine][:, None] - landed[rivals][None], axis=-1)
-    held = mine[(apart <= tolerance * radius).any(1)]
+    tipped = data[rivals][None] <= data[mine][:, None]  # the penalty decides between them
+    held = mine[((apart <= tolerance * radius) & tipped).any(1)]
     out[held] = data[held]
     return out
 
