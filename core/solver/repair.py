@@ -201,6 +201,106 @@ def cluster_data(costs: Array, members: NDArray[np.int64] | NDArray[np.bool_],
     return data
 
 
+def placed_data(data: Array, relieved: Array, relief: Array, window: float, matrices: Array,
+                points: Array, tolerance: float, turn: float = -1.0) -> Array:
+    """A cluster's repair data: ``relieved`` for a mirrored label without a rigid rival in its
+    place, ``data`` (the mirror penalty counted) for every other label.
+
+    The mirror penalty breaks ties between a mirror and a rotation that put the cluster in the
+    same place (a symmetric part fits itself flipped as well as turned); there it stays
+    counted, if the rotation fits no worse than the mirror with its penalty (where the penalty
+    decides between them; a rotation that fits worse anyway is no tie). A mirrored label with
+    no such rival — every rotation that fits about as well puts the cluster somewhere else, a
+    look-alike's place — is relieved of it, and the joints judge
+    (Kenney's zombie: its arms' best rotations turn them 160 degrees onto their twins). So is
+    none of a cluster whose best-fitting rotation turns it by at most ``turn``: a small turn
+    explains the part without a mirror (soft.py's person_ref#2 lost its limbs to mirrors in
+    other places, rotations of 13-62 degrees given up).
+
+    Parameters
+    ----------
+    data : (L,) float64
+        The cluster's data cost under every label, the penalty counted
+        (:func:`cluster_data` without relief).
+    relieved : (L,) float64
+        The same with ``relief`` left out (:func:`cluster_data` with it).
+    relief : (L,) float64
+        Data cost per sample left out, per label (positive on the mirrored labels).
+    window : float
+        Rivals: rigid labels whose ``data`` is within this of the least ``relieved`` (the
+        cluster's ``repair_ambiguity`` times its size) and at most the mirrored label's.
+    matrices : (L, 2, 3) float64
+        The labels' transforms.
+    points : (k, 2) float64
+        The cluster's reference samples.
+    tolerance : float
+        Same place: a rival lands the cluster's centre within this many of its RMS radii of
+        where the mirrored label lands it (negative: no rivals).
+    turn : float
+        Radians; no relief at all where the best rigid label (least ``data``) turns the
+        cluster by at most this (negative: any turn).
+
+    Returns
+    -------
+    (L,) float64
+    """
+    mirrored = np.flatnonzero(relief > 0.0)
+    rigid = np.flatnonzero(relief <= 0.0)
+    if mirrored.size == 0:
+        return relieved
+    if rigid.size and turn >= 0.0:
+        best = rigid[np.argmin(data[rigid])]
+        if abs(np.arctan2(matrices[best, 1, 0], matrices[best, 0, 0])) <= turn:
+            return data  # the best rotation turns the cluster less than end for end
+    if tolerance < 0.0:
+        return relieved
+    low = relieved.min() + window
+    mine = mirrored[relieved[mirrored] <= low]
+    rivals = np.flatnonzero((data <= low) & (relief <= 0.0))
+    out = data.copy()
+    out[mine] = relieved[mine]
+    if mine.size == 0 or rivals.size == 0:
+        return out
+    centre = points.mean(0)
+    radius = max(float(np.sqrt(((points - centre) ** 2).sum(1).mean())), 1e-12)
+    landed = matrices[:, :, :2] @ centre + matrices[:, :, 2]
+    apart = np.linalg.norm(landed[mine][:, None] - landed[rivals][None], axis=-1)
+    tipped = data[rivals][None] <= data[mine][:, None]  # the penalty decides between them
+    held = mine[((apart <= tolerance * radius) & tipped).any(1)]
+    out[held] = data[held]
+    return out
+
+
+def repair_data(costs: Array, members: NDArray[np.int64] | NDArray[np.bool_],
+                relief: Array | None, cap: float, window: float, matrices: Array | None = None,
+                points: Array | None = None, tolerance: float = -1.0, turn: float = -1.0
+                ) -> Array:
+    """A cluster's data cost under every label for the repair.
+
+    Parameters
+    ----------
+    costs, members, relief, cap
+        As :func:`cluster_data`.
+    window, tolerance, turn
+        As :func:`placed_data`.
+    matrices : (L, 2, 3) float64, optional
+        The labels' transforms.
+    points : (k, 2) float64, optional
+        The cluster's reference samples.
+
+    Returns
+    -------
+    (L,) float64
+        :func:`cluster_data`, the relief given only where :func:`placed_data` gives it (with
+        ``matrices`` and ``points``; without them, to every label as ``relief`` says).
+    """
+    if relief is None or matrices is None or points is None:
+        return cluster_data(costs, members, relief, cap)
+    return placed_data(cluster_data(costs, members, None, cap),
+                       cluster_data(costs, members, relief, cap), relief, window, matrices,
+                       points, tolerance, turn)
+
+
 def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
                 pairs: NDArray[np.int64], middle: Array, config: Config, points: Array,
                 relief: Array | None = None) -> NDArray[np.int64]:
@@ -240,7 +340,9 @@ def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
     for a in clusters.tolist():
         members = labels == a
         size = int(members.sum())
-        data = cluster_data(costs, members, relief, cap)
+        data = repair_data(costs, members, relief, cap, config.repair_ambiguity * size,
+                           matrices, points[members], config.repair_mirror_place,
+                           config.repair_mirror_turn)
         allowed = np.flatnonzero(data <= data.min() + config.repair_ambiguity * size)
         allowed = allowed[np.argsort(data[allowed], kind="stable")]
         allowed = _distinct(allowed, matrices, points[members].mean(0), config)
@@ -308,8 +410,11 @@ class _Terms:
 
     @classmethod
     def of(cls, own: int, members: NDArray[np.int64], costs: Array, ambiguity: float,
-           relief: Array | None = None, cap: float = np.inf) -> _Terms:
-        data = cluster_data(costs, members, relief, cap)  # (L,)
+           relief: Array | None = None, cap: float = np.inf, matrices: Array | None = None,
+           points: Array | None = None, tolerance: float = -1.0, turn: float = -1.0
+           ) -> _Terms:
+        data = repair_data(costs, members, relief, cap, ambiguity * members.size, matrices,
+                           points, tolerance, turn)  # (L,)
         allowed = data <= data.min() + ambiguity * members.size
         allowed[own] = True
         return cls(own, members, data, allowed, np.flatnonzero(allowed))
@@ -378,7 +483,9 @@ def repair_joints(
     relief : (L,) float64, optional
         Data cost per sample included in ``costs`` that the repair leaves out
         (:func:`cluster_data`): the stages pass each mirrored label's ``mirror_penalty``
-        (``Config.repair_mirror_penalty`` off). The penalty makes exact ties go to rotations;
+        (``Config.repair_mirror_penalty`` off), and each cluster takes it only where
+        :func:`placed_data` says (``repair_mirror_turn``, ``repair_mirror_place``; with
+        ``points``). The penalty makes exact ties go to rotations;
         between a mirror in the cluster's own place and a rotation in a look-alike's place,
         which is what the repair decides, it is no tie-break, and the joints are the judge
         (Kenney's zombie: with it, both arms were taken by their twins turned 160 degrees,
@@ -416,8 +523,10 @@ def repair_joints(
             size = int(members.size)
             terms = cache.get(a)
             if terms is None or not np.array_equal(terms.members, members):
-                terms = cache[a] = _Terms.of(a, members, costs, config.repair_ambiguity,
-                                             relief, cap)
+                terms = cache[a] = _Terms.of(
+                    a, members, costs, config.repair_ambiguity, relief, cap, matrices,
+                    None if points is None else points[members], config.repair_mirror_place,
+                    config.repair_mirror_turn)
             rows = terms.rows
             if rows.size < 2:
                 continue
