@@ -96,6 +96,14 @@ class Config:
     descriptor_radius: float = 20.0
     #: Spacing (units) of the curve points the shape context counts.
     descriptor_spacing: float = 0.5
+    #: Shape contexts that move rigidly with the drawing: count points of their own, the
+    #: middle of every ``descriptor_spacing`` span of each curve, and bound their pair count
+    #: stroke by stroke. Off (the default), they count every k-th point of the distance grid's
+    #: points, which follow the frame's axis-aligned box: a copy turned 4 degrees has contexts
+    #: 0.76 apart (L1, of 2) at the same samples. On measures worse on every quality benchmark
+    #: so far (docs/solver.md, "Shape contexts that turn with the drawing"), because exact
+    #: contexts tie where noisy ones did not; kept for the work that makes it pay.
+    rigid_contexts: bool = False
     #: Count only the sample's own stroke (connected curves; a closed outline alone) in its
     #: shape context.
     stroke_contexts: bool = True

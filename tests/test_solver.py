@@ -330,3 +330,42 @@ def test_mirrored_shape_contexts_are_the_contexts_of_the_mirror_image():
     n = len(s.xy)
     diff = np.abs(mirror_contexts(field.descriptors[:n], config) - image.descriptors[:n]).sum(1)
     assert np.mean(diff) < 0.1  # only samples on a bin boundary differ
+
+
+@pytest.mark.parametrize("degrees", [4.0, 37.0])
+def test_rigid_shape_contexts_turn_with_the_drawing(degrees):
+    """With ``rigid_contexts`` a turned copy has the original's contexts at every sample.
+
+    The default counts every k-th point of the distance grid's points, whose spacing follows
+    the frame's axis-aligned box: there a copy turned 4 degrees keeps other points (L1 0.28
+    of 2 here, 0.76 on boy.svg), the known limit the option is for.
+    """
+    from toonrig.core.solver.distance import build_field
+
+    curves, _ = figure(5)
+    curves = 10.0 * curves  # grid cells of 15 units, 30 times the contexts' point spacing
+    a = np.deg2rad(degrees)
+    turn = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+
+    def mean_l1(config: Config) -> float:
+        s = sample_curves(curves, config)
+        field = build_field(curves, s.xy, s.tangent, config, None, s.curve)
+        turned = build_field(curves @ turn.T, s.xy @ turn.T, s.tangent @ turn.T, config, None,
+                             s.curve)
+        n = len(s.xy)
+        return float(np.abs(field.descriptors[:n] - turned.descriptors[:n]).sum(1).mean())
+
+    assert mean_l1(Config(rigid_contexts=True)) < 0.02
+    assert mean_l1(Config()) > 0.1  # the default's known limit (see Config.rigid_contexts)
+
+
+def test_rigid_contexts_bound_their_pairs_stroke_by_stroke():
+    """The thinning bound counts a sample's own stroke only, so far strokes do not thin it."""
+    from toonrig.core.solver.distance import context_stride
+
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(0, 10, (400, 2))  # 400 samples and 400 points in one radius-sized box
+    dense = rng.uniform(0, 10, (400, 2))
+    stroke = np.arange(400) % 100  # ... on 100 strokes of 4 points each
+    assert context_stride(xy, dense, 20.0, 10_000) == 16  # 160,000 pairs without strokes
+    assert context_stride(xy, dense, 20.0, 10_000, stroke, stroke) == 1  # 1,600 with them

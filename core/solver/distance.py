@@ -104,6 +104,32 @@ def dense_points(curves: Array, spacing: float) -> tuple[Array, Array, NDArray[n
     return pts, der, curve_of
 
 
+def context_points(curves: Array, spacing: float) -> tuple[Array, NDArray[np.int64]]:
+    """Points about every ``spacing`` along every curve, for rigid shape contexts.
+
+    Each curve is cut into ``ceil(chord / spacing)`` equal parameter spans (at least one) and
+    gives the middle of each: no point is shared by two curves that meet end to end (a joint
+    of short curves is not counted twice), and the points move rigidly with the curves.
+
+    Parameters
+    ----------
+    curves : (n, 4, 2) float64
+    spacing : float
+
+    Returns
+    -------
+    points : (P, 2) float64
+    curve : (P,) int64
+        The curve of each point.
+    """
+    chord = np.linalg.norm(np.diff(curves, axis=1), axis=-1).sum(1)
+    per_curve = np.clip(np.ceil(chord / spacing).astype(np.int64), 1, 4096)
+    curve_of = np.repeat(np.arange(curves.shape[0]), per_curve)
+    starts = np.cumsum(per_curve) - per_curve
+    t = (np.arange(curve_of.size) - starts[curve_of] + 0.5) / per_curve[curve_of]
+    return bezier_points(curves[curve_of], t[:, None])[:, 0], curve_of
+
+
 def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config,
                    sample_stroke: NDArray[np.int64] | None = None,
                    dense_stroke: NDArray[np.int64] | None = None) -> NDArray[np.float32]:
@@ -124,7 +150,8 @@ def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config,
     rings, sectors = config.descriptor_rings, config.descriptor_sectors
     radius = config.descriptor_radius
     n = xy.shape[0]
-    stride = context_stride(xy, dense, radius, config.context_pair_budget)
+    stride = context_stride(xy, dense, radius, config.context_pair_budget,
+                            *((sample_stroke, dense_stroke) if config.rigid_contexts else ()))
     if stride > 1:  # piled-up curves: count every stride-th curve point (shares barely move)
         dense = dense[::stride]
         dense_stroke = None if dense_stroke is None else dense_stroke[::stride]
@@ -153,13 +180,19 @@ def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config,
     return np.concatenate([hist, flipped]).reshape(2 * n, rings * sectors).astype(np.float32)
 
 
-def context_stride(xy: Array, dense: Array, radius: float, budget: int) -> int:
+def context_stride(xy: Array, dense: Array, radius: float, budget: int,
+                   sample_stroke: NDArray[np.int64] | None = None,
+                   dense_stroke: NDArray[np.int64] | None = None) -> int:
     """Thinning of the curve points that keeps the shape contexts' pair count under ``budget``.
 
     The pairs (sample, curve point within ``radius``) are bounded from above, in ``O(N + P)``,
     by counting the points in a grid of ``radius`` cells and adding, for each sample, the
-    counts of the 3 x 3 cells around its own. Ordinary drawings stay far below the budget
-    (stride 1); coincident or piled-up curves would otherwise cost ``N * P`` work and memory.
+    counts of the 3 x 3 cells around its own. With strokes given, a sample counts only its own
+    stroke's points (as :func:`shape_contexts` does): counted over all strokes, the bound
+    crosses the budget on drawings of ordinary pair counts, and where it does depends on how
+    the frame is turned against the grid (``boy.svg`` turned 8 degrees was thinned, the
+    original not). Ordinary drawings stay far below the budget (stride 1); coincident or
+    piled-up curves would otherwise cost ``N * P`` work and memory.
 
     Parameters
     ----------
@@ -167,6 +200,8 @@ def context_stride(xy: Array, dense: Array, radius: float, budget: int) -> int:
     dense : (P, 2) float64
     radius : float
     budget : int
+    sample_stroke : (N,) int64, optional
+    dense_stroke : (P,) int64, optional
 
     Returns
     -------
@@ -179,11 +214,16 @@ def context_stride(xy: Array, dense: Array, radius: float, budget: int) -> int:
     cd = np.floor((dense - lo) / radius).astype(np.int64) + 1
     cs = np.floor((xy - lo) / radius).astype(np.int64) + 1
     width = int(max(cd[:, 1].max(), cs[:, 1].max())) + 2
-    keys, counts = np.unique(cd[:, 0] * width + cd[:, 1], return_counts=True)
+    height = int(max(cd[:, 0].max(), cs[:, 0].max())) + 2
+    if sample_stroke is None or dense_stroke is None:
+        sample_stroke = np.zeros(len(xy), np.int64)
+        dense_stroke = np.zeros(len(dense), np.int64)
+    keys, counts = np.unique((dense_stroke * height + cd[:, 0]) * width + cd[:, 1],
+                             return_counts=True)
     total = 0
     for dx in (-1, 0, 1):
         for dy in (-1, 0, 1):
-            probe = (cs[:, 0] + dx) * width + (cs[:, 1] + dy)
+            probe = (sample_stroke * height + cs[:, 0] + dx) * width + (cs[:, 1] + dy)
             at = np.clip(np.searchsorted(keys, probe), 0, keys.size - 1)
             total += int(np.where(keys[at] == probe, counts[at], 0).sum())
     return max(1, -(-total // max(budget, 1)))
@@ -269,16 +309,20 @@ def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config
     index = owner[iy, ix].astype(np.int32)
     _, sample = nearest_samples(pts, dense_curve, samples_xy, None)
     _, context_sample = nearest_samples(pts, dense_curve, samples_xy, sample_curve)
-    step = max(1, int(np.ceil(config.descriptor_spacing / (0.5 * cell))))
+    if config.rigid_contexts:
+        context_pts, context_curve = context_points(curves, config.descriptor_spacing)
+    else:  # every step-th grid point (not rigid: the grid follows the frame's box)
+        step = max(1, int(np.ceil(config.descriptor_spacing / (0.5 * cell))))
+        context_pts, context_curve = pts[::step], dense_curve[::step]
     return NearestField(
         origin=lo, cell=cell, index=index, points=pts, tangents=der,
         sample=sample, context_sample=context_sample,
         distance=(dist * cell).astype(np.float32),
-        descriptors=shape_contexts(samples_xy, samples_tangent, pts[::step], config,
+        descriptors=shape_contexts(samples_xy, samples_tangent, context_pts, config,
                                    None if curve_stroke is None or sample_curve is None
                                    else curve_stroke[sample_curve],
                                    None if curve_stroke is None else curve_stroke[
-                                       dense_curve[::step]]),
+                                       context_curve]),
     )
 
 
