@@ -131,6 +131,15 @@ class Config:
     descriptor_weight: float = 5.0
     #: Resolution (cells along the longest side) of the distance field used for nearest points.
     distance_grid: int = 256
+    #: Curves a match is scored against at each cell of that field: 1 (the default) is the
+    #: nearest point of one curve only; above 1, also the nearest points of up to this many
+    #: other curves near the cell, the cheapest of them counting. Where strokes overlap or run
+    #: closer than a cell (a sprite's outline over its fill, boy.svg's hair) the one point is
+    #: often another curve's, whose tangent and shape context do not match: at the exact true
+    #: motion a quarter of Kenney's samples and 71 % of boy.svg's were scored so.
+    overlap_owners: int = 1
+    #: Nearest curve points searched per cell for those other curves.
+    overlap_neighbours: int = 16
     #: Hard bound on the number of grid cells (memory).
     max_grid_cells: int = 4_000_000
 
@@ -522,6 +531,10 @@ class Config:
             problems.append("export_max_pieces must be between 1 and 64")
         if not 0.0 < self.export_bend_tolerance < 1.0:
             problems.append("export_bend_tolerance must be in (0, 1)")
+        if not 1 <= self.overlap_owners <= 8:
+            problems.append("overlap_owners must be between 1 and 8")
+        if not 2 <= self.overlap_neighbours <= 256:
+            problems.append("overlap_neighbours must be between 2 and 256")
         if not 2 <= self.motion_frames <= 1000:
             problems.append("motion_frames must be between 2 and 1000")
         for name in ("svg_max_tags", "max_coincident_curves", "context_pair_budget",

@@ -242,8 +242,28 @@ def cost_matrix(
 
     ``descriptors`` ``(N, D)`` are the points' own shape contexts (see ``distance.point_costs``); a
     mirrored candidate compares their mirror images, and costs ``mirror_penalty`` more (an
-    exact tie goes to the rigid motion). Returns ``None`` if ``cancel`` was set meanwhile.
+    exact tie goes to the rigid motion). With ``Config.overlap_owners`` above 1, each entry is
+    the cheapest over the cell's nearest points on that many curves (``field.overlaps``).
+    Returns ``None`` if ``cancel`` was set meanwhile.
     """
+    views = [field, *field.overlap_views()]
+    if len(views) == 1:
+        return _cost_matrix(pool, points, tangents, field, config, cancel, descriptors)
+    out = None
+    for k, view in enumerate(views):
+        part = _cost_matrix(pool, points, tangents, view, config,
+                            sub(cancel, k / len(views), (k + 1) / len(views)), descriptors)
+        if part is None:
+            return None
+        out = part if out is None else np.minimum(out, part, out=out)
+    return out
+
+
+def _cost_matrix(
+    pool: Candidates, points: Array, tangents: Array, field: NearestField, config: Config,
+    cancel=None, descriptors: NDArray[np.float32] | None = None,
+) -> Array | None:
+    """:func:`cost_matrix` against one curve per cell (``field.index``)."""
     n = points.shape[0]
     out = np.empty((n, len(pool)))
     width = 1 if descriptors is None else descriptors.shape[1]

@@ -8,7 +8,7 @@ looks up its cell and measures the exact distance to that dense point, so distan
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from dataclasses import field as dataclass_field
 
 import numpy as np
@@ -49,6 +49,10 @@ class NearestField:
     tables : dict
         Memo of :func:`context_table` by query contexts (the same few query sets are scored
         against a frame in every iteration).
+    overlaps : tuple of ((h, w) int32, (h, w) float32)
+        Per further curve (``Config.overlap_owners - 1`` of them): each cell's nearest dense
+        point on a curve other than ``index``'s and the earlier overlaps' (``index``'s own
+        where there is none), and its distance (units) from the cell centre.
     """
 
     origin: Array
@@ -61,6 +65,14 @@ class NearestField:
     distance: NDArray[np.float32]
     descriptors: NDArray[np.float32]
     tables: dict[bytes, NDArray[np.float32]] = dataclass_field(default_factory=dict, repr=False)
+    overlaps: tuple[tuple[NDArray[np.int32], NDArray[np.float32]], ...] = ()
+
+    def overlap_views(self) -> list[NearestField]:
+        """The field once per other curve of each cell (``Config.overlap_owners``): the same
+        points and contexts (and memo of context tables), ``index`` and ``distance`` of the
+        cell's nearest point on its second, third... curve."""
+        return [replace(self, index=index, distance=distance, overlaps=(), tables=self.tables)
+                for index, distance in self.overlaps]
 
     def cells(self, query: Array) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
         """Grid row, column and inside-grid mask of query points ``(..., 2)``."""
@@ -318,12 +330,64 @@ def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config
         origin=lo, cell=cell, index=index, points=pts, tangents=der,
         sample=sample, context_sample=context_sample,
         distance=(dist * cell).astype(np.float32),
+        overlaps=overlap_owners(index, (dist * cell).astype(np.float32), lo, cell, pts,
+                                dense_curve, config),
         descriptors=shape_contexts(samples_xy, samples_tangent, context_pts, config,
                                    None if curve_stroke is None or sample_curve is None
                                    else curve_stroke[sample_curve],
                                    None if curve_stroke is None else curve_stroke[
                                        context_curve]),
     )
+
+
+def overlap_owners(index: NDArray[np.int32], distance: NDArray[np.float32], origin: Array,
+                   cell: float, points: Array, point_curve: NDArray[np.int64], config: Config
+                   ) -> tuple[tuple[NDArray[np.int32], NDArray[np.float32]], ...]:
+    """Each cell's nearest points on further curves (see ``NearestField.overlaps``).
+
+    Only cells nearer the curves than ``data_cost_cap`` are searched (a match farther away
+    costs the cap whatever it meets), among the ``overlap_neighbours`` nearest dense points
+    of the cell's centre, in blocks of ``chunk_elements``.
+
+    Parameters
+    ----------
+    index : (h, w) int32
+        The cell's nearest dense point (the first curve).
+    distance : (h, w) float32
+        Its distance (units).
+    points : (P, 2) float64
+    point_curve : (P,) int64
+
+    Returns
+    -------
+    tuple of ((h, w) int32, (h, w) float32)
+        ``Config.overlap_owners - 1`` layers.
+    """
+    layers = max(0, config.overlap_owners - 1)
+    if layers == 0 or points.shape[0] < 2:
+        return ()
+    k = int(min(max(2, config.overlap_neighbours), points.shape[0]))
+    near = np.flatnonzero(distance.ravel() < config.data_cost_cap)
+    h, w = index.shape
+    out_index = [index.ravel().copy() for _ in range(layers)]
+    out_dist = [distance.ravel().copy() for _ in range(layers)]
+    tree = cKDTree(points)
+    for start in range(0, near.size, max(1, config.chunk_elements // k)):
+        cells = near[start : start + max(1, config.chunk_elements // k)]
+        centre = origin + (np.column_stack([cells % w, cells // w]) + 0.5) * cell
+        dist, nn = tree.query(centre, k=k)
+        curve = point_curve[nn]
+        taken = point_curve[index.ravel()[cells]][:, None]
+        for layer in range(layers):
+            free = np.all(curve[:, :, None] != taken[:, None, :], axis=2)
+            first = np.argmax(free, axis=1)
+            found = free[np.arange(cells.size), first]
+            pick = nn[np.arange(cells.size), first]
+            out_index[layer][cells[found]] = pick[found]
+            out_dist[layer][cells[found]] = dist[np.arange(cells.size), first][found]
+            taken = np.column_stack([taken, np.where(found, point_curve[pick], taken[:, 0])])
+    return tuple((i.reshape(h, w).astype(np.int32), d.reshape(h, w).astype(np.float32))
+                 for i, d in zip(out_index, out_dist, strict=True))
 
 
 def point_costs(
