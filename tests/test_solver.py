@@ -369,3 +369,56 @@ def test_rigid_contexts_bound_their_pairs_stroke_by_stroke():
     stroke = np.arange(400) % 100  # ... on 100 strokes of 4 points each
     assert context_stride(xy, dense, 20.0, 10_000) == 16  # 160,000 pairs without strokes
     assert context_stride(xy, dense, 20.0, 10_000, stroke, stroke) == 1  # 1,600 with them
+
+
+def _line(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return np.stack([a, a + (b - a) / 3, a + 2 * (b - a) / 3, b])
+
+
+def test_overlap_owners_score_a_match_against_its_own_curve_under_another():
+    """A line drawn along a square's bottom edge (closer than a grid cell): the grid's one
+    point per cell is mostly the square's (drawn later), whose context is another shape; with
+    ``overlap_owners`` the line's own points count too, and each cost is the cheaper one."""
+    from toonrig.core.solver import candidates as cand
+    from toonrig.core.solver.distance import build_field
+
+    line = [_line((0, 0), (40, 0))]
+    square = [_line((0, 0.01), (40, 0.01)), _line((40, 0.01), (40, 40)),
+              _line((40, 40), (0, 40)), _line((0, 40), (0, 0.01))]
+    curves = np.stack(line + square)
+    stroke = np.array([0, 1, 1, 1, 1])
+    costs = {}
+    for owners in (1, 2):
+        config = Config(overlap_owners=owners, samples_per_curve=16)
+        s = sample_curves(curves, config)
+        field = build_field(curves, s.xy, s.tangent, config, stroke, s.curve)
+        mine = s.curve == 0
+        identity = cand.from_matrices(np.array([[[1.0, 0, 0], [0, 1.0, 0]]]))
+        desc = field.descriptors[: len(s.xy)][mine]
+        costs[owners] = cand.cost_matrix(identity, s.xy[mine], s.tangent[mine], field, config,
+                                         None, desc)[:, 0]
+        assert len(field.overlaps) == owners - 1
+    assert np.all(costs[2] <= costs[1])
+    assert costs[1].mean() > 1.0  # scored against the square's contexts
+    assert costs[2].mean() < 0.2  # against its own
+
+
+def test_overlap_owners_change_nothing_where_curves_are_apart():
+    from toonrig.core.solver import candidates as cand
+    from toonrig.core.solver.distance import build_field
+
+    curves, _ = figure(3)
+    rng = np.random.default_rng(1)
+    pool = cand.from_matrices(np.stack([geo.rigid(a, t) for a, t in
+                                        zip(rng.uniform(-0.3, 0.3, 8),
+                                            rng.uniform(-2, 2, (8, 2)), strict=True)]))
+    out = []
+    for owners in (1, 3):
+        config = Config(overlap_owners=owners)
+        s = sample_curves(curves, config)
+        field = build_field(curves, s.xy, s.tangent, config, None, s.curve)
+        out.append(cand.cost_matrix(pool, s.xy, s.tangent, field, config, None,
+                                    field.descriptors[: len(s.xy)]))
+    assert np.all(out[1] <= out[0])
+    assert np.mean(out[1] == out[0]) > 0.5  # most cells hold one curve only
