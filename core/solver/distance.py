@@ -8,7 +8,7 @@ looks up its cell and measures the exact distance to that dense point, so distan
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from dataclasses import field as dataclass_field
 
 import numpy as np
@@ -49,6 +49,10 @@ class NearestField:
     tables : dict
         Memo of :func:`context_table` by query contexts (the same few query sets are scored
         against a frame in every iteration).
+    overlaps : tuple of ((h, w) int32, (h, w) float32)
+        Per further curve (``Config.overlap_owners - 1`` of them): each cell's nearest dense
+        point on a curve other than ``index``'s and the earlier overlaps' (``index``'s own
+        where there is none), and its distance (units) from the cell centre.
     """
 
     origin: Array
@@ -61,6 +65,14 @@ class NearestField:
     distance: NDArray[np.float32]
     descriptors: NDArray[np.float32]
     tables: dict[bytes, NDArray[np.float32]] = dataclass_field(default_factory=dict, repr=False)
+    overlaps: tuple[tuple[NDArray[np.int32], NDArray[np.float32]], ...] = ()
+
+    def overlap_views(self) -> list[NearestField]:
+        """The field once per other curve of each cell (``Config.overlap_owners``): the same
+        points and contexts (and memo of context tables), ``index`` and ``distance`` of the
+        cell's nearest point on its second, third... curve."""
+        return [replace(self, index=index, distance=distance, overlaps=(), tables=self.tables)
+                for index, distance in self.overlaps]
 
     def cells(self, query: Array) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
         """Grid row, column and inside-grid mask of query points ``(..., 2)``."""
@@ -104,6 +116,32 @@ def dense_points(curves: Array, spacing: float) -> tuple[Array, Array, NDArray[n
     return pts, der, curve_of
 
 
+def context_points(curves: Array, spacing: float) -> tuple[Array, NDArray[np.int64]]:
+    """Points about every ``spacing`` along every curve, for rigid shape contexts.
+
+    Each curve is cut into ``ceil(chord / spacing)`` equal parameter spans (at least one) and
+    gives the middle of each: no point is shared by two curves that meet end to end (a joint
+    of short curves is not counted twice), and the points move rigidly with the curves.
+
+    Parameters
+    ----------
+    curves : (n, 4, 2) float64
+    spacing : float
+
+    Returns
+    -------
+    points : (P, 2) float64
+    curve : (P,) int64
+        The curve of each point.
+    """
+    chord = np.linalg.norm(np.diff(curves, axis=1), axis=-1).sum(1)
+    per_curve = np.clip(np.ceil(chord / spacing).astype(np.int64), 1, 4096)
+    curve_of = np.repeat(np.arange(curves.shape[0]), per_curve)
+    starts = np.cumsum(per_curve) - per_curve
+    t = (np.arange(curve_of.size) - starts[curve_of] + 0.5) / per_curve[curve_of]
+    return bezier_points(curves[curve_of], t[:, None])[:, 0], curve_of
+
+
 def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config,
                    sample_stroke: NDArray[np.int64] | None = None,
                    dense_stroke: NDArray[np.int64] | None = None) -> NDArray[np.float32]:
@@ -124,7 +162,8 @@ def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config,
     rings, sectors = config.descriptor_rings, config.descriptor_sectors
     radius = config.descriptor_radius
     n = xy.shape[0]
-    stride = context_stride(xy, dense, radius, config.context_pair_budget)
+    stride = context_stride(xy, dense, radius, config.context_pair_budget,
+                            *((sample_stroke, dense_stroke) if config.rigid_contexts else ()))
     if stride > 1:  # piled-up curves: count every stride-th curve point (shares barely move)
         dense = dense[::stride]
         dense_stroke = None if dense_stroke is None else dense_stroke[::stride]
@@ -153,13 +192,19 @@ def shape_contexts(xy: Array, tangent: Array, dense: Array, config: Config,
     return np.concatenate([hist, flipped]).reshape(2 * n, rings * sectors).astype(np.float32)
 
 
-def context_stride(xy: Array, dense: Array, radius: float, budget: int) -> int:
+def context_stride(xy: Array, dense: Array, radius: float, budget: int,
+                   sample_stroke: NDArray[np.int64] | None = None,
+                   dense_stroke: NDArray[np.int64] | None = None) -> int:
     """Thinning of the curve points that keeps the shape contexts' pair count under ``budget``.
 
     The pairs (sample, curve point within ``radius``) are bounded from above, in ``O(N + P)``,
     by counting the points in a grid of ``radius`` cells and adding, for each sample, the
-    counts of the 3 x 3 cells around its own. Ordinary drawings stay far below the budget
-    (stride 1); coincident or piled-up curves would otherwise cost ``N * P`` work and memory.
+    counts of the 3 x 3 cells around its own. With strokes given, a sample counts only its own
+    stroke's points (as :func:`shape_contexts` does): counted over all strokes, the bound
+    crosses the budget on drawings of ordinary pair counts, and where it does depends on how
+    the frame is turned against the grid (``boy.svg`` turned 8 degrees was thinned, the
+    original not). Ordinary drawings stay far below the budget (stride 1); coincident or
+    piled-up curves would otherwise cost ``N * P`` work and memory.
 
     Parameters
     ----------
@@ -167,6 +212,8 @@ def context_stride(xy: Array, dense: Array, radius: float, budget: int) -> int:
     dense : (P, 2) float64
     radius : float
     budget : int
+    sample_stroke : (N,) int64, optional
+    dense_stroke : (P,) int64, optional
 
     Returns
     -------
@@ -179,11 +226,16 @@ def context_stride(xy: Array, dense: Array, radius: float, budget: int) -> int:
     cd = np.floor((dense - lo) / radius).astype(np.int64) + 1
     cs = np.floor((xy - lo) / radius).astype(np.int64) + 1
     width = int(max(cd[:, 1].max(), cs[:, 1].max())) + 2
-    keys, counts = np.unique(cd[:, 0] * width + cd[:, 1], return_counts=True)
+    height = int(max(cd[:, 0].max(), cs[:, 0].max())) + 2
+    if sample_stroke is None or dense_stroke is None:
+        sample_stroke = np.zeros(len(xy), np.int64)
+        dense_stroke = np.zeros(len(dense), np.int64)
+    keys, counts = np.unique((dense_stroke * height + cd[:, 0]) * width + cd[:, 1],
+                             return_counts=True)
     total = 0
     for dx in (-1, 0, 1):
         for dy in (-1, 0, 1):
-            probe = (cs[:, 0] + dx) * width + (cs[:, 1] + dy)
+            probe = (sample_stroke * height + cs[:, 0] + dx) * width + (cs[:, 1] + dy)
             at = np.clip(np.searchsorted(keys, probe), 0, keys.size - 1)
             total += int(np.where(keys[at] == probe, counts[at], 0).sum())
     return max(1, -(-total // max(budget, 1)))
@@ -269,17 +321,73 @@ def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config
     index = owner[iy, ix].astype(np.int32)
     _, sample = nearest_samples(pts, dense_curve, samples_xy, None)
     _, context_sample = nearest_samples(pts, dense_curve, samples_xy, sample_curve)
-    step = max(1, int(np.ceil(config.descriptor_spacing / (0.5 * cell))))
+    if config.rigid_contexts:
+        context_pts, context_curve = context_points(curves, config.descriptor_spacing)
+    else:  # every step-th grid point (not rigid: the grid follows the frame's box)
+        step = max(1, int(np.ceil(config.descriptor_spacing / (0.5 * cell))))
+        context_pts, context_curve = pts[::step], dense_curve[::step]
     return NearestField(
         origin=lo, cell=cell, index=index, points=pts, tangents=der,
         sample=sample, context_sample=context_sample,
         distance=(dist * cell).astype(np.float32),
-        descriptors=shape_contexts(samples_xy, samples_tangent, pts[::step], config,
+        overlaps=overlap_owners(index, (dist * cell).astype(np.float32), lo, cell, pts,
+                                dense_curve, config),
+        descriptors=shape_contexts(samples_xy, samples_tangent, context_pts, config,
                                    None if curve_stroke is None or sample_curve is None
                                    else curve_stroke[sample_curve],
                                    None if curve_stroke is None else curve_stroke[
-                                       dense_curve[::step]]),
+                                       context_curve]),
     )
+
+
+def overlap_owners(index: NDArray[np.int32], distance: NDArray[np.float32], origin: Array,
+                   cell: float, points: Array, point_curve: NDArray[np.int64], config: Config
+                   ) -> tuple[tuple[NDArray[np.int32], NDArray[np.float32]], ...]:
+    """Each cell's nearest points on further curves (see ``NearestField.overlaps``).
+
+    Only cells nearer the curves than ``data_cost_cap`` are searched (a match farther away
+    costs the cap whatever it meets), among the ``overlap_neighbours`` nearest dense points
+    of the cell's centre, in blocks of ``chunk_elements``.
+
+    Parameters
+    ----------
+    index : (h, w) int32
+        The cell's nearest dense point (the first curve).
+    distance : (h, w) float32
+        Its distance (units).
+    points : (P, 2) float64
+    point_curve : (P,) int64
+
+    Returns
+    -------
+    tuple of ((h, w) int32, (h, w) float32)
+        ``Config.overlap_owners - 1`` layers.
+    """
+    layers = max(0, config.overlap_owners - 1)
+    if layers == 0 or points.shape[0] < 2:
+        return ()
+    k = int(min(max(2, config.overlap_neighbours), points.shape[0]))
+    near = np.flatnonzero(distance.ravel() < config.data_cost_cap)
+    h, w = index.shape
+    out_index = [index.ravel().copy() for _ in range(layers)]
+    out_dist = [distance.ravel().copy() for _ in range(layers)]
+    tree = cKDTree(points)
+    for start in range(0, near.size, max(1, config.chunk_elements // k)):
+        cells = near[start : start + max(1, config.chunk_elements // k)]
+        centre = origin + (np.column_stack([cells % w, cells // w]) + 0.5) * cell
+        dist, nn = tree.query(centre, k=k)
+        curve = point_curve[nn]
+        taken = point_curve[index.ravel()[cells]][:, None]
+        for layer in range(layers):
+            free = np.all(curve[:, :, None] != taken[:, None, :], axis=2)
+            first = np.argmax(free, axis=1)
+            found = free[np.arange(cells.size), first]
+            pick = nn[np.arange(cells.size), first]
+            out_index[layer][cells[found]] = pick[found]
+            out_dist[layer][cells[found]] = dist[np.arange(cells.size), first][found]
+            taken = np.column_stack([taken, np.where(found, point_curve[pick], taken[:, 0])])
+    return tuple((i.reshape(h, w).astype(np.int32), d.reshape(h, w).astype(np.float32))
+                 for i, d in zip(out_index, out_dist, strict=True))
 
 
 def point_costs(
