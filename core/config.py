@@ -175,6 +175,15 @@ class Config:
     #: energy, so the labellings are those of plain cycles, from about half the cut time on
     #: Kenney idle -> cheer (docs/solver.md, "Round 5"). False: every label in every cycle.
     cut_skip: bool = True
+    #: Run each iteration's reverse cut in a helper process beside the forward one (both
+    #: one-way cuts are independent; gco holds Python's lock, so threads cannot), on machines
+    #: with 2 cores or more and for cuts of at least ``parallel_min_entries`` sites x labels.
+    #: The same labellings (``core/solver/helper.py``); False: every cut in this process.
+    parallel_cuts: bool = True
+    #: Smallest reverse cut (sites x labels) worth the helper: below it, sending the table
+    #: and the helper's start costs more than the cut saves (the 26-curve character's cuts
+    #: are ~40,000 entries; Kenney's 0.6-2.3 M, boy.svg's 0.4-3.4 M).
+    parallel_min_entries: int = 200_000
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
     #: Iterations of the main loop (thesis 4.8 used 5).
@@ -508,6 +517,8 @@ class Config:
             problems.append("gco_max_cycles must be at least 1")
         if self.cut_shortlist < 0:
             problems.append("cut_shortlist must be at least 0")
+        if self.parallel_min_entries < 0:
+            problems.append("parallel_min_entries must be at least 0")
         if self.resolve_iterations < 0:
             problems.append("resolve_iterations must be at least 0")
         if self.coarse_samples < 0:

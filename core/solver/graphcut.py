@@ -160,6 +160,26 @@ def expand(
     return _expand_gco(data, edges, weights, label_cost, max_cycles, cancel, shortlist, skip)
 
 
+@dataclass(frozen=True, eq=False)
+class CutProblem:
+    """One :func:`expand` call's inputs (see there), so a cut can be kept, looked up, or sent
+    to another process (:mod:`.helper`) whole."""
+
+    data: Array
+    edges: NDArray[np.int64]
+    weights: Array
+    label_cost: float
+    max_cycles: int
+    backend: str = "auto"
+    shortlist: int = 0
+    skip: bool = False
+
+    def solve(self, cancel=None) -> Labelling:
+        """:func:`expand` of this problem."""
+        return expand(self.data, self.edges, self.weights, self.label_cost, self.max_cycles,
+                      cancel, backend=self.backend, shortlist=self.shortlist, skip=self.skip)
+
+
 def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
                 max_cycles: int, cancel=None, shortlist: int = 0,
                 skip: bool = False) -> Labelling:

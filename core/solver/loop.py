@@ -17,7 +17,7 @@ import numpy as np
 from ..config import DEFAULT_CONFIG, Config
 from ..corrections import Corrections
 from ..drawing import Drawing
-from . import constraints, stages
+from . import constraints, oneway, stages
 from .coarse import applies, coarse_problem
 from .progress import ProgressCallback, Watch
 from .result import STAGES, Snapshot, SolveResult
@@ -175,14 +175,15 @@ def iter_solve(
             hook = stages.stay_hook(state, config.sample_label_margin,
                                     config.sample_label_free_cost, config.data_cost_cap, hook)
         yield snap(state, "candidates", it, float("nan"))
-        for index, direction in enumerate(("forward", "reverse"), start=1):
-            if enter(direction, it, index):
+        # forward, then reverse; a big drawing's reverse cut beside the forward one
+        def enter_way(direction: str, it: int = it) -> bool:
+            return enter(direction, it, 1 if direction == "forward" else 2)
+
+        for way in oneway.both_ways(setup, state, config, watch, enter_way, hook, reuse):
+            if way is None or stopped(watch):
                 return None
-            step = stages.unidirectional(setup, state, direction, config, watch, hook, reuse)
+            direction, state, energy = way
             clock.tick(direction)
-            if step is None or stopped(watch):
-                return None
-            state, energy = step
             yield snap(state, direction, it, energy)
         if enter("bidirectional", it, 3):
             return None

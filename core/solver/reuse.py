@@ -40,7 +40,7 @@ from ..corrections import Corrections
 from ..drawing import Drawing
 from ..geometry import Array
 from . import candidates as cand
-from .graphcut import Labelling, expand
+from .graphcut import CutProblem, Labelling
 from .state import Setup, State, prepare
 
 #: ``Config`` fields that do not change what is kept (the cache's own bound).
@@ -87,6 +87,12 @@ def _problem_key(data: Array, edges: NDArray[np.int64], weights: Array, label_co
         digest.update(np.ascontiguousarray(array).tobytes())
     digest.update(repr((float(label_cost), int(max_cycles), backend)).encode())
     return digest.digest()
+
+
+def _cut_key(problem: CutProblem) -> bytes:
+    return _problem_key(problem.data, problem.edges, problem.weights, problem.label_cost,
+                        problem.max_cycles,
+                        f"{problem.backend}/{problem.shortlist}/{problem.skip}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,19 +193,35 @@ class Reuse:
                max_cycles: int, cancel: threading.Event | None = None, *,
                backend: str = "auto", shortlist: int = 0, skip: bool = False) -> Labelling:
         """``graphcut.expand``, answered from the last solve when the problem is the same."""
-        run = self._require()
-        key = _problem_key(data, edges, weights, label_cost, max_cycles,
-                           f"{backend}/{shortlist}/{skip}")
-        if run.old is not None and key in run.old.cuts:
-            self.stats["cuts"] += 1
-            result = run.old.cuts[key]
-        else:
-            result = expand(data, edges, weights, label_cost, max_cycles, cancel,
-                            backend=backend, shortlist=shortlist, skip=skip)
-        if not result.cancelled:
-            run.cuts.pop(key, None)
-            run.cuts[key] = result
+        problem = CutProblem(data, edges, weights, label_cost, max_cycles, backend, shortlist,
+                             skip)
+        result = self.kept_cut(problem)
+        if result is None:
+            result = problem.solve(cancel)
+            self.keep_cut(problem, result)
         return result
+
+    def kept_cut(self, problem: CutProblem) -> Labelling | None:
+        """The last solve's answer to this very cut (kept for the next solve too), or
+        ``None``."""
+        run = self._require()
+        key = _cut_key(problem)
+        if run.old is None or key not in run.old.cuts:
+            return None
+        self.stats["cuts"] += 1
+        result = run.old.cuts[key]
+        run.cuts.pop(key, None)
+        run.cuts[key] = result
+        return result
+
+    def keep_cut(self, problem: CutProblem, result: Labelling) -> None:
+        """Keep ``result`` of ``problem`` for the next solve (not when it was cancelled)."""
+        if result.cancelled:
+            return
+        run = self._require()
+        key = _cut_key(problem)
+        run.cuts.pop(key, None)
+        run.cuts[key] = result
 
     def finished_state(self, corrections: Corrections | None) -> State | None:
         """The state a previous solve with the same pins, *together*, *apart* and locks

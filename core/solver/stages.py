@@ -1,7 +1,8 @@
 """The solver's stages, one pure function each over the frozen :class:`~.state.State`.
 
-Per iteration (thesis 4.5-4.8): :func:`unidirectional` forward (reference sites) and reverse
-(deformed sites, inverse transforms, same label ids), :func:`bidirectional` over both frames
+Per iteration (thesis 4.5-4.8): :func:`.oneway.unidirectional` forward (reference sites) and
+reverse (deformed sites, inverse transforms, same label ids; both at once with
+:func:`.oneway.both_ways`), :func:`bidirectional` over both frames
 with reliable and unreliable neighbours (Algorithm 4) and the joint repair, :func:`refit` of the
 clusters, then :func:`next_pool`: the labels in use plus random ones from the initial pool.
 :func:`finish` turns the last state into a :class:`~.result.SolveResult`. ``loop.iter_solve``
@@ -150,37 +151,6 @@ def initial_pool(setup: Setup, config: Config, rng: np.random.Generator,
     pool_all = cand.deduplicate(cand.concat(proposals), config)
     return cand.prune(pool_all, p, v, setup.def_field, config, rng, setup.ref_strokes,
                       sub(cancel, 0.4, 1.0))
-
-
-def unidirectional(setup: Setup, state: State, direction: str, config: Config,
-                   cancel: threading.Event | None, adjust: CostHook | None = None,
-                   reuse: Reuse | None = None) -> tuple[State, float] | None:
-    """Eqs. 4.1-4.5 in one direction: ``"forward"`` labels the reference samples with the
-    pool's transforms, ``"reverse"`` the deformed samples with their inverses (same label ids).
-    ``adjust(costs, labels, reverse)`` may change the data costs (the animator's pins);
-    ``reuse`` answers the data costs and the cut from the previous solve where they are the same.
-    Returns the new state and the labelling's energy, ``None`` if cancelled."""
-    if direction == "forward":
-        labels_of, pts, tangents = state.pool, setup.p, setup.v
-        field, edges, desc = setup.def_field, setup.ref_edges, setup.p_desc
-    else:
-        labels_of, pts, tangents = state.pool.inverse(), setup.q, setup.u
-        field, edges, desc = setup.ref_field, setup.def_edges, setup.q_desc
-    cost_matrix = cand.cost_matrix if reuse is None else reuse.cost_matrix(direction)
-    costs = cost_matrix(labels_of, pts, tangents, field, config, sub(cancel, 0.0, 0.6), desc)
-    if costs is None:
-        return None
-    if adjust is not None:
-        costs = adjust(costs, labels_of, direction == "reverse")
-    cut = expand if reuse is None else reuse.expand
-    run = cut(costs, edges, np.full(len(edges), config.smooth_weight), config.label_cost,
-              config.gco_max_cycles, cancel, backend=config.graphcut_backend,
-              shortlist=config.cut_shortlist, skip=config.cut_skip)
-    if run.cancelled:
-        return None
-    if direction == "forward":
-        return state.but(d_fwd=costs, fwd_labels=run.labels, ref_ids=run.labels), run.energy
-    return state.but(d_rev=costs, rev_labels=run.labels, def_ids=run.labels), run.energy
 
 
 def stay_hook(state: State, margin: float, free_cost: float = float("inf"),

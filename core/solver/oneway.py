@@ -1,0 +1,154 @@
+"""The one-way labellings of an iteration (thesis eqs. 4.1-4.5), one after the other or at once.
+
+:func:`unidirectional` labels one frame's samples: ``"forward"`` the reference samples with
+the pool's transforms, ``"reverse"`` the deformed samples with their inverses (same label
+ids). The two are independent, so :func:`both_ways` runs a big drawing's reverse cut in the
+helper process (:mod:`.helper`) while this process cuts forward; the labellings are the same.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Iterator
+
+import numpy as np
+
+from ..config import Config
+from ..geometry import Array
+from . import candidates as cand
+from . import helper
+from .graphcut import CutProblem, Labelling
+from .progress import sub
+from .reuse import Reuse
+from .state import Setup, State
+
+CostHook = Callable[[Array, cand.Candidates, bool], Array]
+#: One direction's outcome: (direction, new state, energy), or ``None`` when cancelled.
+Step = tuple[str, State, float] | None
+
+
+def costs_of(setup: Setup, state: State, direction: str, config: Config, cancel,
+             adjust: CostHook | None = None, reuse: Reuse | None = None) -> Array | None:
+    """One direction's data costs ``(sites, labels)`` (eq. 4.2), ``adjust`` applied (the
+    animator's pins); ``None`` if cancelled."""
+    if direction == "forward":
+        labels_of, pts, tangents = state.pool, setup.p, setup.v
+        field, desc = setup.def_field, setup.p_desc
+    else:
+        labels_of, pts, tangents = state.pool.inverse(), setup.q, setup.u
+        field, desc = setup.ref_field, setup.q_desc
+    cost_matrix = cand.cost_matrix if reuse is None else reuse.cost_matrix(direction)
+    costs = cost_matrix(labels_of, pts, tangents, field, config, cancel, desc)
+    if costs is not None and adjust is not None:
+        costs = adjust(costs, labels_of, direction == "reverse")
+    return costs
+
+
+def _problem(setup: Setup, direction: str, costs: Array, config: Config) -> CutProblem:
+    edges = setup.ref_edges if direction == "forward" else setup.def_edges
+    return CutProblem(costs, edges, np.full(len(edges), config.smooth_weight),
+                      config.label_cost, config.gco_max_cycles, config.graphcut_backend,
+                      config.cut_shortlist, config.cut_skip)
+
+
+def _cut(problem: CutProblem, cancel, reuse: Reuse | None) -> Labelling:
+    return problem.solve(cancel) if reuse is None else reuse.expand(
+        problem.data, problem.edges, problem.weights, problem.label_cost, problem.max_cycles,
+        cancel, backend=problem.backend, shortlist=problem.shortlist, skip=problem.skip)
+
+
+def _labelled(state: State, direction: str, costs: Array, run: Labelling) -> Step:
+    if run.cancelled:
+        return None
+    if direction == "forward":
+        return direction, state.but(d_fwd=costs, fwd_labels=run.labels,
+                                    ref_ids=run.labels), run.energy
+    return direction, state.but(d_rev=costs, rev_labels=run.labels,
+                                def_ids=run.labels), run.energy
+
+
+def unidirectional(setup: Setup, state: State, direction: str, config: Config,
+                   cancel: threading.Event | None, adjust: CostHook | None = None,
+                   reuse: Reuse | None = None) -> tuple[State, float] | None:
+    """Eqs. 4.1-4.5 in one direction: ``"forward"`` labels the reference samples with the
+    pool's transforms, ``"reverse"`` the deformed samples with their inverses (same label ids).
+    ``adjust(costs, labels, reverse)`` may change the data costs (the animator's pins);
+    ``reuse`` answers the data costs and the cut from the previous solve where they are the same.
+    Returns the new state and the labelling's energy, ``None`` if cancelled."""
+    costs = costs_of(setup, state, direction, config, sub(cancel, 0.0, 0.6), adjust, reuse)
+    if costs is None:
+        return None
+    step = _labelled(state, direction, costs, _cut(_problem(setup, direction, costs, config),
+                                                   cancel, reuse))
+    return None if step is None else (step[1], step[2])
+
+
+def reverse_result(pending: helper.Pending, cancel) -> Labelling:
+    """The reverse cut from the helper (waiting here is the reverse cut's time)."""
+    return pending.result(cancel)
+
+
+def both_ways(setup: Setup, state: State, config: Config, cancel,
+              enter: Callable[[str], bool], adjust: CostHook | None = None,
+              reuse: Reuse | None = None) -> Iterator[Step]:
+    """Forward, then reverse :func:`unidirectional` steps, yielded in that order.
+
+    ``enter(direction)`` starts each direction's progress stage (``True``: cancelled). When
+    the reverse cut is big enough (:func:`.helper.wanted`), both directions' data costs come
+    first, then the reverse cut goes to the helper process and the forward one runs here,
+    and the reverse waits for the helper: the same labellings as one after the other.
+    """
+    if enter("forward"):
+        yield None
+        return
+    entries = setup.m * len(state.pool)
+    if not helper.wanted(entries, config):
+        forward = unidirectional(setup, state, "forward", config, cancel, adjust, reuse)
+        if forward is None:
+            yield None
+            return
+        yield ("forward", *forward)
+        state = forward[0]
+        if enter("reverse"):
+            yield None
+            return
+        reverse = unidirectional(setup, state, "reverse", config, cancel, adjust, reuse)
+        yield None if reverse is None else ("reverse", *reverse)
+        return
+    d_fwd = costs_of(setup, state, "forward", config, sub(cancel, 0.0, 0.3), adjust, reuse)
+    d_rev = (None if d_fwd is None else
+             costs_of(setup, state, "reverse", config, sub(cancel, 0.3, 0.6), adjust, reuse))
+    if d_fwd is None or d_rev is None:
+        yield None
+        return
+    rev = _problem(setup, "reverse", d_rev, config)
+    kept = reuse.kept_cut(rev) if reuse is not None else None
+    pending = None if kept is not None else helper.submit(rev)
+    forward_step = _labelled(state, "forward", d_fwd,
+                             _cut(_problem(setup, "forward", d_fwd, config), cancel, reuse))
+    if forward_step is None:
+        if pending is not None:
+            pending.result(_CANCELLED)  # stop the helper's cut too
+        yield None
+        return
+    yield forward_step
+    if enter("reverse"):
+        if pending is not None:
+            pending.result(_CANCELLED)
+        yield None
+        return
+    if kept is not None:
+        run = kept
+    elif pending is None:  # the helper was busy or could not start: cut here
+        run = _cut(rev, cancel, reuse)
+    else:
+        run = reverse_result(pending, cancel)
+        if reuse is not None:
+            reuse.keep_cut(rev, run)
+    yield _labelled(forward_step[1], "reverse", d_rev, run)
+
+
+_CANCELLED = threading.Event()
+_CANCELLED.set()
+
+__all__ = ["both_ways", "costs_of", "reverse_result", "unidirectional"]

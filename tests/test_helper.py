@@ -1,0 +1,128 @@
+"""The reverse cut in a helper process (core/solver/helper.py, oneway.both_ways): the same
+labellings as the serial solve, a cancel that stops it, and a fallback when it fails."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+from toonrig.core.config import Config
+from toonrig.core.corrections import Corrections, resolve_curve
+from toonrig.core.solver import helper, solve
+from toonrig.core.solver.graphcut import CutProblem
+from toonrig.core.solver.reuse import Reuse
+from toonrig.core.svg import read_svg
+from toonrig.resources import example_pairs
+
+pytestmark = pytest.mark.skipif(helper.cores() < 2, reason="the helper needs 2 cores")
+
+FIELDS = ("handles", "ref_labels", "def_labels", "correspondence", "parents", "pivots")
+SMALL = Config(iterations=2, samples_per_curve=6)
+
+
+def problem(sites: int = 400, labels: int = 60, seed: int = 0) -> CutProblem:
+    """A random chain-and-skip neighbourhood with random data costs."""
+    rng = np.random.default_rng(seed)
+    data = rng.uniform(0.0, 10.0, (sites, labels))
+    a = np.arange(sites - 1)
+    edges = np.concatenate([np.stack([a, a + 1], 1), np.stack([a[:-5], a[:-5] + 6], 1)])
+    return CutProblem(data, edges.astype(np.int64), np.full(len(edges), 2.0), 5.0, 4)
+
+
+@pytest.fixture(scope="module")
+def person():
+    ref, de = example_pairs()["person"]
+    return read_svg(ref, SMALL), read_svg(de, SMALL)
+
+
+def same(a, b) -> None:
+    for name in FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert (x is None) == (y is None), name
+        if x is not None:
+            assert np.array_equal(x, y), name
+    assert a.energies == b.energies
+
+
+def test_the_helper_answers_a_cut_as_this_process_does():
+    cut = problem()
+    pending = helper.submit(cut)
+    assert pending is not None
+    got, want = pending.result(), cut.solve()
+    assert np.array_equal(got.labels, want.labels) and got.energy == want.energy
+    assert not got.cancelled
+
+
+def test_a_solve_with_the_helper_is_the_serial_solve(person):
+    serial = solve(*person, SMALL.replace(parallel_cuts=False))
+    before = helper._HELPER.started
+    both = solve(*person, SMALL.replace(parallel_min_entries=0))
+    assert serial is not None and both is not None
+    same(serial, both)
+    # the helper did serve it: started now, or still running from an earlier test
+    assert helper._HELPER.started >= max(before, 1)
+
+
+def test_a_cancelled_wait_stops_the_helper_and_the_next_cut_starts_a_new_one():
+    big = problem(3000, 400, seed=1)
+    pending = helper.submit(big)
+    assert pending is not None
+    stop = threading.Event()
+    threading.Timer(0.05, stop.set).start()
+    got = pending.result(stop)
+    assert got.cancelled
+    assert helper._HELPER._process is None  # stopped, not left cutting
+    started = helper._HELPER.started
+    cut = problem(seed=2)
+    again = helper.submit(cut)
+    assert again is not None
+    assert np.array_equal(again.result().labels, cut.solve().labels)
+    assert helper._HELPER.started == started + 1
+
+
+def test_a_helper_that_dies_mid_cut_is_replaced_by_a_cut_here():
+    cut = problem(2000, 300, seed=3)
+    pending = helper.submit(cut)
+    assert pending is not None
+    process = helper._HELPER._process
+    assert process is not None
+    process.kill()
+    got = pending.result()
+    assert not got.cancelled
+    assert np.array_equal(got.labels, cut.solve().labels)
+
+
+def test_a_busy_helper_lets_the_caller_cut_itself():
+    first = helper.submit(problem(seed=4))
+    assert first is not None
+    assert helper.submit(problem(seed=5)) is None  # one cut at a time
+    first.result()
+    second = helper.submit(problem(seed=5))
+    assert second is not None
+    second.result()
+
+
+def test_small_cuts_and_the_setting_keep_the_cut_here():
+    config = Config()
+    assert not helper.wanted(config.parallel_min_entries - 1, config)
+    assert helper.wanted(config.parallel_min_entries, config)
+    assert not helper.wanted(10**9, config.replace(parallel_cuts=False))
+
+
+def test_re_solves_keep_and_reuse_the_helpers_cuts():
+    """As tests/test_reuse.py's label-only corrections, with every reverse cut in the helper:
+    the first iteration's cuts (the helper's reverse one among them) come from the first solve."""
+    ref, de = (read_svg(p) for p in example_pairs()["arm"])
+    config = Config(iterations=2, samples_per_curve=5, resolve_iterations=0,
+                    parallel_min_entries=0)
+    box = Reuse()
+    assert solve(ref, de, config, reuse=box) is not None
+    upper = int(resolve_curve("upper-arm-outline:0", ref)[0])
+    lower = int(resolve_curve("lower-arm-outline:0", ref)[0])
+    corrections = Corrections(together=((upper, lower),), parent=((lower, upper),))
+    fast = solve(ref, de, config, corrections=corrections, reuse=box)
+    assert fast is not None
+    same(fast, solve(ref, de, config.replace(parallel_cuts=False), corrections=corrections))
+    assert box.stats["cuts"] >= 3
