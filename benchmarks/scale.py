@@ -20,6 +20,11 @@ first (a folder whose ``sitecustomize.py`` routes ``toonrig`` to an older checko
 before and after are measured in the same session under the same load. Medians of
 ``--runs`` runs are printed. The machine is shared: CPU seconds are the steadier measure;
 wall seconds and the load average are printed beside them.
+
+A big drawing's reverse cut runs in the solver's helper process (``Config.parallel_cuts``):
+its CPU seconds are in the total once the CLI has reaped it but not in a stage column (they
+land in "other"), the "reverse cut" column is the wait for it beyond the forward cut, and the
+peak MB is the largest sum of the CLI's and the helper's resident memory seen.
 """
 
 from __future__ import annotations
@@ -50,7 +55,10 @@ STAGE_HOOKS = {
     "candidates": ["candidates:candidate_pairs", "candidates:pair_transforms",
                    "candidates:deduplicate", "candidates:prune"],
     "data costs": ["candidates:cost_matrix"],
-    "graph cuts": ["loop:expand", "stages:expand"],
+    # one-way cuts: graphcut.expand (through CutProblem.solve) forward, and reverse either
+    # that or the wait for the helper process (oneway.reverse_result: what the user waits for
+    # beyond the forward cut); then stages.expand, the bidirectional cut
+    "graph cuts": ["loop:expand", "stages:expand", "graphcut:expand", "oneway:reverse_result"],
     "repair": ["loop:repair_joints", "stages:repair_joints", "loop:follow_repair",
                "stages:follow_repair"],
     "refit": ["loop:refit_handle", "stages:refit_handle"],
@@ -74,12 +82,12 @@ stage_cpu, stage_wall, depth = {}, {}, [0]
 cut_calls = [0]
 def wrap(stage, fn):
     def inner(*a, **k):
+        if depth[0]:  # inside a timed stage (a cut inside reverse_result's fallback)
+            return fn(*a, **k)
         name = stage
         if stage == "graph cuts":
             name = ("forward cut", "reverse cut", "bidirectional cut")[cut_calls[0] % 3]
             cut_calls[0] += 1
-        if depth[0]:
-            return fn(*a, **k)
         depth[0] += 1
         c0, w0 = time.process_time(), time.perf_counter()
         try:
@@ -94,7 +102,7 @@ import toonrig.core.rig as rig_mod
 import toonrig.core.solver.loop as loop
 import toonrig.core.solver.candidates as candidates
 mods = {"loop": loop, "candidates": candidates}
-for extra in ("stages", "state"):
+for extra in ("stages", "state", "oneway", "graphcut"):
     try:
         mods[extra] = importlib.import_module("toonrig.core.solver." + extra)
     except ImportError:
@@ -200,10 +208,12 @@ def run_once(argv: list[str], spec: dict, pythonpath: str | None, timeout: float
         child = subprocess.Popen([sys.executable, "-c", CHILD], stdout=out,
                                  stderr=subprocess.STDOUT, env=env)
         deadline = start + timeout
+        peak_sum = 0.0
         while True:
             pid, status, usage = os.wait4(child.pid, os.WNOHANG)
             if pid:
                 break
+            peak_sum = max(peak_sum, tree_rss_mb(child.pid))
             if time.perf_counter() > deadline:
                 child.kill()
                 _, status, usage = os.wait4(child.pid, 0)
@@ -217,8 +227,22 @@ def run_once(argv: list[str], spec: dict, pythonpath: str | None, timeout: float
         raise RuntimeError(f"child failed:\n{text[-2000:]}")
     got = json.loads(lines[-1][6:])
     got.update(process_wall=wall, process_cpu=usage.ru_utime + usage.ru_stime,
-               peak_mb=usage.ru_maxrss / 1024, load=load)
+               peak_mb=max(usage.ru_maxrss / 1024, peak_sum), load=load)
     return got
+
+
+def tree_rss_mb(pid: int) -> float:
+    """Resident MB of a process and its children now (the solver's helper process beside
+    the CLI): ``wait4``'s peak RSS is the largest single process, not their sum."""
+    total = 0.0
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            total += next((int(x.split()[1]) for x in f if x.startswith("VmRSS:")), 0) / 1024
+        with open(f"/proc/{pid}/task/{pid}/children") as f:
+            kids = [int(x) for x in f.read().split()]
+    except (OSError, ValueError):
+        return total
+    return total + sum(tree_rss_mb(kid) for kid in kids)
 
 
 def summarise(runs: list[dict]) -> dict:

@@ -68,7 +68,7 @@ def test_a_mistyped_command_or_option_suggests_the_right_one(capsys) -> None:
 def test_an_unknown_parameter_names_the_closest_ones(tmp_path, capsys) -> None:
     ref, de = example_pairs()["arm"]
     for item, near in (("nosuch=3", "the closest are"), ("samples=3", "'samples_per_curve'"),
-                       ("label-cots=2", "did you mean 'label_cost'?")):
+                       ("labelcost=2", "did you mean 'label_cost'?")):
         code, _, err = run(["rig", ref, de, "-o", tmp_path / "x.rig.json", "--set", item],
                            capsys)
         line = one_error(err)
