@@ -21,7 +21,7 @@ before and after are measured in the same session under the same load. Medians o
 ``--runs`` runs are printed. The machine is shared: CPU seconds are the steadier measure;
 wall seconds and the load average are printed beside them.
 
-A big drawing's reverse cut runs in the solver's helper process (``Config.parallel_cuts``):
+With ``--set parallel_cuts=true`` a big drawing's reverse cut runs in the solver's helper process:
 its CPU seconds are in the total once the CLI has reaped it but not in a stage column (they
 land in "other"), the "reverse cut" column is the wait for it beyond the forward cut, and the
 peak MB is the largest sum of the CLI's and the helper's resident memory seen.

@@ -178,8 +178,11 @@ class Config:
     #: Run each iteration's reverse cut in a helper process beside the forward one (both
     #: one-way cuts are independent; gco holds Python's lock, so threads cannot), on machines
     #: with 2 cores or more and for cuts of at least ``parallel_min_entries`` sites x labels.
-    #: The same labellings (``core/solver/helper.py``); False: every cut in this process.
-    parallel_cuts: bool = True
+    #: The same labellings (``core/solver/helper.py``). Off by default: on this 2-core
+    #: machine the whole ``toonrig rig`` command measured Kenney 3.5 -> 5.0 s and boy.svg
+    #: 11.9 -> 11.2 s wall (the helper's start-up, the table's send, two cuts sharing the
+    #: caches; docs/solver.md "Round 7"). True: worth trying with cores to spare.
+    parallel_cuts: bool = False
     #: Smallest reverse cut (sites x labels) worth the helper: below it, sending the table
     #: and the helper's start costs more than the cut saves (the 26-curve character's cuts
     #: are ~40,000 entries; Kenney's 0.6-2.3 M, boy.svg's 0.4-3.4 M).

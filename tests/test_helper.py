@@ -19,7 +19,7 @@ from toonrig.resources import example_pairs
 pytestmark = pytest.mark.skipif(helper.cores() < 2, reason="the helper needs 2 cores")
 
 FIELDS = ("handles", "ref_labels", "def_labels", "correspondence", "parents", "pivots")
-SMALL = Config(iterations=2, samples_per_curve=6)
+SMALL = Config(iterations=2, samples_per_curve=6, parallel_cuts=True)
 
 
 def problem(sites: int = 400, labels: int = 60, seed: int = 0) -> CutProblem:
@@ -105,7 +105,8 @@ def test_a_busy_helper_lets_the_caller_cut_itself():
 
 
 def test_small_cuts_and_the_setting_keep_the_cut_here():
-    config = Config()
+    assert not helper.wanted(10**9, Config())  # off by default
+    config = Config(parallel_cuts=True)
     assert not helper.wanted(config.parallel_min_entries - 1, config)
     assert helper.wanted(config.parallel_min_entries, config)
     assert not helper.wanted(10**9, config.replace(parallel_cuts=False))
@@ -116,7 +117,7 @@ def test_re_solves_keep_and_reuse_the_helpers_cuts():
     the first iteration's cuts (the helper's reverse one among them) come from the first solve."""
     ref, de = (read_svg(p) for p in example_pairs()["arm"])
     config = Config(iterations=2, samples_per_curve=5, resolve_iterations=0,
-                    parallel_min_entries=0)
+                    parallel_cuts=True, parallel_min_entries=0)
     box = Reuse()
     assert solve(ref, de, config, reuse=box) is not None
     upper = int(resolve_curve("upper-arm-outline:0", ref)[0])

@@ -2,17 +2,21 @@
 
 Each iteration labels the reference samples (forward) and the deformed samples (reverse) with
 the same pool (thesis eqs. 4.1-4.5 in each direction); the two cuts are independent, and gco
-holds Python's lock through every expansion move, so threads cannot overlap them. On a
-machine with two cores or more a big drawing's reverse cut therefore goes to one helper
-process (``multiprocessing`` "spawn": no fork of a process that runs threads) while this one
-cuts forward. The helper runs the very same :func:`.graphcut.expand` on the very same arrays,
-so the labellings are those of the serial solve, bit for bit (tested).
+holds Python's lock through every expansion move, so threads cannot overlap them. On a machine
+with two cores or more, with ``Config.parallel_cuts`` on (off by default: on this project's
+2-core machine it did not pay for the whole command, docs/solver.md "Round 7"), a big drawing's
+reverse cut therefore goes to one helper process while this one cuts forward. The helper is
+``python -m toonrig.core.solver.helper`` talking over two pipes
+(:class:`multiprocessing.connection.Connection`): no fork of a process that runs threads, and,
+unlike ``multiprocessing``'s "spawn", no second run of the app's main script. The helper runs
+the very same :func:`.graphcut.expand` on the very same arrays, so the labellings are those of
+the serial solve, bit for bit (tested).
 
 The helper starts on the first big cut and then serves every later solve of this process. A
 cancel stops the helper at once (it is terminated; the next big cut starts a new one), so
 cancelling stays as quick as between two moves of a serial cut. Whatever goes wrong with the
-helper (it cannot start, dies, or this is a frozen bundle, where "spawn" would start the app
-again) the cut runs here instead: slower, never different.
+helper (it cannot start or import toonrig, dies, or this is a frozen bundle, which has no
+``python -m``) the cut runs here instead: slower, never different.
 """
 
 from __future__ import annotations
