@@ -55,9 +55,9 @@ STAGE_HOOKS = {
     "candidates": ["candidates:candidate_pairs", "candidates:pair_transforms",
                    "candidates:deduplicate", "candidates:prune"],
     "data costs": ["candidates:cost_matrix"],
-    # one-way cuts: graphcut.expand (through CutProblem.solve) forward, and reverse either
-    # that or the wait for the helper process (oneway.reverse_result: what the user waits for
-    # beyond the forward cut); then stages.expand, the bidirectional cut
+    # every cut is graphcut.expand (through CutProblem.solve): forward, reverse (or the wait
+    # for the helper process, oneway.reverse_result: what the user waits for beyond the
+    # forward cut), bidirectional; loop/stages:expand time older checkouts (--before)
     "graph cuts": ["loop:expand", "stages:expand", "graphcut:expand", "oneway:reverse_result"],
     "repair": ["loop:repair_joints", "stages:repair_joints", "loop:follow_repair",
                "stages:follow_repair"],

@@ -19,8 +19,10 @@ Two backends minimise the same :func:`energy` (``Config.graphcut_backend``, docs
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -173,6 +175,17 @@ class CutProblem:
     backend: str = "auto"
     shortlist: int = 0
     skip: bool = False
+
+    @cached_property
+    def digest(self) -> bytes:
+        """An exact key of every input (computed once): equal digests, the same cut."""
+        digest = hashlib.blake2b(digest_size=20)
+        for array in (self.data, self.edges, self.weights):
+            digest.update(repr(array.shape).encode())
+            digest.update(np.ascontiguousarray(array).tobytes())
+        digest.update(repr((float(self.label_cost), int(self.max_cycles),
+                            f"{self.backend}/{self.shortlist}/{self.skip}")).encode())
+        return digest.digest()
 
     def solve(self, cancel=None) -> Labelling:
         """:func:`expand` of this problem."""

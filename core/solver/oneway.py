@@ -52,9 +52,7 @@ def _problem(setup: Setup, direction: str, costs: Array, config: Config) -> CutP
 
 
 def _cut(problem: CutProblem, cancel, reuse: Reuse | None) -> Labelling:
-    return problem.solve(cancel) if reuse is None else reuse.expand(
-        problem.data, problem.edges, problem.weights, problem.label_cost, problem.max_cycles,
-        cancel, backend=problem.backend, shortlist=problem.shortlist, skip=problem.skip)
+    return problem.solve(cancel) if reuse is None else reuse.cut(problem, cancel)
 
 
 def _labelled(state: State, direction: str, costs: Array, run: Labelling) -> Step:

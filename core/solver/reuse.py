@@ -79,22 +79,6 @@ def column_keys(pool: cand.Candidates) -> list[bytes]:
     return [row.tobytes() for row in rows]
 
 
-def _problem_key(data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
-                 max_cycles: int, backend: str) -> bytes:
-    digest = hashlib.blake2b(digest_size=20)
-    for array in (data, edges, weights):
-        digest.update(repr(array.shape).encode())
-        digest.update(np.ascontiguousarray(array).tobytes())
-    digest.update(repr((float(label_cost), int(max_cycles), backend)).encode())
-    return digest.digest()
-
-
-def _cut_key(problem: CutProblem) -> bytes:
-    return _problem_key(problem.data, problem.edges, problem.weights, problem.label_cost,
-                        problem.max_cycles,
-                        f"{problem.backend}/{problem.shortlist}/{problem.skip}")
-
-
 @dataclass(frozen=True, eq=False)
 class Kept:
     """What a finished solve leaves (picklable: the app's solver child sends it back).
@@ -189,12 +173,8 @@ class Reuse:
 
         return costs
 
-    def expand(self, data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
-               max_cycles: int, cancel: threading.Event | None = None, *,
-               backend: str = "auto", shortlist: int = 0, skip: bool = False) -> Labelling:
-        """``graphcut.expand``, answered from the last solve when the problem is the same."""
-        problem = CutProblem(data, edges, weights, label_cost, max_cycles, backend, shortlist,
-                             skip)
+    def cut(self, problem: CutProblem, cancel: threading.Event | None = None) -> Labelling:
+        """``problem.solve(cancel)``, answered from the last solve when it is the same cut."""
         result = self.kept_cut(problem)
         if result is None:
             result = problem.solve(cancel)
@@ -205,13 +185,10 @@ class Reuse:
         """The last solve's answer to this very cut (kept for the next solve too), or
         ``None``."""
         run = self._require()
-        key = _cut_key(problem)
-        if run.old is None or key not in run.old.cuts:
-            return None
-        self.stats["cuts"] += 1
-        result = run.old.cuts[key]
-        run.cuts.pop(key, None)
-        run.cuts[key] = result
+        result = run.old.cuts.get(problem.digest) if run.old is not None else None
+        if result is not None:
+            self.stats["cuts"] += 1
+            self.keep_cut(problem, result)
         return result
 
     def keep_cut(self, problem: CutProblem, result: Labelling) -> None:
@@ -219,9 +196,8 @@ class Reuse:
         if result.cancelled:
             return
         run = self._require()
-        key = _cut_key(problem)
-        run.cuts.pop(key, None)
-        run.cuts[key] = result
+        run.cuts.pop(problem.digest, None)
+        run.cuts[problem.digest] = result
 
     def finished_state(self, corrections: Corrections | None) -> State | None:
         """The state a previous solve with the same pins, *together*, *apart* and locks

@@ -24,7 +24,7 @@ from . import candidates as cand
 from . import constraints
 from .alternatives import flipped, kinematic, tree, upright_children, upright_roots
 from .distance import NearestField, mirror_contexts
-from .graphcut import expand
+from .graphcut import CutProblem
 from .joints import free_from_mirrors, handle_tree
 from .progress import sub
 from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
@@ -218,10 +218,9 @@ def bidirectional(setup: Setup, state: State, config: Config,
         within(setup.def_edges, setup.def_samples.curve),
         np.full(len(cross), config.unreliable_weight),
     ])
-    cut = expand if reuse is None else reuse.expand
-    bi = cut(data, edges, edge_w, config.label_cost, config.gco_max_cycles, cancel,
-             backend=config.graphcut_backend, shortlist=config.cut_shortlist,
-             skip=config.cut_skip)
+    problem = CutProblem(data, edges, edge_w, config.label_cost, config.gco_max_cycles,
+                         config.graphcut_backend, config.cut_shortlist, config.cut_skip)
+    bi = problem.solve(cancel) if reuse is None else reuse.cut(problem, cancel)
     if bi.cancelled:
         return None
     local = bi.labels
