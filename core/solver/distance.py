@@ -319,6 +319,7 @@ def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config
     owner[cij[:, 1], cij[:, 0]] = np.arange(pts.shape[0])
     dist, (iy, ix) = ndimage.distance_transform_edt(~occupied, return_indices=True)
     index = owner[iy, ix].astype(np.int32)
+    distance = (dist * cell).astype(np.float32)
     _, sample = nearest_samples(pts, dense_curve, samples_xy, None)
     _, context_sample = nearest_samples(pts, dense_curve, samples_xy, sample_curve)
     if config.rigid_contexts:
@@ -329,9 +330,8 @@ def build_field(curves: Array, samples_xy: Array, samples_tangent: Array, config
     return NearestField(
         origin=lo, cell=cell, index=index, points=pts, tangents=der,
         sample=sample, context_sample=context_sample,
-        distance=(dist * cell).astype(np.float32),
-        overlaps=overlap_owners(index, (dist * cell).astype(np.float32), lo, cell, pts,
-                                dense_curve, config),
+        distance=distance,
+        overlaps=overlap_owners(index, distance, lo, cell, pts, dense_curve, config),
         descriptors=shape_contexts(samples_xy, samples_tangent, context_pts, config,
                                    None if curve_stroke is None or sample_curve is None
                                    else curve_stroke[sample_curve],
@@ -372,8 +372,9 @@ def overlap_owners(index: NDArray[np.int32], distance: NDArray[np.float32], orig
     out_index = [index.ravel().copy() for _ in range(layers)]
     out_dist = [distance.ravel().copy() for _ in range(layers)]
     tree = cKDTree(points)
-    for start in range(0, near.size, max(1, config.chunk_elements // k)):
-        cells = near[start : start + max(1, config.chunk_elements // k)]
+    chunk = max(1, config.chunk_elements // k)
+    for start in range(0, near.size, chunk):
+        cells = near[start : start + chunk]
         centre = origin + (np.column_stack([cells % w, cells // w]) + 0.5) * cell
         dist, nn = tree.query(centre, k=k)
         curve = point_curve[nn]

@@ -193,12 +193,19 @@ def cluster_data(costs: Array, members: NDArray[np.int64] | NDArray[np.bool_],
     (:func:`repair_joints`).
     """
     block = costs[members]
-    data = block.sum(0)
-    if relief is not None:
-        cols = np.flatnonzero(relief > 0.0)
-        if cols.size:
-            data[cols] -= relief[cols] * (block[:, cols] < cap).sum(0)
-    return data
+    return _relieved(block, block.sum(0), relief, cap)
+
+
+def _relieved(block: Array, data: Array, relief: Array | None, cap: float) -> Array:
+    """``data`` (the sum of ``block``'s rows) less the relief of its entries below ``cap``."""
+    if relief is None:
+        return data
+    cols = np.flatnonzero(relief > 0.0)
+    if cols.size == 0:
+        return data
+    out = data.copy()
+    out[cols] -= relief[cols] * (block[:, cols] < cap).sum(0)
+    return out
 
 
 def placed_data(data: Array, relieved: Array, relief: Array, window: float, matrices: Array,
@@ -294,11 +301,12 @@ def repair_data(costs: Array, members: NDArray[np.int64] | NDArray[np.bool_],
         :func:`cluster_data`, the relief given only where :func:`placed_data` gives it (with
         ``matrices`` and ``points``; without them, to every label as ``relief`` says).
     """
+    block = costs[members]
+    data = block.sum(0)
+    relieved = _relieved(block, data, relief, cap)
     if relief is None or matrices is None or points is None:
-        return cluster_data(costs, members, relief, cap)
-    return placed_data(cluster_data(costs, members, None, cap),
-                       cluster_data(costs, members, relief, cap), relief, window, matrices,
-                       points, tolerance, turn)
+        return relieved
+    return placed_data(data, relieved, relief, window, matrices, points, tolerance, turn)
 
 
 def tree_repair(labels: NDArray[np.int64], costs: Array, matrices: Array,
