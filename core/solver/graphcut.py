@@ -267,11 +267,11 @@ def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Arra
     counts = np.bincount(labels, minlength=n_labels)
     previous = graph.energy
     stale = np.zeros(0, np.int64)  # trees whose bounds of labels already passed are old
+    dirty = np.zeros(0, np.int64)  # trees the last move touched, not yet recomputed
     for cycle in range(max_cycles):
-        if cycle > 0:
-            bounds.update(labels, stale, 0)
-            stale = np.zeros(0, np.int64)
-        dirty = np.zeros(0, np.int64)
+        if cycle > 0:  # the last label's move, too, loosened the bounds of its trees
+            bounds.update(labels, np.union1d(stale, dirty), 0)
+            stale = dirty = np.zeros(0, np.int64)
         for alpha in range(n_labels):
             if dirty.size:
                 bounds.update(labels, dirty, alpha)
