@@ -173,12 +173,13 @@ def candidate_pairs(
         chunk = max(1, config.chunk_elements // max(1, dq2.shape[0] * dq2.shape[1]))
         fast = (dp.dtype == np.float32 and dq2.dtype == np.float32 and dp.shape[1] <= 128
                 and kernels.wanted(n * dq2.shape[0], kernels.MIN_TABLE_ENTRIES))
+        dq2_t = np.ascontiguousarray(dq2.T) if fast else dq2  # the kernel's layout, once
         for start in range(0, n, chunk):
             if checkpoint(cancel, start / n):
                 return None
             block = dp[start : start + chunk]
             if fast:
-                dist = kernels.l1_table(block, dq2)
+                dist = kernels.l1_table_t(block, dq2_t)
             else:
                 dist = np.abs(block[:, None, :] - dq2[None, :, :]).sum(-1)
             best = np.argpartition(dist, k - 1, axis=1)[:, :k]

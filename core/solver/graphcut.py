@@ -270,11 +270,11 @@ def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Arra
     dirty = np.zeros(0, np.int64)  # trees the last move touched, not yet recomputed
     for cycle in range(max_cycles):
         if cycle > 0:  # the last label's move, too, loosened the bounds of its trees
-            bounds.update(labels, np.union1d(stale, dirty), 0)
+            bounds.update(labels, np.union1d(stale, dirty), 0, counts)
             stale = dirty = np.zeros(0, np.int64)
         for alpha in range(n_labels):
             if dirty.size:
-                bounds.update(labels, dirty, alpha)
+                bounds.update(labels, dirty, alpha, counts)
                 stale = np.union1d(stale, dirty)
                 dirty = np.zeros(0, np.int64)
             if bounds.lower(alpha, counts) >= 0.0:  # no tolerance: ties are tried, as gco

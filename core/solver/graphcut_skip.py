@@ -54,9 +54,8 @@ class TreeBounds:
         #: (S,) index (into ``tree.roots``) of each site's tree
         self.tree_of = np.empty(sites, np.int64)
         self.tree_of[tree.roots] = np.arange(tree.roots.size)
-        for depth in range(2, int(tree.depth.max(initial=1)) + 1):
-            at = np.flatnonzero(tree.depth == depth)
-            self.tree_of[at] = self.tree_of[tree.parent[at]]
+        for level in reversed(tree.levels):  # shallowest first: each parent's tree is known
+            self.tree_of[level] = self.tree_of[tree.parent[level]]
         self._kernel: Any = None
         if not os.environ.get("TOONRIG_NO_NUMBA"):  # as kernels.py: else the numpy bound
             try:
@@ -69,15 +68,18 @@ class TreeBounds:
         self.shares = np.zeros((tree.roots.size, n_labels))
         self.update(labels, np.arange(tree.roots.size), 0)
 
-    def update(self, labels: NDArray[np.int64], trees: NDArray[np.int64], first: int) -> None:
+    def update(self, labels: NDArray[np.int64], trees: NDArray[np.int64], first: int,
+               counts: NDArray[np.int64] | None = None) -> None:
         """Recompute the shares of the trees ``trees`` (indices into ``tree.roots``) for the
-        labels ``first, ..., L - 1``, for the labelling ``labels``."""
+        labels ``first, ..., L - 1``, for the labelling ``labels`` (``counts``: its sites per
+        label, if the caller has them)."""
         data, edges, weights, h = self.data, self.edges, self.weights, self.label_cost
         sites, n_labels = data.shape
         if trees.size == 0 or first >= n_labels:
             return
         alphas = np.arange(first, n_labels)
-        counts = np.bincount(labels, minlength=n_labels)
+        if counts is None:
+            counts = np.bincount(labels, minlength=n_labels)
         if self._kernel is None:
             tree = relabel(self.tree, edges, weights, labels)
             self.shares[:, first:] = move_bound(data, edges, weights, h, labels, counts, tree,

@@ -131,9 +131,15 @@ def support_block(cos: np.ndarray, sin: np.ndarray, shift: np.ndarray, sign: np.
 def l1_table(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``(A, B)`` float32 table of ``np.abs(a[i] - b[j]).sum()`` for rows of float32 ``a``
     ``(A, D)`` and ``b`` ``(B, D)`` (compiled; bit for bit numpy's, ``D <= 128``)."""
+    return l1_table_t(a, np.ascontiguousarray(b.T, dtype=np.float32))
+
+
+def l1_table_t(a: np.ndarray, b_t: np.ndarray) -> np.ndarray:
+    """:func:`l1_table` against ``b`` given transposed, ``b_t`` ``(D, B)`` float32 (a caller
+    that scores many blocks of ``a`` against one ``b`` transposes it once)."""
     kernels = _load()
     assert kernels is not None
-    out = np.empty((a.shape[0], b.shape[0]), np.float32)
+    out = np.empty((a.shape[0], b_t.shape[1]), np.float32)
     kernels["l1_table"](np.ascontiguousarray(a, dtype=np.float32),
-                        np.ascontiguousarray(b.T, dtype=np.float32), out)
+                        np.ascontiguousarray(b_t, dtype=np.float32), out)
     return out
