@@ -29,18 +29,18 @@ from pathlib import Path
 import numpy as np
 
 from toonrig.core.config import Config
-from toonrig.core.geometry import diagonal
+from toonrig.core.geometry import apply, diagonal, rigid
 from toonrig.core.interpolate import skin
 from toonrig.core.rig import build_rig
 from toonrig.core.solver import solve
 from toonrig.core.svg import read_svg
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from kenney_cells import find_data  # noqa: E402
+
 EXAMPLES = HERE.parent / "resources" / "examples"
-#: ``../shared/data`` of the checkout (of the main checkout, for a worktree one level deeper).
-DATA = next((d for d in (HERE.parent.parent / "shared" / "data",
-                         HERE.parent.parent.parent / "shared" / "data") if d.is_dir()),
-            HERE.parent.parent / "shared" / "data")
+DATA = find_data("")  # ../shared/data
 SHARED = ["pose_animator/boy.svg", "kenney_platformer_characters/player_r0c0.svg",
           "kenney_platformer_characters/zombie_r0c0.svg"]
 
@@ -65,9 +65,8 @@ def rigid_copy(text: str, degrees: float, shift: np.ndarray, centre: np.ndarray)
 
 def motion_of(degrees: float, shift: np.ndarray, centre: np.ndarray):
     """The map ``x -> R (x - c) + c + t`` that ``rigid_copy`` applies."""
-    a = np.deg2rad(degrees)
-    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
-    return lambda xy: (xy - centre) @ rot.T + centre + shift
+    motion = rigid(np.deg2rad(degrees), shift, centre)
+    return lambda xy: apply(motion, xy)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -77,7 +76,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     parser.add_argument("--only", help="drawings whose file name contains this")
     args = parser.parse_args(argv)
-    sys.path.insert(0, str(HERE))
     from quality import parse_sets
 
     config = Config(**parse_sets(args.set))

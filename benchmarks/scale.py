@@ -40,10 +40,10 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-#: ``../shared/data`` of the checkout (of the main checkout, for a worktree one level deeper).
-DATA = next((d for d in (HERE.parent.parent / "shared" / "data",
-                         HERE.parent.parent.parent / "shared" / "data") if d.is_dir()),
-            HERE.parent.parent / "shared" / "data")
+sys.path.insert(0, str(HERE))
+from kenney_cells import find_data  # noqa: E402
+
+DATA = find_data("")  # ../shared/data
 
 #: Stage name -> the functions (``module:attribute`` of ``toonrig.core.solver``) timed for it.
 STAGE_HOOKS = {
