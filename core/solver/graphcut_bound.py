@@ -16,7 +16,9 @@ per step. Its minimum, plus h if α is unused, is a lower bound of the best move
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -70,6 +72,46 @@ def relabel(tree: Forest, edges: NDArray[np.int64], weights: Array,
     return Forest(tree.parent, _levels(tree.depth, tree.parent, same), tree.roots, tree.weight,
                   same, _loose(edges, weights, tree.in_tree, same_edge, labels.size),
                   tree.depth, tree.edge, tree.in_tree)
+
+
+def deepest_first(tree: Forest) -> NDArray[np.int64]:
+    """The forest's non-root sites, deepest first (the compiled message passes' order)."""
+    inner = np.flatnonzero(tree.depth > 1)
+    return inner[np.argsort(-tree.depth[inner], kind="stable")]
+
+
+def compiled(name: str) -> Any:
+    """The compiled bound ``name`` of :mod:`.graphcut_jit`, or ``None`` (``TOONRIG_NO_NUMBA``
+    set, as for ``kernels.py``, or numba missing): then the numpy bound."""
+    if os.environ.get("TOONRIG_NO_NUMBA"):
+        return None
+    try:
+        from . import graphcut_jit
+    except Exception:  # pragma: no cover - numba missing: the numpy bound
+        return None
+    return getattr(graphcut_jit, name)
+
+
+def kernel_inputs(data: Array, edges: NDArray[np.int64], weights: Array, label_cost: float,
+                  labels: NDArray[np.int64], counts: NDArray[np.int64], tree: Forest,
+                  site_in: NDArray[np.bool_] | None = None
+                  ) -> tuple[Array, NDArray[np.int64], NDArray[np.int64], Array]:
+    """What the compiled bounds need of one labelling: each site's own cost ``base`` (its data
+    cost, half its different-label edges outside the forest, its share of its label's cost)
+    and the different-label edges in both directions (``cut_p, cut_q, cut_w``; only those
+    that start at a site of ``site_in`` when given)."""
+    sites = data.shape[0]
+    same_edge = labels[edges[:, 0]] == labels[edges[:, 1]]
+    base = data[np.arange(sites), labels] + _loose(edges, weights, tree.in_tree, same_edge,
+                                                  sites)
+    if label_cost > 0.0:
+        base = base + label_cost / counts[labels]
+    cut = ~same_edge if site_in is None else ~same_edge & site_in[edges[:, 0]]
+    at = np.flatnonzero(cut)
+    cut_p = np.concatenate([edges[at, 0], edges[at, 1]])
+    cut_q = np.concatenate([edges[at, 1], edges[at, 0]])
+    cut_w = np.concatenate([weights[at], weights[at]]).astype(np.float64)
+    return base, cut_p, cut_q, cut_w
 
 
 def _loose(edges: NDArray[np.int64], weights: Array, in_tree: NDArray[np.bool_],

@@ -21,14 +21,13 @@ them); elsewhere they are equally local minima, of equal or lower energy on the 
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import Array
-from .graphcut_bound import _loose, forest, move_bound, relabel
+from .graphcut_bound import compiled, deepest_first, forest, kernel_inputs, move_bound, relabel
 
 #: Problems smaller than this (sites x labels) run plain cycles: the certificate's set-up
 #: (a spanning forest, a compiled kernel) costs more than the expansions it saves.
@@ -83,39 +82,24 @@ class Certificate:
 
     def __init__(self, data: Array, edges: NDArray[np.int64], weights: Array,
                  label_cost: float, labels: NDArray[np.int64]) -> None:
-        self.data, self.edges, self.weights, self.label_cost = data, edges, weights, label_cost
+        self.data = np.ascontiguousarray(data, dtype=np.float64)
+        self.edges, self.weights, self.label_cost = edges, weights, label_cost
         self.tree = forest(edges, weights, labels)
-        inner = np.flatnonzero(self.tree.depth > 1)
-        self.order = inner[np.argsort(-self.tree.depth[inner], kind="stable")]
-        self._kernel: Any = None
-        if os.environ.get("TOONRIG_NO_NUMBA"):  # as kernels.py: the numpy bound
-            return
-        try:
-            from .graphcut_jit import tree_bounds
-
-            self._kernel = tree_bounds
-        except Exception:  # pragma: no cover - numba missing: the numpy bound
-            pass
+        self.order = deepest_first(self.tree)
+        self._kernel: Any = compiled("tree_bounds")
 
     def bounds(self, labels: NDArray[np.int64]) -> Array:
         """(L,) lower bound of the energy change of each label's best expansion move from
         ``labels`` (``>= 0``: that move cannot lower the energy)."""
         data, edges, weights, h = self.data, self.edges, self.weights, self.label_cost
-        sites, n_labels = data.shape
+        n_labels = data.shape[1]
         counts = np.bincount(labels, minlength=n_labels)
         alphas = np.arange(n_labels)
         if self._kernel is None:
             tree = relabel(self.tree, edges, weights, labels)
             return move_bound(data, edges, weights, h, labels, counts, tree, alphas)
-        same_edge = labels[edges[:, 0]] == labels[edges[:, 1]]
-        loose = _loose(edges, weights, self.tree.in_tree, same_edge, sites)
-        base = data[np.arange(sites), labels] + loose
-        if h > 0.0:
-            base = base + h / counts[labels]
-        cut = np.flatnonzero(~same_edge)
-        cut_p = np.concatenate([edges[cut, 0], edges[cut, 1]])
-        cut_q = np.concatenate([edges[cut, 1], edges[cut, 0]])
-        cut_w = np.concatenate([weights[cut], weights[cut]]).astype(np.float64)
-        return self._kernel(np.ascontiguousarray(data, dtype=np.float64), alphas, labels,
-                            base, cut_p, cut_q, cut_w, self.order, self.tree.parent,
-                            self.tree.weight, self.tree.roots, counts, float(h))
+        base, cut_p, cut_q, cut_w = kernel_inputs(data, edges, weights, h, labels, counts,
+                                                  self.tree)
+        return self._kernel(data, alphas, labels, base, cut_p, cut_q, cut_w, self.order,
+                            self.tree.parent, self.tree.weight, self.tree.roots, counts,
+                            float(h))

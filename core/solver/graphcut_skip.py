@@ -18,14 +18,13 @@ site grew). Elsewhere nothing in a tree's share changed except the shares of lab
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import Array
-from .graphcut_bound import _loose, forest, move_bound, relabel
+from .graphcut_bound import compiled, deepest_first, forest, kernel_inputs, move_bound, relabel
 
 
 class TreeBounds:
@@ -49,21 +48,13 @@ class TreeBounds:
         self.edges, self.weights, self.label_cost = edges, weights, label_cost
         tree = self.tree = forest(edges, weights, labels)
         sites, n_labels = data.shape
-        inner = np.flatnonzero(tree.depth > 1)
-        self.order = inner[np.argsort(-tree.depth[inner], kind="stable")]
+        self.order = deepest_first(tree)
         #: (S,) index (into ``tree.roots``) of each site's tree
         self.tree_of = np.empty(sites, np.int64)
         self.tree_of[tree.roots] = np.arange(tree.roots.size)
         for level in reversed(tree.levels):  # shallowest first: each parent's tree is known
             self.tree_of[level] = self.tree_of[tree.parent[level]]
-        self._kernel: Any = None
-        if not os.environ.get("TOONRIG_NO_NUMBA"):  # as kernels.py: else the numpy bound
-            try:
-                from .graphcut_jit import root_bounds
-
-                self._kernel = root_bounds
-            except Exception:  # pragma: no cover - numba missing: the numpy bound
-                pass
+        self._kernel: Any = compiled("root_bounds")
         #: (R, L) each tree's share of each label's bound
         self.shares = np.zeros((tree.roots.size, n_labels))
         self.update(labels, np.arange(tree.roots.size), 0)
@@ -74,7 +65,7 @@ class TreeBounds:
         labels ``first, ..., L - 1``, for the labelling ``labels`` (``counts``: its sites per
         label, if the caller has them)."""
         data, edges, weights, h = self.data, self.edges, self.weights, self.label_cost
-        sites, n_labels = data.shape
+        n_labels = data.shape[1]
         if trees.size == 0 or first >= n_labels:
             return
         alphas = np.arange(first, n_labels)
@@ -88,15 +79,8 @@ class TreeBounds:
         inside = np.zeros(self.tree.roots.size, bool)
         inside[trees] = True
         site_in = inside[self.tree_of]
-        same_edge = labels[edges[:, 0]] == labels[edges[:, 1]]
-        loose = _loose(edges, weights, self.tree.in_tree, same_edge, sites)
-        base = data[np.arange(sites), labels] + loose
-        if h > 0.0:
-            base = base + h / counts[labels]
-        cut = np.flatnonzero(~same_edge & site_in[edges[:, 0]])  # both ends in one tree
-        cut_p = np.concatenate([edges[cut, 0], edges[cut, 1]])
-        cut_q = np.concatenate([edges[cut, 1], edges[cut, 0]])
-        cut_w = np.concatenate([weights[cut], weights[cut]]).astype(np.float64)
+        base, cut_p, cut_q, cut_w = kernel_inputs(data, edges, weights, h, labels, counts,
+                                                  self.tree, site_in)
         self.shares[trees, first:] = self._kernel(
             data, alphas, labels, base, cut_p, cut_q, cut_w, np.flatnonzero(site_in),
             self.order[site_in[self.order]], self.tree.parent, self.tree.weight,
