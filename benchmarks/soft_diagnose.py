@@ -3,6 +3,7 @@
 Run from a checkout::
 
     python benchmarks/soft_diagnose.py --split held-out [--set NAME=VALUE] [--cases mitten#100]
+    python benchmarks/soft_diagnose.py --split held-out --oracle-candidates
 
 Per case, over the reference samples (all shares are of samples within 2 % of the diagonal
 of their true t = 1 position):
@@ -16,12 +17,23 @@ of their true t = 1 position):
 * ``handle`` / ``skin`` — the sample's own handle / the drawn (skinned) rig;
 * ``purity`` — share of samples whose handle's majority true part is their own;
 * ``split`` — true parts covered by more than one handle (over 10 % of the part each);
-* ``half`` — t = ½ distance (% diag) and ``worst`` — the handle contributing most to it.
+* ``half`` — t = ½ distance (% diag) and ``worst`` — the handle contributing most to it;
+* ``ctx`` — the data term's shape contexts at the truth: mean L1 (0..2) between each
+  reference sample's context and the deformed key's context at the sample's exact true t = 1
+  position and tangent (a pure rigid motion scores about 0.05; ``descriptor_weight`` times
+  this is what the true motion pays per sample);
+* ``pool`` — share of samples whose cheapest initial candidate (Algorithm 3's pool, data
+  cost eq. 4.3) places them within 2 %: what a labelling by data costs alone would reach.
+
+``--oracle-candidates`` adds every true part's t = 1 motion to the initial pool: if the
+scores barely move, the pool is not what loses (docs/solver.md, "The data term under
+articulation").
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -30,7 +42,11 @@ import numpy as np
 from toonrig.core.config import Config
 from toonrig.core.geometry import bezier_points, diagonal
 from toonrig.core.rig import build_rig
-from toonrig.core.solver import solve
+from toonrig.core.solver import candidates as cand
+from toonrig.core.solver import solve, stages
+from toonrig.core.solver.distance import build_field
+from toonrig.core.solver.neighbors import context_strokes
+from toonrig.core.solver.state import Setup, prepare
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from quality import adjusted_rand_index, parse_sets  # noqa: E402
@@ -58,8 +74,74 @@ def fit_share(labels: np.ndarray, src: np.ndarray, dst: np.ndarray, tol: float) 
     return float(ok.mean())
 
 
-def diagnose(case, config: Config) -> dict:
-    result = solve(case.reference, case.deformed, config)
+def true_motions(case, setup: Setup) -> cand.Candidates:
+    """Each true part's t = 1 motion in solver units, as a candidate pool."""
+    norm, out = setup.norm, []
+    for m in case.transforms_at(1.0):
+        a, b = m[:, :2], m[:, 2]
+        out.append(np.hstack([a, (norm.scale * (a @ norm.origin + b - norm.origin))[:, None]]))
+    return cand.from_matrices(np.stack(out))
+
+
+@contextlib.contextmanager
+def oracle_pool(case):
+    """While active, the solver's initial pool also holds ``case``'s true part motions."""
+    original = stages.initial_pool
+
+    def with_truth(setup, config, rng, cancel):
+        pool = original(setup, config, rng, cancel)
+        return None if pool is None else cand.concat([pool, true_motions(case, setup)])
+
+    stages.initial_pool = with_truth
+    try:
+        yield
+    finally:
+        stages.initial_pool = original
+
+
+def truth_contexts(case, setup: Setup, config: Config) -> float:
+    """Mean L1 between each reference sample's shape context and the deformed key's context at
+    the sample's exact true t = 1 position and tangent (the ``ctx`` column)."""
+    s, norm = setup.ref_samples, setup.norm
+    eps = 1e-4
+    where = norm.to_units(case.points_at(s.curve, s.t, 1.0))
+    ahead = (case.points_at(s.curve, np.clip(s.t + eps, 0.0, 1.0), 1.0)
+             - case.points_at(s.curve, np.clip(s.t - eps, 0.0, 1.0), 1.0))
+    tangent = ahead / np.maximum(np.linalg.norm(ahead, axis=1, keepdims=True), 1e-12)
+    deformed = case.deformed
+    curves = norm.to_units(deformed.curves.reshape(-1, 2)).reshape(deformed.curves.shape)
+    strokes = (context_strokes(curves, deformed.subpath_start,
+                               deformed.subpath_closed & config.outline_contexts,
+                               config.endpoint_tolerance) if config.stroke_contexts else None)
+    near = np.argmin(((where[:, None, :] - setup.q[None]) ** 2).sum(-1), axis=1)
+    xy, tangents = np.vstack([setup.q, where]), np.vstack([setup.u, tangent])
+    sample_curve = np.concatenate([setup.def_samples.curve, setup.def_samples.curve[near]])
+    field = build_field(curves, xy, tangents, config, strokes, sample_curve)
+    m, total = setup.q.shape[0], xy.shape[0]
+    own = setup.p_desc
+    straight = np.abs(own - field.descriptors[m:total]).sum(1)
+    reverse = np.abs(own - field.descriptors[total + m:]).sum(1)
+    return float(np.minimum(straight, reverse).mean())
+
+
+def pool_share(case, setup: Setup, config: Config, tol_units: float) -> float:
+    """Share of reference samples whose cheapest initial candidate places them within
+    ``tol_units`` of their true t = 1 position (the ``pool`` column)."""
+    pool = stages.initial_pool(setup, config, np.random.default_rng(config.seed), None)
+    costs = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config, None, setup.p_desc)
+    best = pool.matrices()[np.argmin(costs, axis=1)]
+    moved = np.einsum("nij,nj->ni", best[:, :, :2], setup.p) + best[:, :, 2]
+    s = setup.ref_samples
+    true1 = setup.norm.to_units(case.points_at(s.curve, s.t, 1.0))
+    return float(np.mean(np.linalg.norm(moved - true1, axis=1) < tol_units))
+
+
+def diagnose(case, config: Config, oracle: bool = False) -> dict:
+    with oracle_pool(case) if oracle else contextlib.nullcontext():
+        result = solve(case.reference, case.deformed, config)
+        setup = prepare(case.reference, case.deformed, config)
+        pool = pool_share(case, setup, config,
+                          0.02 * diagonal(case.reference.curves) * setup.norm.scale)
     rig = build_rig(case.reference, case.deformed, result, config)
     s = result.ref_samples
     diag = diagonal(case.reference.curves)
@@ -99,11 +181,12 @@ def diagnose(case, config: Config) -> dict:
         "half": 100 * float(half_err.mean() / diag),
         "worst": f"h{worst}:{100 * contrib[worst] / diag / len(s):.1f}",
         "mirror": int(sum(np.linalg.det(m[:, :2]) < 0 for m in result.handles)),
+        "ctx": truth_contexts(case, setup, config), "pool": pool,
     }
 
 
 COLS = ("parts", "handles", "mirror", "oracle", "fitlab", "corr", "handle", "skin", "ARI",
-        "purity", "split", "half", "worst")
+        "purity", "split", "half", "worst", "ctx", "pool")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -111,6 +194,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--split", choices=("tuning", "held-out"), default="tuning")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     parser.add_argument("--cases", default="", help="comma-separated case names (default all)")
+    parser.add_argument("--oracle-candidates", action="store_true",
+                        help="add each true part's t = 1 motion to the initial candidate pool")
     args = parser.parse_args(argv)
     config = Config(**parse_sets(args.set))
     wanted = {c for c in args.cases.split(",") if c}
@@ -120,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
     for case in soft_cases(args.split, config):
         if wanted and case.name not in wanted:
             continue
-        row = diagnose(case, config)
+        row = diagnose(case, config, args.oracle_candidates)
         rows.append(row)
         cells = " | ".join(f"{row[k]:.3f}" if isinstance(row[k], float) else str(row[k])
                            for k in COLS)
