@@ -422,3 +422,24 @@ def test_overlap_owners_change_nothing_where_curves_are_apart():
                                     field.descriptors[: len(s.xy)]))
     assert np.all(out[1] <= out[0])
     assert np.mean(out[1] == out[0]) > 0.5  # most cells hold one curve only
+
+
+def test_a_mirrored_handle_no_rotation_can_replace_is_kept():
+    """``prefer_rotations`` compares a mirrored handle with the rotations that land its
+    cluster in the same place; when none does (here: the mirror sends the cluster far off
+    the drawing, as a stack of pins far away can), the mirror stays and the solve goes on
+    (it raised on an empty pool)."""
+    from toonrig.core.solver import candidates as cand
+    from toonrig.core.solver import stages
+    from toonrig.core.solver.state import State, prepare
+    from toonrig.core.testing import drawings
+
+    drawing = drawings.limb()
+    config = Config()
+    setup = prepare(drawing, drawing, config)
+    n = setup.p.shape[0]
+    handles = np.stack([np.eye(2, 3), np.array([[1.0, 0.0, 500.0], [0.0, -1.0, 500.0]])])
+    state = State(pool=cand.from_matrices(handles), ref_ids=(np.arange(n) >= n // 2).astype(
+        np.int64), def_ids=np.zeros(setup.q.shape[0], np.int64), handles=handles)
+    out = stages.prefer_rotations(setup, state, config)
+    np.testing.assert_array_equal(out.handles, handles)

@@ -415,6 +415,8 @@ def prefer_rotations(setup: Setup, state: State, config: Config,
         # Only rotations that put the cluster where the mirror puts it may replace it: one that
         # lands it on its mirror twin's place (Kenney's other arm) fits as well but is wrong.
         pool = pool[_same_place(pool, handles[h], ref_pts, config.mirror_same_place)]
+        if pool.shape[0] == 0:  # no rotation lands the cluster where its mirror does
+            continue
         start = pool[int(np.argmin(_cluster_costs(setup, config, pool, rows).mean(0)))]
         rotation = refit_handle(start, ref_pts, setup.q[state.def_ids == h], setup.ref_field,
                                 setup.def_field, config)
