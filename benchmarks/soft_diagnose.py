@@ -23,7 +23,10 @@ of their true t = 1 position):
   position and tangent (a pure rigid motion scores about 0.05; ``descriptor_weight`` times
   this is what the true motion pays per sample);
 * ``pool`` — share of samples whose cheapest initial candidate (Algorithm 3's pool, data
-  cost eq. 4.3) places them within 2 %: what a labelling by data costs alone would reach.
+  cost eq. 4.3) places them within 2 %: what a labelling by data costs alone would reach;
+* ``elastic`` / ``cover`` — share of the samples with an elastic target
+  (``core/solver/elastic.py``, from the solved handles) whose target is within 2 %, and the
+  share of samples that have one; ``handle`` on the same samples is ``hcover``.
 
 ``--oracle-candidates`` adds every true part's t = 1 motion to the initial pool: if the
 scores barely move, the pool is not what loses (docs/solver.md, "The data term under
@@ -43,7 +46,7 @@ from toonrig.core.config import Config
 from toonrig.core.geometry import bezier_points, diagonal
 from toonrig.core.rig import build_rig
 from toonrig.core.solver import candidates as cand
-from toonrig.core.solver import solve, stages
+from toonrig.core.solver import elastic, solve, stages
 from toonrig.core.solver.distance import build_field
 from toonrig.core.solver.neighbors import context_strokes
 from toonrig.core.solver.state import Setup, prepare
@@ -136,6 +139,22 @@ def pool_share(case, setup: Setup, config: Config, tol_units: float) -> float:
     return float(np.mean(np.linalg.norm(moved - true1, axis=1) < tol_units))
 
 
+def elastic_share(case, setup: Setup, config: Config, handles: np.ndarray,
+                  labels: np.ndarray, tol_units: float) -> tuple[float, float, float]:
+    """The ``elastic``, ``cover`` and ``hcover`` columns (module docstring)."""
+    s = setup.ref_samples
+    h = handles[labels]
+    moved = setup.norm.to_units(np.einsum("nij,nj->ni", h[:, :, :2], s.xy) + h[:, :, 2])
+    goal = elastic.targets(setup.p, setup.q, setup.ref_edges, setup.def_edges, moved, config)
+    true1 = setup.norm.to_units(case.points_at(s.curve, s.t, 1.0))
+    have = ~np.isnan(goal[:, 0])
+    if not have.any():
+        return float("nan"), 0.0, float("nan")
+    ok = np.linalg.norm(goal[have] - true1[have], axis=1) < tol_units
+    by_handle = np.linalg.norm(moved[have] - true1[have], axis=1) < tol_units
+    return float(ok.mean()), float(have.mean()), float(by_handle.mean())
+
+
 def diagnose(case, config: Config, oracle: bool = False) -> dict:
     with oracle_pool(case) if oracle else contextlib.nullcontext():
         result = solve(case.reference, case.deformed, config)
@@ -182,11 +201,14 @@ def diagnose(case, config: Config, oracle: bool = False) -> dict:
         "worst": f"h{worst}:{100 * contrib[worst] / diag / len(s):.1f}",
         "mirror": int(sum(np.linalg.det(m[:, :2]) < 0 for m in result.handles)),
         "ctx": truth_contexts(case, setup, config), "pool": pool,
+        **dict(zip(("elastic", "cover", "hcover"), elastic_share(
+            case, setup, config, result.handles, labels,
+            0.02 * diag * setup.norm.scale), strict=True)),
     }
 
 
 COLS = ("parts", "handles", "mirror", "oracle", "fitlab", "corr", "handle", "skin", "ARI",
-        "purity", "split", "half", "worst", "ctx", "pool")
+        "purity", "split", "half", "worst", "ctx", "pool", "elastic", "cover", "hcover")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -213,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
     if rows:
         keys = [k for k in COLS if isinstance(rows[0][k], float)]
         print("| mean | " + " | ".join(
-            f"{np.mean([r[k] for r in rows]):.3f}" if k in keys else "" for k in COLS) + " |")
+            f"{np.nanmean([r[k] for r in rows]):.3f}" if k in keys else "" for k in COLS) + " |")
     return 0
 
 

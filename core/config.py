@@ -198,6 +198,34 @@ class Config:
     min_cluster_size: int = 3
     #: Rounds of match -> Kabsch (ICP) when re-fitting each handle, on pairs from BOTH directions.
     refit_rounds: int = 3
+    #: Data cost per unit of distance between where a label moves a reference sample and the
+    #: sample's *elastic target*: the deformed point its stroke's turning signature matches
+    #: it to (dynamic time warping along the strokes, ``core/solver/elastic.py``). 0 (the
+    #: default): off. Bending strokes gain most with labels below the curve
+    #: (``curve_level_clusters=0``; docs/solver.md, "Elastic targets along the strokes").
+    elastic_weight: float = 0.0
+    #: ... the distance counted at most this many units.
+    elastic_cap: float = 5.0
+    #: ... targets computed from the handles of this many iterations (at least 1), then used in
+    #: every later one. Not used by coarse-to-fine solves (above ``coarse_samples``).
+    elastic_after: int = 1
+    #: ... strokes resampled every this many units of arc length for the warp.
+    elastic_spacing: float = 1.0
+    #: ... a stroke's bend at a point: the tangent's turn from this far behind to this far ahead.
+    elastic_window: float = 3.0
+    #: ... cost of each warp step that stretches or shrinks the stroke (radians of turn).
+    elastic_step_penalty: float = 0.3
+    #: ... a reference stroke gets targets only if at least this share of it lands nearest to
+    #: one deformed stroke.
+    elastic_min_share: float = 0.3
+    #: ... the warp starts within this share of the deformed stroke of where the handles put
+    #: the reference stroke's start.
+    elastic_start_window: float = 0.1
+    #: ... cost (radians of turn) of a match ``elastic_cap`` or more away from where the handles
+    #: put the point (less in proportion): ties keep the handles' answer.
+    elastic_prior: float = 0.1
+    #: ... warp cells (reference points x deformed points, both ways round) per solve.
+    elastic_cells: int = 4_000_000
     #: ``"both"``: fit each handle to the matches of both directions at once; ``"coverage"``:
     #: the thesis's choice of one direction, the one whose labelling covers more of the other
     #: frame (kept for comparison; chapter 5 shows it picking the wrong one).

@@ -17,8 +17,10 @@ import numpy as np
 from ..config import DEFAULT_CONFIG, Config
 from ..corrections import Corrections
 from ..drawing import Drawing
+from ..geometry import Array
 from . import constraints, oneway, stages
 from .coarse import applies, coarse_problem
+from .elastic import target_hook
 from .progress import ProgressCallback, Watch
 from .result import STAGES, Snapshot, SolveResult
 from .reuse import Reuse
@@ -149,6 +151,7 @@ def iter_solve(
                                config.replace(iterations=runs_all), energy, clock.elapsed(),
                                with_samples=(it == first and stage == "candidates"))
 
+    goal: Array | None = None  # elastic targets, from the previous iteration's handles
     for it in range(first, runs_all):
         # labels below the curve from ``coarse.iterations`` on; the refinement (``it >=
         # runs``) as the last coarse iteration
@@ -171,6 +174,10 @@ def iter_solve(
                                       rng).but(energies=energies)
             state = state.but(pool=constraints.with_candidates(state.pool, active))
         hook = constraints.cost_hook(here, config)
+        if small is None and it >= max(1, config.elastic_after):
+            goal = stages.elastic_goal(setup, state, config)
+        if goal is not None:  # the elastic targets along the strokes (:mod:`.elastic`)
+            hook = target_hook(goal, setup.p, config, hook)
         if below:  # a sample leaves its handle only for a clearly better fit
             hook = stages.stay_hook(state, config.sample_label_margin,
                                     config.sample_label_free_cost, config.data_cost_cap, hook)

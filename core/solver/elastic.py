@@ -1,0 +1,307 @@
+"""Elastic correspondence along the strokes: where a bent stroke's samples belong (issue 12).
+
+Under bending the shape contexts of eq. 4.3 change all along a stroke, so the data term
+charges the true motion more than a wrong one (docs/solver.md, "The data term under
+articulation"). What bending keeps, away from the joints, is the stroke itself: the turn of
+its tangent over a short stretch of arc length. This module matches each reference stroke to
+the deformed stroke the current handles put it on by dynamic time warping over that turning
+signature, and returns, for each reference sample, the deformed point it lands on — a
+*target* the data term then prefers (:func:`target_hook`, ``Config.elastic_weight``).
+
+A stroke is a connected component of the neighbour graph (eq. 4.5: consecutive samples of a
+curve and curves that share an endpoint) that is a simple path or loop; strokes that branch
+(three curves at a point) get no targets. Both strokes are resampled every
+``elastic_spacing`` units of arc length; the warp may advance the deformed stroke by 0-3
+resampled points per reference point (a stroke may stretch or shrink up to 3 times
+locally), each step but the diagonal one costing ``elastic_step_penalty``. The warp refines
+where the current handles put the stroke and does not re-decide it: the deformed stroke is
+run the way the handles run along it, the warp starts within ``elastic_start_window`` of
+where they put the stroke's start, and every match costs ``elastic_prior`` (at most) for its
+distance from where they put that point, so flat stretches (a circle, a straight line) keep
+the handles' answer. The work is bounded by ``elastic_cells`` warp cells per solve (strokes
+beyond it get no targets).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from ..config import Config
+from ..geometry import Array
+from . import candidates as cand
+
+IntArray = NDArray[np.int64]
+#: Deformed-stroke advance of each warp step (resampled points per reference point).
+STEPS = np.array([1, 2, 0, 3])
+
+
+def ordered_strokes(n: int, edges: IntArray, min_samples: int = 4
+                    ) -> list[tuple[IntArray, bool]]:
+    """The simple strokes of a neighbour graph, each as its samples in order.
+
+    Parameters
+    ----------
+    n : int
+        Samples.
+    edges : (E, 2) int64
+        Undirected neighbour edges.
+
+    Returns
+    -------
+    list of (order (k,) int64, closed bool)
+        One per connected component that is a path or a loop of at least ``min_samples``.
+    """
+    if n == 0 or edges.size == 0:
+        return []
+    e = np.unique(np.sort(edges, axis=1), axis=0)
+    e = e[e[:, 0] != e[:, 1]]
+    degree = np.bincount(e.ravel(), minlength=n)
+    graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
+    graph = graph + graph.T
+    count, component = connected_components(graph, directed=False)
+    out: list[tuple[IntArray, bool]] = []
+    by_component = np.argsort(component, kind="stable")
+    bounds = np.searchsorted(component[by_component], np.arange(count + 1))
+    indptr, indices = graph.indptr, graph.indices
+    for c in range(count):
+        nodes = by_component[bounds[c]:bounds[c + 1]]
+        if nodes.size < min_samples or degree[nodes].max() > 2:
+            continue
+        ends = nodes[degree[nodes] == 1]
+        closed = ends.size == 0
+        start = int(nodes[0] if closed else ends[0])
+        order = [start]
+        previous, current = -1, start
+        while len(order) < nodes.size:
+            ahead = [int(j) for j in indices[indptr[current]:indptr[current + 1]]
+                     if j != previous]
+            if not ahead or ahead[0] == start:
+                break
+            previous, current = current, ahead[0]
+            order.append(current)
+        if len(order) == nodes.size:
+            out.append((np.asarray(order, np.int64), closed))
+    return out
+
+
+def arc_positions(xy: Array, order: IntArray, closed: bool) -> tuple[Array, float]:
+    """Arc length ``(k,)`` at each sample of a stroke (chords between samples), and its
+    total length (back to the start for a loop)."""
+    pts = xy[order]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    total = float(s[-1] + (np.linalg.norm(pts[-1] - pts[0]) if closed else 0.0))
+    return s, total
+
+
+def point_at(xy: Array, order: IntArray, s: Array, total: float, closed: bool,
+             where: Array) -> Array:
+    """Points ``(k, 2)`` at arc lengths ``where`` along a stroke (linear between samples)."""
+    pts = xy[order]
+    if closed:
+        where = np.mod(where, max(total, 1e-12))
+        s = np.concatenate([s, [total]])
+        pts = np.vstack([pts, pts[:1]])
+    else:
+        where = np.clip(where, 0.0, s[-1])
+    return np.column_stack([np.interp(where, s, pts[:, 0]), np.interp(where, s, pts[:, 1])])
+
+
+def resample(xy: Array, order: IntArray, closed: bool, spacing: float
+             ) -> tuple[Array, Array, float]:
+    """A stroke every ``spacing`` of arc length: positions ``(k,)``, points ``(k, 2)``,
+    total length."""
+    s, total = arc_positions(xy, order, closed)
+    k = max(8, int(np.ceil(total / max(spacing, 1e-9))))
+    where = np.asarray(np.arange(k) * (total / k) if closed else np.linspace(0.0, s[-1], k),
+                       dtype=np.float64)
+    return where, point_at(xy, order, s, total, closed, where), total
+
+
+def turning(points: Array, closed: bool, window: int) -> Array:
+    """The turn of the tangent ``(k,)`` (radians) from ``window`` points behind each
+    resampled point to ``window`` ahead: the bend of the stroke there, the same whichever
+    way the stroke lies in the plane."""
+    k = points.shape[0]
+    ahead = np.vstack([points, points[:1]]) if closed else points
+    chord = np.diff(ahead, axis=0)
+    angle = np.unwrap(np.arctan2(chord[:, 1], chord[:, 0]))
+    idx = np.arange(k)
+    if closed:  # the loop's angle unrolled over three laps, so windows wrap around it
+        lap = angle[-1] - angle[0] + np.angle(np.exp(1j * (angle[0] - angle[-1])))
+        unrolled = np.concatenate([angle - lap, angle, angle + lap])
+        return unrolled[idx + k + window] - unrolled[idx + k - window]
+    angle = np.concatenate([angle, angle[-1:]])
+    return angle[np.clip(idx + window, 0, k - 1)] - angle[np.clip(idx - window, 0, k - 1)]
+
+
+def warp(reference: Array, deformed: Array, closed: bool, penalty: float,
+         starts: IntArray | None = None, prior: Array | None = None
+         ) -> tuple[IntArray, float, float]:
+    """Dynamic time warping of two turning signatures.
+
+    Every reference point advances the deformed index by one of :data:`STEPS`; a loop may
+    start anywhere in its first lap (its signature is doubled), or only at ``starts``, and
+    end anywhere; an open stroke runs end to end, or from one of ``starts`` to anywhere
+    (a reference stroke that is part of a longer deformed one). ``prior`` ``(n, k)``
+    (``k`` the deformed points, ``2 k`` for a loop) is added to each match's cost.
+
+    Returns
+    -------
+    path : (k,) int64
+        The deformed index matched to each reference point (modulo the loop's length).
+    cost : float
+        Total cost: signature differences plus ``penalty`` per non-diagonal step.
+    other : float
+        A loop's least cost ending an eighth of a lap or more from the best end (another
+        alignment: a circle or a rectangle fits several); ``inf`` for an open stroke.
+    """
+    n, m = reference.shape[0], deformed.shape[0]
+    track = np.concatenate([deformed, deformed]) if closed else deformed
+    width = track.shape[0]
+    big = np.inf
+    dp = np.full(width, big)
+    local = np.zeros(width) if prior is None else prior[0]
+    if closed or starts is not None:
+        first = (np.arange(m) if starts is None
+                 else np.unique(np.mod(starts, m) if closed else np.clip(starts, 0, m - 1)))
+        dp[first] = np.abs(reference[0] - track[first]) + local[first]
+    else:
+        dp[0] = abs(reference[0] - track[0]) + local[0]
+    back = np.zeros((n, width), np.int8)
+    extra = penalty * np.array([0.0, 1.0, 1.0, 2.0])
+    options = np.full((STEPS.size, width), big)
+    for i in range(1, n):
+        options.fill(big)
+        for k, step in enumerate(STEPS.tolist()):
+            if step == 0:
+                options[k] = dp + extra[k]
+            else:
+                options[k, step:] = dp[:-step] + extra[k]
+        pick = np.argmin(options, axis=0)
+        back[i] = pick
+        dp = np.abs(reference[i] - track) + options[pick, np.arange(width)]
+        if prior is not None:
+            dp += prior[i]
+    end = int(np.argmin(dp)) if closed or starts is not None else width - 1
+    cost = float(dp[end])
+    other = np.inf
+    if closed:
+        lap = np.abs((np.arange(width) - end + m // 2) % m - m // 2)
+        far = lap >= max(1, m // 8)
+        other = float(dp[far].min()) if far.any() else np.inf
+    path = np.zeros(n, np.int64)
+    j = end
+    path[-1] = j
+    for i in range(n - 1, 0, -1):
+        j -= int(STEPS[back[i, j]])
+        path[i - 1] = j
+    return (path % m if closed else np.clip(path, 0, m - 1)), cost, other
+
+
+def targets(p: Array, q: Array, ref_edges: IntArray, def_edges: IntArray, moved: Array,
+            config: Config) -> Array:
+    """Where each reference sample lands by the elastic correspondence (module docstring).
+
+    Parameters
+    ----------
+    p, q : (n, 2), (m, 2) float64
+        Reference and deformed samples, solver units.
+    ref_edges, def_edges : (E, 2) int64
+        Their neighbour graphs.
+    moved : (n, 2) float64
+        The reference samples moved by their current handles: each reference stroke is
+        matched to the deformed stroke most of them land nearest to.
+
+    Returns
+    -------
+    (n, 2) float64
+        A deformed point per reference sample; NaN where its stroke has none.
+    """
+    out = np.full(p.shape, np.nan)
+    ref_strokes = ordered_strokes(p.shape[0], ref_edges)
+    def_strokes = ordered_strokes(q.shape[0], def_edges)
+    if not ref_strokes or not def_strokes:
+        return out
+    stroke_of = np.full(q.shape[0], -1, np.int64)
+    for k, (order, _) in enumerate(def_strokes):
+        stroke_of[order] = k
+    hit = stroke_of[cKDTree(q).query(moved)[1]]
+    spacing = config.elastic_spacing
+    window = max(1, int(round(config.elastic_window / max(spacing, 1e-9))))
+    budget = config.elastic_cells
+    for order, closed in ref_strokes:
+        mine = hit[order]
+        if (mine >= 0).sum() < 3:
+            continue
+        partner = int(np.bincount(mine[mine >= 0]).argmax())
+        if (mine == partner).mean() < config.elastic_min_share:
+            continue
+        d_order, d_closed = def_strokes[partner]
+        if d_closed != closed:
+            continue
+        where_r, pts_r, _ = resample(p, order, closed, spacing)
+        _, pts_d, _ = resample(q, d_order, d_closed, spacing)
+        cells = where_r.size * pts_d.shape[0] * (2 if closed else 1)
+        if cells > budget:
+            continue
+        budget -= cells
+        # The warp refines where the handles put the stroke, it does not re-decide it: the
+        # deformed stroke runs the way the handles run along it and a loop starts near where
+        # they put the stroke's start (a hand's fingers, a rectangle's corners look alike).
+        s_r, total_r = arc_positions(p, order, closed)
+        landed = point_at(moved, order, s_r, total_r, closed, where_r)
+        near = cKDTree(pts_d).query(landed)[1].astype(np.int64)
+        m = pts_d.shape[0]
+        turn = np.diff(near)
+        if closed:
+            turn = (turn + m // 2) % m - m // 2
+        if turn.sum() < 0:
+            pts_d, near = pts_d[::-1], m - 1 - near
+        reach = max(1, int(round(config.elastic_start_window * m)))
+        starts = near[0] + np.arange(-reach, reach + 1)
+        # Ties (a circle, a straight line bend nowhere) go to where the handles put the
+        # stroke: each match costs a little for its distance from that landing.
+        track = np.vstack([pts_d, pts_d]) if closed else pts_d
+        gap = np.linalg.norm(landed[:, None, :] - track[None, :, :], axis=2)
+        prior = config.elastic_prior * np.minimum(gap, config.elastic_cap) / max(
+            config.elastic_cap, 1e-9)
+        path, _, _ = warp(turning(pts_r, closed, window), turning(pts_d, closed, window),
+                          closed, config.elastic_step_penalty, starts, prior)
+        pts = pts_d
+        at = np.clip(np.rint(np.interp(s_r, where_r, np.arange(where_r.size))).astype(np.int64),
+                     0, where_r.size - 1)
+        out[order] = pts[path[at]]
+    return out
+
+
+def target_hook(goal: Array, p: Array, config: Config, then=None):
+    """A forward data-cost hook (``oneway.CostHook``): every label costs ``elastic_weight``
+    per unit of distance (capped at ``elastic_cap``) between where it moves a reference
+    sample and the sample's elastic target. ``then`` (the pins' hook) is applied first; the
+    reverse direction is left as it is."""
+    rows = np.flatnonzero(~np.isnan(goal[:, 0]))
+    if rows.size == 0 or config.elastic_weight <= 0.0:
+        return then
+    weight, cap = config.elastic_weight, config.elastic_cap
+    step = max(1, config.chunk_elements // max(1, rows.size))
+
+    def adjust(costs: Array, labels: cand.Candidates, reverse: bool) -> Array:
+        if then is not None:
+            costs = then(costs, labels, reverse)
+        if reverse:
+            return costs
+        out = costs.copy()
+        mats = labels.matrices()
+        for start in range(0, mats.shape[0], step):
+            block = mats[start:start + step]
+            moved = (np.einsum("lij,nj->nli", block[:, :, :2], p[rows])
+                     + block[None, :, :, 2])
+            gap = np.linalg.norm(moved - goal[rows][:, None, :], axis=2)
+            out[rows, start:start + block.shape[0]] += weight * np.minimum(gap, cap)
+        return out
+
+    return adjust

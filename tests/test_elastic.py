@@ -1,0 +1,104 @@
+"""Elastic targets along the strokes (core/solver/elastic.py): strokes in order, the warp of
+their turning signatures, the targets of a known motion, and the data-cost hook."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toonrig.core.config import Config
+from toonrig.core.geometry import diagonal
+from toonrig.core.solver import candidates as cand
+from toonrig.core.solver import elastic
+from toonrig.core.solver.state import prepare
+from toonrig.core.testing import drawings
+from toonrig.core.testing.soft import make_soft_case
+
+
+def _ring(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """A loop of ``n`` samples whose indices are shuffled: (edges, true order)."""
+    order = rng.permutation(n)
+    return np.stack([order, np.roll(order, -1)], 1), order
+
+
+def test_strokes_come_in_order_and_branches_are_left_out():
+    rng = np.random.default_rng(0)
+    edges, order = _ring(12, rng)
+    path = np.stack([np.arange(12, 19), np.arange(13, 20)], 1)  # an open stroke 12..19
+    branch = np.array([[20, 21], [21, 22], [22, 23], [21, 24], [24, 25]])  # a Y
+    strokes = elastic.ordered_strokes(26, np.concatenate([edges, path, branch]))
+    assert len(strokes) == 2
+    (loop, closed), (line, open_) = sorted(strokes, key=lambda s: -int(s[1]))
+    assert closed and not open_
+    start = int(np.flatnonzero(order == loop[0])[0])
+    ahead, behind = np.roll(order, -start), np.roll(order[::-1], -(11 - start))
+    assert (loop == ahead).all() or (loop == behind).all()
+    assert (line == np.arange(12, 20)).all() or (line == np.arange(19, 11, -1)).all()
+
+
+def test_the_warp_finds_a_loop_turned_round_and_a_stretch():
+    t = np.linspace(0.0, 2 * np.pi, 60, endpoint=False)
+    signature = np.sin(3 * t) + 0.5 * np.cos(t)
+    path, cost, other = elastic.warp(signature, np.roll(signature, -17), closed=True,
+                                     penalty=0.3)
+    assert cost < 1e-9 and other > 1.0  # the other alignments fit far worse
+    assert ((path - np.arange(60)) % 60 == 43).all()  # index i sits at i - 17 (mod 60)
+    # an open stroke stretched to twice its length in its second half
+    ref = np.sin(np.linspace(0, 3, 40))
+    stretched = np.concatenate([ref[:20], np.interp(np.linspace(20, 39, 40), np.arange(40), ref)])
+    path, _, _ = elastic.warp(ref, stretched, closed=False, penalty=0.3)
+    assert path[0] == 0 and path[-1] == stretched.size - 1
+    assert (np.diff(path) >= 0).all()
+    assert abs(int(path[19]) - 19) <= 2  # the unstretched half maps one to one
+
+
+def test_targets_of_a_turned_and_scrambled_outline_are_its_true_places():
+    case = make_soft_case(drawings.limb(), seed=2, angle_range_deg=(0.0, 0.0))  # rigid motion
+    config = Config()
+    setup = prepare(case.reference, case.deformed, config)
+    s = setup.ref_samples
+    true1 = setup.norm.to_units(case.points_at(s.curve, s.t, 1.0))
+    # the handles' guess: the truth slid along the outline by several units
+    guess = np.roll(true1, 5, axis=0)
+    goal = elastic.targets(setup.p, setup.q, setup.ref_edges, setup.def_edges, guess, config)
+    assert not np.isnan(goal).any()
+    tol = 0.02 * diagonal(case.reference.curves) * setup.norm.scale
+    off = np.linalg.norm(goal - true1, axis=1)
+    assert np.mean(off < tol) > 0.97
+    assert np.mean(np.linalg.norm(guess - true1, axis=1) < tol) < 0.5
+
+
+def test_the_hook_charges_the_distance_to_the_target_forward_only():
+    config = Config(elastic_weight=2.0, elastic_cap=3.0)
+    p = np.array([[0.0, 0.0], [1.0, 0.0], [5.0, 5.0]])
+    goal = np.array([[0.0, 0.0], [1.0, 1.0], [np.nan, np.nan]])
+    labels = cand.from_matrices(np.stack([np.eye(2, 3), [[1.0, 0.0, 10.0], [0.0, 1.0, 0.0]]]))
+    hook = elastic.target_hook(goal, p, config)
+    costs = np.ones((3, 2))
+    out = hook(costs, labels, False)
+    np.testing.assert_allclose(out, [[1.0, 1.0 + 2.0 * 3.0], [1.0 + 2.0, 1.0 + 2.0 * 3.0],
+                                     [1.0, 1.0]])
+    np.testing.assert_array_equal(hook(costs, labels, True), costs)
+    assert elastic.target_hook(goal, p, Config()) is None  # weight 0: off
+
+
+def test_a_solve_with_elastic_targets_keeps_a_rigid_answer():
+    """The targets are wired into the solve's forward data costs (``Config.elastic_weight``):
+    on a turned, scrambled copy of an outline the targets are the truth, so even a strong
+    weight keeps every sample on its true place; and they change the costs, so a bent case
+    solves differently than without."""
+    from toonrig.core.solver import solve
+
+    rigid = make_soft_case(drawings.limb(), seed=2, angle_range_deg=(0.0, 0.0))
+    config = Config(elastic_weight=3.0)
+    result = solve(rigid.reference, rigid.deformed, config)
+    s = result.ref_samples
+    h = result.handles[result.ref_labels]
+    placed = np.einsum("nij,nj->ni", h[:, :, :2], s.xy) + h[:, :, 2]
+    tol = 0.02 * diagonal(rigid.reference.curves)
+    assert np.mean(np.linalg.norm(placed - rigid.points_at(s.curve, s.t, 1.0), axis=1) < tol) > 0.98
+    bent = make_soft_case(drawings.limb(), seed=1)
+    plain = solve(bent.reference, bent.deformed, Config(curve_level_clusters=False))
+    pulled = solve(bent.reference, bent.deformed,
+                   Config(curve_level_clusters=False, elastic_weight=1.0))
+    assert not (np.array_equal(plain.ref_labels, pulled.ref_labels)
+                and np.allclose(plain.handles, pulled.handles))
