@@ -226,6 +226,9 @@ class Config:
     elastic_prior: float = 0.1
     #: ... warp cells (reference points x deformed points, both ways round) per solve.
     elastic_cells: int = 4_000_000
+    #: ... rigid fits of windows of samples onto their targets join the labels of each such
+    #: iteration, one per this many covered samples (0: none).
+    elastic_candidate_stride: int = 4
     #: ``"both"``: fit each handle to the matches of both directions at once; ``"coverage"``:
     #: the thesis's choice of one direction, the one whose labelling covers more of the other
     #: frame (kept for comparison; chapter 5 shows it picking the wrong one).

@@ -102,3 +102,16 @@ def test_a_solve_with_elastic_targets_keeps_a_rigid_answer():
                    Config(curve_level_clusters=False, elastic_weight=1.0))
     assert not (np.array_equal(plain.ref_labels, pulled.ref_labels)
                 and np.allclose(plain.handles, pulled.handles))
+
+
+def test_target_candidates_are_the_rigid_motion_of_rigid_targets():
+    rng = np.random.default_rng(3)
+    p = rng.uniform(0, 50, (40, 2))
+    motion = np.array([[np.cos(0.4), -np.sin(0.4), 3.0], [np.sin(0.4), np.cos(0.4), -2.0]])
+    goal = p @ motion[:, :2].T + motion[:, 2]
+    goal[:5] = np.nan  # no target: not used
+    config = Config(elastic_candidate_stride=5)
+    pool = elastic.target_candidates(p, goal, config)
+    assert len(pool) == 7  # every 5th of the 35 covered samples
+    np.testing.assert_allclose(pool.matrices(), np.broadcast_to(motion, (7, 2, 3)), atol=1e-9)
+    assert len(elastic.target_candidates(p, goal, Config(elastic_candidate_stride=0))) == 0

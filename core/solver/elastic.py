@@ -31,7 +31,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..config import Config
-from ..geometry import Array
+from ..geometry import Array, kabsch
 from . import candidates as cand
 
 IntArray = NDArray[np.int64]
@@ -305,3 +305,17 @@ def target_hook(goal: Array, p: Array, config: Config, then=None):
         return out
 
     return adjust
+
+
+def target_candidates(p: Array, goal: Array, config: Config) -> cand.Candidates:
+    """Rigid motions that carry windows of reference samples onto their targets: the
+    ``local_support`` covered samples nearest to every ``elastic_candidate_stride``-th covered
+    sample, fitted by :func:`~toonrig.core.geometry.kabsch` (batched)."""
+    rows = np.flatnonzero(~np.isnan(goal[:, 0]))
+    k = min(config.local_support, rows.size)
+    if k < 3 or config.elastic_candidate_stride <= 0:
+        return cand.from_matrices(np.zeros((0, 2, 3)))
+    centres = rows[::config.elastic_candidate_stride]
+    near = cKDTree(p[rows]).query(p[centres], k=k)[1]
+    window = rows[np.asarray(near).reshape(centres.size, k)]
+    return cand.from_matrices(kabsch(p[window], goal[window]))
