@@ -225,6 +225,9 @@ class Config:
     #: put the point (less in proportion): ties keep the handles' answer.
     elastic_prior: float = 0.1
     #: ... warp cells (reference points x deformed points, both ways round) per solve.
+    #: ... only strokes at least this long (units of arc length; the drawing's diagonal is
+    #: ``scale_size``) get targets: a long outline bends, a small cut-out part moves rigidly.
+    elastic_min_length: float = 150.0
     elastic_cells: int = 4_000_000
     #: ... rigid fits of windows of samples onto their targets join the labels of each such
     #: iteration, one per this many covered samples (0: none).

@@ -65,6 +65,9 @@ def test_targets_of_a_turned_and_scrambled_outline_are_its_true_places():
     off = np.linalg.norm(goal - true1, axis=1)
     assert np.mean(off < tol) > 0.97
     assert np.mean(np.linalg.norm(guess - true1, axis=1) < tol) < 0.5
+    short = elastic.targets(setup.p, setup.q, setup.ref_edges, setup.def_edges, guess,
+                            Config(elastic_min_length=1e6))
+    assert np.isnan(short).all()  # strokes shorter than elastic_min_length get none
 
 
 def test_the_hook_charges_the_distance_to_the_target_forward_only():

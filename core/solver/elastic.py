@@ -243,7 +243,9 @@ def targets(p: Array, q: Array, ref_edges: IntArray, def_edges: IntArray, moved:
         d_order, d_closed = def_strokes[partner]
         if d_closed != closed:
             continue
-        where_r, pts_r, _ = resample(p, order, closed, spacing)
+        where_r, pts_r, length = resample(p, order, closed, spacing)
+        if length < config.elastic_min_length:  # a small part: the data term knows it best
+            continue
         _, pts_d, _ = resample(q, d_order, d_closed, spacing)
         cells = where_r.size * pts_d.shape[0] * (2 if closed else 1)
         if cells > budget:
