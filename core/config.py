@@ -228,6 +228,9 @@ class Config:
     #: ... only strokes at least this long (units of arc length; the drawing's diagonal is
     #: ``scale_size``) get targets: a long outline bends, a small cut-out part moves rigidly.
     elastic_min_length: float = 150.0
+    #: ... nor strokes whose bend varies along them less than this (standard deviation of the
+    #: turn over ``elastic_window``, radians): a circle or a straight line matches anywhere.
+    elastic_min_bend: float = 0.05
     elastic_cells: int = 4_000_000
     #: ... rigid fits of windows of samples onto their targets join the labels of each such
     #: iteration, one per this many covered samples (0: none).

@@ -118,3 +118,16 @@ def test_target_candidates_are_the_rigid_motion_of_rigid_targets():
     assert len(pool) == 7  # every 5th of the 35 covered samples
     np.testing.assert_allclose(pool.matrices(), np.broadcast_to(motion, (7, 2, 3)), atol=1e-9)
     assert len(elastic.target_candidates(p, goal, Config(elastic_candidate_stride=0))) == 0
+
+
+def test_a_circle_gets_no_targets_it_would_match_anywhere():
+    t = np.linspace(0.0, 2 * np.pi, 200, endpoint=False)
+    p = 40.0 * np.column_stack([np.cos(t), np.sin(t)])
+    q = 40.0 * np.column_stack([np.cos(t + 0.3), np.sin(t + 0.3)]) + 5.0
+    ring = np.stack([np.arange(200), (np.arange(200) + 1) % 200], 1)
+    flat = elastic.targets(p, q, ring, ring, q, Config(elastic_min_bend=0.05))
+    assert np.isnan(flat).all()
+    kept = elastic.targets(p, q, ring, ring, q, Config(elastic_min_bend=0.0))
+    assert not np.isnan(kept).any()
+    # with no bend to go by, the targets keep where the handles put the points
+    assert np.median(np.linalg.norm(kept - q, axis=1)) < 1.5

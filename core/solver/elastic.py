@@ -271,8 +271,10 @@ def targets(p: Array, q: Array, ref_edges: IntArray, def_edges: IntArray, moved:
         gap = np.linalg.norm(landed[:, None, :] - track[None, :, :], axis=2)
         prior = config.elastic_prior * np.minimum(gap, config.elastic_cap) / max(
             config.elastic_cap, 1e-9)
-        path, _, _ = warp(turning(pts_r, closed, window), turning(pts_d, closed, window),
-                          closed, config.elastic_step_penalty, starts, prior)
+        sig_r, sig_d = turning(pts_r, closed, window), turning(pts_d, closed, window)
+        if float(np.std(sig_r)) < config.elastic_min_bend:
+            continue  # bends the same everywhere (a circle, a straight line): nothing to match
+        path, _, _ = warp(sig_r, sig_d, closed, config.elastic_step_penalty, starts, prior)
         pts = pts_d
         at = np.clip(np.rint(np.interp(s_r, where_r, np.arange(where_r.size))).astype(np.int64),
                      0, where_r.size - 1)
@@ -283,8 +285,8 @@ def targets(p: Array, q: Array, ref_edges: IntArray, def_edges: IntArray, moved:
 def target_hook(goal: Array, p: Array, config: Config, then=None):
     """A forward data-cost hook (``oneway.CostHook``): every label costs ``elastic_weight``
     per unit of distance (capped at ``elastic_cap``) between where it moves a reference
-    sample and the sample's elastic target. ``then`` (the pins' hook) is applied first; the
-    reverse direction is left as it is."""
+    sample and the sample's elastic target. ``then`` (the pins'
+    hook) is applied first; the reverse direction is left as it is."""
     rows = np.flatnonzero(~np.isnan(goal[:, 0]))
     if rows.size == 0 or config.elastic_weight <= 0.0:
         return then
