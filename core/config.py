@@ -235,6 +235,9 @@ class Config:
     #: ... rigid fits of windows of samples onto their targets join the labels of each such
     #: iteration, one per this many covered samples (0: none).
     elastic_candidate_stride: int = 4
+    #: ... round samples whose target is at least this many units from where their handles
+    #: put them (0: round every covered sample).
+    elastic_candidate_gap: float = 1.0
     #: ``"both"``: fit each handle to the matches of both directions at once; ``"coverage"``:
     #: the thesis's choice of one direction, the one whose labelling covers more of the other
     #: frame (kept for comparison; chapter 5 shows it picking the wrong one).

@@ -311,15 +311,24 @@ def target_hook(goal: Array, p: Array, config: Config, then=None):
     return adjust
 
 
-def target_candidates(p: Array, goal: Array, config: Config) -> cand.Candidates:
+def target_candidates(p: Array, goal: Array, config: Config, moved: Array | None = None
+                      ) -> cand.Candidates:
     """Rigid motions that carry windows of reference samples onto their targets: the
     ``local_support`` covered samples nearest to every ``elastic_candidate_stride``-th covered
-    sample, fitted by :func:`~toonrig.core.geometry.kabsch` (batched)."""
+    sample, fitted by :func:`~toonrig.core.geometry.kabsch` (batched). With ``moved`` (the
+    samples where the current handles put them), only windows round samples whose target is
+    ``elastic_candidate_gap`` or more units away: where the handles already agree with the
+    targets, a new motion could only split a rigid part."""
     rows = np.flatnonzero(~np.isnan(goal[:, 0]))
     k = min(config.local_support, rows.size)
     if k < 3 or config.elastic_candidate_stride <= 0:
         return cand.from_matrices(np.zeros((0, 2, 3)))
     centres = rows[::config.elastic_candidate_stride]
+    if moved is not None:
+        centres = centres[np.linalg.norm(goal[centres] - moved[centres], axis=1)
+                          >= config.elastic_candidate_gap]
+        if centres.size == 0:
+            return cand.from_matrices(np.zeros((0, 2, 3)))
     near = cKDTree(p[rows]).query(p[centres], k=k)[1]
     window = rows[np.asarray(near).reshape(centres.size, k)]
     return cand.from_matrices(kabsch(p[window], goal[window]))

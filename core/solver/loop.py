@@ -18,10 +18,9 @@ from ..config import DEFAULT_CONFIG, Config
 from ..corrections import Corrections
 from ..drawing import Drawing
 from ..geometry import Array
-from . import candidates as cand
 from . import constraints, oneway, stages
 from .coarse import applies, coarse_problem
-from .elastic import target_candidates, target_hook
+from .elastic import target_hook
 from .progress import ProgressCallback, Watch
 from .result import STAGES, Snapshot, SolveResult
 from .reuse import Reuse
@@ -176,10 +175,7 @@ def iter_solve(
             state = state.but(pool=constraints.with_candidates(state.pool, active))
         hook = constraints.cost_hook(here, config)
         if small is None and it >= max(1, config.elastic_after):
-            goal = stages.elastic_goal(setup, state, config)
-            if goal is not None:
-                state = state.but(pool=cand.concat([state.pool,
-                                                    target_candidates(setup.p, goal, config)]))
+            state, goal = stages.elastic(setup, state, config)
         if goal is not None:  # the elastic targets along the strokes (:mod:`.elastic`)
             hook = target_hook(goal, setup.p, config, hook)
         if below:  # a sample leaves its handle only for a clearly better fit

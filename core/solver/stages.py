@@ -24,6 +24,7 @@ from . import candidates as cand
 from . import constraints
 from .alternatives import flipped, kinematic, tree, upright_children, upright_roots
 from .distance import NearestField, mirror_contexts
+from .elastic import target_candidates
 from .elastic import targets as elastic_targets
 from .graphcut import CutProblem
 from .joints import free_from_mirrors, handle_tree
@@ -189,16 +190,19 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
     return adjust
 
 
-def elastic_goal(setup: Setup, state: State, config: Config) -> Array | None:
+def elastic(setup: Setup, state: State, config: Config) -> tuple[State, Array | None]:
     """The elastic targets of the reference samples from the current handles
-    (:func:`.elastic.targets`), or ``None`` when ``elastic_weight`` is 0 or no handles are
-    fitted yet."""
+    (:func:`.elastic.targets`) and the state with their candidates among its labels
+    (:func:`.elastic.target_candidates`); the state as it is and ``None`` when
+    ``elastic_weight`` is 0 or no handles are fitted yet."""
     if config.elastic_weight <= 0.0 or state.handles.shape[0] == 0:
-        return None
+        return state, None
     if state.ref_ids.size == 0 or state.ref_ids.min() < 0:
-        return None
+        return state, None
     moved = _moved(state.handles, state.ref_ids, setup.p)
-    return elastic_targets(setup.p, setup.q, setup.ref_edges, setup.def_edges, moved, config)
+    goal = elastic_targets(setup.p, setup.q, setup.ref_edges, setup.def_edges, moved, config)
+    extra = target_candidates(setup.p, goal, config, moved)
+    return state.but(pool=cand.concat([state.pool, extra])), goal
 
 
 def bidirectional(setup: Setup, state: State, config: Config,
