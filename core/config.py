@@ -200,10 +200,9 @@ class Config:
     refit_rounds: int = 3
     #: Data cost per unit of distance between where a label moves a reference sample and the
     #: sample's *elastic target*: the deformed point its stroke's turning signature matches
-    #: it to (dynamic time warping along the strokes, ``core/solver/elastic.py``). 0 (the
-    #: default): off. Bending strokes gain most with labels below the curve
-    #: (``curve_level_clusters=0``; docs/solver.md, "Elastic targets along the strokes").
-    elastic_weight: float = 0.0
+    #: it to (dynamic time warping along the long strokes, ``core/solver/elastic.py``;
+    #: docs/solver.md, "Elastic targets along the strokes"). 0: off.
+    elastic_weight: float = 1.0
     #: ... the distance counted at most this many units.
     elastic_cap: float = 5.0
     #: ... targets computed from the handles of this many iterations (at least 1), then used in
@@ -224,13 +223,13 @@ class Config:
     #: ... cost (radians of turn) of a match ``elastic_cap`` or more away from where the handles
     #: put the point (less in proportion): ties keep the handles' answer.
     elastic_prior: float = 0.1
-    #: ... warp cells (reference points x deformed points, both ways round) per solve.
     #: ... only strokes at least this long (units of arc length; the drawing's diagonal is
     #: ``scale_size``) get targets: a long outline bends, a small cut-out part moves rigidly.
     elastic_min_length: float = 150.0
     #: ... nor strokes whose bend varies along them less than this (standard deviation of the
     #: turn over ``elastic_window``, radians): a circle or a straight line matches anywhere.
     elastic_min_bend: float = 0.05
+    #: ... warp cells (reference points x deformed points, a loop's twice) per solve.
     elastic_cells: int = 4_000_000
     #: ... rigid fits of windows of samples onto their targets join the labels of each such
     #: iteration, one per this many covered samples (0: none).

@@ -81,7 +81,7 @@ def test_the_hook_charges_the_distance_to_the_target_forward_only():
     np.testing.assert_allclose(out, [[1.0, 1.0 + 2.0 * 3.0], [1.0 + 2.0, 1.0 + 2.0 * 3.0],
                                      [1.0, 1.0]])
     np.testing.assert_array_equal(hook(costs, labels, True), costs)
-    assert elastic.target_hook(goal, p, Config()) is None  # weight 0: off
+    assert elastic.target_hook(goal, p, Config(elastic_weight=0.0)) is None  # off
 
 
 def test_a_solve_with_elastic_targets_keeps_a_rigid_answer():
@@ -100,7 +100,8 @@ def test_a_solve_with_elastic_targets_keeps_a_rigid_answer():
     tol = 0.02 * diagonal(rigid.reference.curves)
     assert np.mean(np.linalg.norm(placed - rigid.points_at(s.curve, s.t, 1.0), axis=1) < tol) > 0.98
     bent = make_soft_case(drawings.limb(), seed=1)
-    plain = solve(bent.reference, bent.deformed, Config(curve_level_clusters=False))
+    plain = solve(bent.reference, bent.deformed,
+                  Config(curve_level_clusters=False, elastic_weight=0.0))
     pulled = solve(bent.reference, bent.deformed,
                    Config(curve_level_clusters=False, elastic_weight=1.0))
     assert not (np.array_equal(plain.ref_labels, pulled.ref_labels)
