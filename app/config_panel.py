@@ -12,12 +12,14 @@ from PySide6.QtWidgets import (
     QCheckBox,
     QDoubleSpinBox,
     QFormLayout,
+    QFrame,
     QGroupBox,
     QHBoxLayout,
     QLabel,
     QLineEdit,
     QProgressBar,
     QPushButton,
+    QScrollArea,
     QSpinBox,
     QToolButton,
     QVBoxLayout,
@@ -70,6 +72,9 @@ class FloatEdit(QLineEdit):
     def setValue(self, value: float) -> None:  # noqa: N802 (Qt-style name, like spin boxes)
         """Show a number (shortest exact form)."""
         self.setText(repr(float(value)))
+
+#: Height (pixels) the advanced settings' scroll area keeps at least when shown.
+ADVANCED_MIN_HEIGHT = 160
 
 #: Default "Show each step" interval: at most one picture of the forming clusters per this many
 #: ms (the solver never waits for the display).
@@ -137,16 +142,23 @@ class ConfigPanel(QWidget):
             adv.setObjectName(f.name)
             self.editors[f.name] = adv
             adv_form.addRow(f.name.replace("_", " ").capitalize(), adv)
-        inner.setVisible(False)
+        # The ~200 advanced settings scroll inside the panel: shown whole, they made the
+        # window thousands of pixels tall (the drawings off screen).
+        self.advanced_area = QScrollArea()
+        self.advanced_area.setWidgetResizable(True)
+        self.advanced_area.setFrameShape(QFrame.Shape.NoFrame)
+        self.advanced_area.setWidget(inner)
+        self.advanced_area.setMinimumHeight(ADVANCED_MIN_HEIGHT)
+        self.advanced_area.setVisible(False)
 
         def toggle(shown: bool) -> None:
-            inner.setVisible(shown)
+            self.advanced_area.setVisible(shown)
             self.advanced_button.setArrowType(Qt.ArrowType.DownArrow if shown
                                               else Qt.ArrowType.RightArrow)
 
         self.advanced_button.toggled.connect(toggle)
         layout.addWidget(self.advanced_button)
-        layout.addWidget(inner)
+        layout.addWidget(self.advanced_area, 10)
 
         buttons = QHBoxLayout()
         self.run_button = QPushButton("Run")

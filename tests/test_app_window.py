@@ -331,3 +331,21 @@ def test_panel_reproduces_the_default_config_exactly(qtbot) -> None:
     assert panel.config().seed == 7
     panel.reset()
     assert panel.config() == Config()
+
+
+def test_advanced_settings_scroll_instead_of_growing_the_window(qtbot, settings,
+                                                                errors) -> None:
+    """Opening *Advanced settings* (some 200 editors) keeps the window on the screen: they
+    scroll inside the panel (shown whole, they made the window 4,500 pixels tall and the
+    drawings went off screen)."""
+    window = MainWindow()
+    qtbot.addWidget(window)
+    window.resize(1280, 800)
+    window.show()
+    qtbot.waitExposed(window)
+    before = window.minimumSizeHint().height()
+    window.panel.advanced_button.setChecked(True)
+    qtbot.wait(10)
+    assert window.panel.advanced_area.isVisible()
+    assert window.minimumSizeHint().height() < before + 400
+    assert window.panel.advanced_area.widget().sizeHint().height() > 2000  # all of them, scrolled
