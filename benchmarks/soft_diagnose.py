@@ -145,7 +145,7 @@ def elastic_share(case, setup: Setup, config: Config, handles: np.ndarray,
     s = setup.ref_samples
     h = handles[labels]
     moved = setup.norm.to_units(np.einsum("nij,nj->ni", h[:, :, :2], s.xy) + h[:, :, 2])
-    goal = elastic.targets(setup.p, setup.q, setup.ref_edges, setup.def_edges, moved, config)
+    goal = elastic.targets(setup.p, setup.q, *setup.paths, moved, config)
     true1 = setup.norm.to_units(case.points_at(s.curve, s.t, 1.0))
     have = ~np.isnan(goal[:, 0])
     if not have.any():

@@ -205,8 +205,8 @@ class Config:
     elastic_weight: float = 1.0
     #: ... the distance counted at most this many units.
     elastic_cap: float = 5.0
-    #: ... targets computed from the handles of this many iterations (at least 1), then used in
-    #: every later one. Not used by coarse-to-fine solves (above ``coarse_samples``).
+    #: ... targets used from this iteration on (at least 1), each from the previous iteration's
+    #: handles. Not used by coarse-to-fine solves (above ``coarse_samples``).
     elastic_after: int = 1
     #: ... strokes resampled every this many units of arc length for the warp.
     elastic_spacing: float = 1.0

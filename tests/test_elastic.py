@@ -38,14 +38,13 @@ def test_strokes_come_in_order_and_branches_are_left_out():
 def test_the_warp_finds_a_loop_turned_round_and_a_stretch():
     t = np.linspace(0.0, 2 * np.pi, 60, endpoint=False)
     signature = np.sin(3 * t) + 0.5 * np.cos(t)
-    path, cost, other = elastic.warp(signature, np.roll(signature, -17), closed=True,
-                                     penalty=0.3)
-    assert cost < 1e-9 and other > 1.0  # the other alignments fit far worse
+    path, cost = elastic.warp(signature, np.roll(signature, -17), closed=True, penalty=0.3)
+    assert cost < 1e-9
     assert ((path - np.arange(60)) % 60 == 43).all()  # index i sits at i - 17 (mod 60)
     # an open stroke stretched to twice its length in its second half
     ref = np.sin(np.linspace(0, 3, 40))
     stretched = np.concatenate([ref[:20], np.interp(np.linspace(20, 39, 40), np.arange(40), ref)])
-    path, _, _ = elastic.warp(ref, stretched, closed=False, penalty=0.3)
+    path, _ = elastic.warp(ref, stretched, closed=False, penalty=0.3)
     assert path[0] == 0 and path[-1] == stretched.size - 1
     assert (np.diff(path) >= 0).all()
     assert abs(int(path[19]) - 19) <= 2  # the unstretched half maps one to one
@@ -59,13 +58,13 @@ def test_targets_of_a_turned_and_scrambled_outline_are_its_true_places():
     true1 = setup.norm.to_units(case.points_at(s.curve, s.t, 1.0))
     # the handles' guess: the truth slid along the outline by several units
     guess = np.roll(true1, 5, axis=0)
-    goal = elastic.targets(setup.p, setup.q, setup.ref_edges, setup.def_edges, guess, config)
+    goal = elastic.targets(setup.p, setup.q, *setup.paths, guess, config)
     assert not np.isnan(goal).any()
     tol = 0.02 * diagonal(case.reference.curves) * setup.norm.scale
     off = np.linalg.norm(goal - true1, axis=1)
     assert np.mean(off < tol) > 0.97
     assert np.mean(np.linalg.norm(guess - true1, axis=1) < tol) < 0.5
-    short = elastic.targets(setup.p, setup.q, setup.ref_edges, setup.def_edges, guess,
+    short = elastic.targets(setup.p, setup.q, *setup.paths, guess,
                             Config(elastic_min_length=1e6))
     assert np.isnan(short).all()  # strokes shorter than elastic_min_length get none
 
@@ -126,9 +125,10 @@ def test_a_circle_gets_no_targets_it_would_match_anywhere():
     p = 40.0 * np.column_stack([np.cos(t), np.sin(t)])
     q = 40.0 * np.column_stack([np.cos(t + 0.3), np.sin(t + 0.3)]) + 5.0
     ring = np.stack([np.arange(200), (np.arange(200) + 1) % 200], 1)
-    flat = elastic.targets(p, q, ring, ring, q, Config(elastic_min_bend=0.05))
+    loop = elastic.ordered_strokes(200, ring)
+    flat = elastic.targets(p, q, loop, loop, q, Config(elastic_min_bend=0.05))
     assert np.isnan(flat).all()
-    kept = elastic.targets(p, q, ring, ring, q, Config(elastic_min_bend=0.0))
+    kept = elastic.targets(p, q, loop, loop, q, Config(elastic_min_bend=0.0))
     assert not np.isnan(kept).any()
     # with no bend to go by, the targets keep where the handles put the points
     assert np.median(np.linalg.norm(kept - q, axis=1)) < 1.5

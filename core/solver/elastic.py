@@ -27,20 +27,20 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..config import Config
 from ..geometry import Array, kabsch
 from . import candidates as cand
+from .neighbors import strokes
 
 IntArray = NDArray[np.int64]
 #: Deformed-stroke advance of each warp step (resampled points per reference point).
 STEPS = np.array([1, 2, 0, 3])
 
 
-def ordered_strokes(n: int, edges: IntArray, min_samples: int = 4
-                    ) -> list[tuple[IntArray, bool]]:
+def ordered_strokes(n: int, edges: IntArray, component: IntArray | None = None,
+                    min_samples: int = 4) -> list[tuple[IntArray, bool]]:
     """The simple strokes of a neighbour graph, each as its samples in order.
 
     Parameters
@@ -49,6 +49,8 @@ def ordered_strokes(n: int, edges: IntArray, min_samples: int = 4
         Samples.
     edges : (E, 2) int64
         Undirected neighbour edges.
+    component : (n,) int64, optional
+        Each sample's connected component (:func:`.neighbors.strokes`, computed if not given).
 
     Returns
     -------
@@ -62,7 +64,9 @@ def ordered_strokes(n: int, edges: IntArray, min_samples: int = 4
     degree = np.bincount(e.ravel(), minlength=n)
     graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
     graph = graph + graph.T
-    count, component = connected_components(graph, directed=False)
+    if component is None:
+        component = strokes(e, n)
+    count = int(component.max()) + 1
     out: list[tuple[IntArray, bool]] = []
     by_component = np.argsort(component, kind="stable")
     bounds = np.searchsorted(component[by_component], np.arange(count + 1))
@@ -126,6 +130,7 @@ def turning(points: Array, closed: bool, window: int) -> Array:
     resampled point to ``window`` ahead: the bend of the stroke there, the same whichever
     way the stroke lies in the plane."""
     k = points.shape[0]
+    window = min(window, k - 1)
     ahead = np.vstack([points, points[:1]]) if closed else points
     chord = np.diff(ahead, axis=0)
     angle = np.unwrap(np.arctan2(chord[:, 1], chord[:, 0]))
@@ -140,7 +145,7 @@ def turning(points: Array, closed: bool, window: int) -> Array:
 
 def warp(reference: Array, deformed: Array, closed: bool, penalty: float,
          starts: IntArray | None = None, prior: Array | None = None
-         ) -> tuple[IntArray, float, float]:
+         ) -> tuple[IntArray, float]:
     """Dynamic time warping of two turning signatures.
 
     Every reference point advances the deformed index by one of :data:`STEPS`; a loop may
@@ -155,9 +160,6 @@ def warp(reference: Array, deformed: Array, closed: bool, penalty: float,
         The deformed index matched to each reference point (modulo the loop's length).
     cost : float
         Total cost: signature differences plus ``penalty`` per non-diagonal step.
-    other : float
-        A loop's least cost ending an eighth of a lap or more from the best end (another
-        alignment: a circle or a rectangle fits several); ``inf`` for an open stroke.
     """
     n, m = reference.shape[0], deformed.shape[0]
     track = np.concatenate([deformed, deformed]) if closed else deformed
@@ -188,30 +190,25 @@ def warp(reference: Array, deformed: Array, closed: bool, penalty: float,
             dp += prior[i]
     end = int(np.argmin(dp)) if closed or starts is not None else width - 1
     cost = float(dp[end])
-    other = np.inf
-    if closed:
-        lap = np.abs((np.arange(width) - end + m // 2) % m - m // 2)
-        far = lap >= max(1, m // 8)
-        other = float(dp[far].min()) if far.any() else np.inf
     path = np.zeros(n, np.int64)
     j = end
     path[-1] = j
     for i in range(n - 1, 0, -1):
         j -= int(STEPS[back[i, j]])
         path[i - 1] = j
-    return (path % m if closed else np.clip(path, 0, m - 1)), cost, other
+    return (path % m if closed else np.clip(path, 0, m - 1)), cost
 
 
-def targets(p: Array, q: Array, ref_edges: IntArray, def_edges: IntArray, moved: Array,
-            config: Config) -> Array:
+def targets(p: Array, q: Array, ref_strokes: list[tuple[IntArray, bool]],
+            def_strokes: list[tuple[IntArray, bool]], moved: Array, config: Config) -> Array:
     """Where each reference sample lands by the elastic correspondence (module docstring).
 
     Parameters
     ----------
     p, q : (n, 2), (m, 2) float64
         Reference and deformed samples, solver units.
-    ref_edges, def_edges : (E, 2) int64
-        Their neighbour graphs.
+    ref_strokes, def_strokes : list of (order, closed)
+        Their simple strokes (:func:`ordered_strokes`; ``Setup.paths``).
     moved : (n, 2) float64
         The reference samples moved by their current handles: each reference stroke is
         matched to the deformed stroke most of them land nearest to.
@@ -222,8 +219,6 @@ def targets(p: Array, q: Array, ref_edges: IntArray, def_edges: IntArray, moved:
         A deformed point per reference sample; NaN where its stroke has none.
     """
     out = np.full(p.shape, np.nan)
-    ref_strokes = ordered_strokes(p.shape[0], ref_edges)
-    def_strokes = ordered_strokes(q.shape[0], def_edges)
     if not ref_strokes or not def_strokes:
         return out
     stroke_of = np.full(q.shape[0], -1, np.int64)
@@ -246,6 +241,9 @@ def targets(p: Array, q: Array, ref_edges: IntArray, def_edges: IntArray, moved:
         where_r, pts_r, length = resample(p, order, closed, spacing)
         if length < config.elastic_min_length:  # a small part: the data term knows it best
             continue
+        sig_r = turning(pts_r, closed, window)
+        if float(np.std(sig_r)) < config.elastic_min_bend:
+            continue  # bends the same everywhere (a circle, a straight line): nothing to match
         _, pts_d, _ = resample(q, d_order, d_closed, spacing)
         cells = where_r.size * pts_d.shape[0] * (2 if closed else 1)
         if cells > budget:
@@ -271,22 +269,19 @@ def targets(p: Array, q: Array, ref_edges: IntArray, def_edges: IntArray, moved:
         gap = np.linalg.norm(landed[:, None, :] - track[None, :, :], axis=2)
         prior = config.elastic_prior * np.minimum(gap, config.elastic_cap) / max(
             config.elastic_cap, 1e-9)
-        sig_r, sig_d = turning(pts_r, closed, window), turning(pts_d, closed, window)
-        if float(np.std(sig_r)) < config.elastic_min_bend:
-            continue  # bends the same everywhere (a circle, a straight line): nothing to match
-        path, _, _ = warp(sig_r, sig_d, closed, config.elastic_step_penalty, starts, prior)
-        pts = pts_d
+        path, _ = warp(sig_r, turning(pts_d, closed, window), closed,
+                       config.elastic_step_penalty, starts, prior)
         at = np.clip(np.rint(np.interp(s_r, where_r, np.arange(where_r.size))).astype(np.int64),
                      0, where_r.size - 1)
-        out[order] = pts[path[at]]
+        out[order] = pts_d[path[at]]
     return out
 
 
 def target_hook(goal: Array, p: Array, config: Config, then=None):
     """A forward data-cost hook (``oneway.CostHook``): every label costs ``elastic_weight``
     per unit of distance (capped at ``elastic_cap``) between where it moves a reference
-    sample and the sample's elastic target. ``then`` (the pins'
-    hook) is applied first; the reverse direction is left as it is."""
+    sample and the sample's elastic target. ``then`` (the pins' hook) is applied first; the
+    reverse direction is left as it is."""
     rows = np.flatnonzero(~np.isnan(goal[:, 0]))
     if rows.size == 0 or config.elastic_weight <= 0.0:
         return then

@@ -200,7 +200,7 @@ def elastic(setup: Setup, state: State, config: Config) -> tuple[State, Array | 
     if state.ref_ids.size == 0 or state.ref_ids.min() < 0:
         return state, None
     moved = _moved(state.handles, state.ref_ids, setup.p)
-    goal = elastic_targets(setup.p, setup.q, setup.ref_edges, setup.def_edges, moved, config)
+    goal = elastic_targets(setup.p, setup.q, *setup.paths, moved, config)
     extra = target_candidates(setup.p, goal, config, moved)
     return state.but(pool=cand.concat([state.pool, extra])), goal
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from time import perf_counter, process_time
 
 import numpy as np
@@ -17,6 +18,7 @@ from ..geometry import Array
 from ..sampling import Samples, sample_within_budget
 from . import candidates as cand
 from .distance import NearestField, build_field
+from .elastic import ordered_strokes
 from .neighbors import context_strokes, neighbor_edges, strokes
 from .repair import contact_pairs
 from .scale import Normalization, shared_normalization
@@ -83,6 +85,13 @@ class Setup:
     def n(self) -> int:
         """Reference samples."""
         return int(self.p.shape[0])
+
+    @cached_property
+    def paths(self) -> tuple[list[tuple[IntArray, bool]], list[tuple[IntArray, bool]]]:
+        """The simple strokes of each frame, samples in order (:func:`.elastic.ordered_strokes`;
+        computed once, for the elastic targets of every iteration)."""
+        return (ordered_strokes(self.n, self.ref_edges, self.ref_strokes),
+                ordered_strokes(self.m, self.def_edges))
 
     @property
     def m(self) -> int:
