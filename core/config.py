@@ -229,6 +229,13 @@ class Config:
     #: ... nor strokes whose bend varies along them less than this (standard deviation of the
     #: turn over ``elastic_window``, radians): a circle or a straight line matches anywhere.
     elastic_min_bend: float = 0.05
+    #: ... branching strokes (three or more curves at a point: a stick figure's hips) cut at
+    #: their junctions, each run between junctions (a *branch*) matched as a stroke of its own.
+    #: Off by default: measured mixed (docs/solver.md, "Branches").
+    elastic_branches: bool = False
+    #: ... only branches at least this long (units of arc length) get targets: a line-art
+    #: limb between junctions is short but bends (whole strokes: ``elastic_min_length``).
+    elastic_min_branch_length: float = 25.0
     #: ... warp cells (reference points x deformed points, a loop's twice) per solve.
     elastic_cells: int = 4_000_000
     #: ... rigid fits of windows of samples onto their targets join the labels of each such

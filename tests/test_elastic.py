@@ -132,3 +132,41 @@ def test_a_circle_gets_no_targets_it_would_match_anywhere():
     assert not np.isnan(kept).any()
     # with no bend to go by, the targets keep where the handles put the points
     assert np.median(np.linalg.norm(kept - q, axis=1)) < 1.5
+
+
+def test_branches_are_the_runs_between_junctions():
+    """``split=True`` gives the runs of the branching components only, junctions left out."""
+    loop, _ = _ring(12, np.random.default_rng(1))
+    y = np.array([[20, 21], [21, 22], [22, 23], [21, 24], [24, 25], [24, 26]])
+    y = np.concatenate([y, [[22, 27], [27, 28], [28, 29]]])  # 21 and 22 are junctions...
+    edges = np.concatenate([loop, y])
+    branches = elastic.ordered_strokes(30, edges, split=True, min_samples=1)
+    runs = sorted(sorted(map(int, order)) for order, _ in branches)
+    assert [20] in runs and [27, 28, 29] in runs and [23] in runs  # ...and 24 one too
+    assert all(21 not in r and 22 not in r and 24 not in r for r in runs)
+    assert all(max(r) >= 20 for r in runs)  # the simple loop is not a branch
+    assert elastic.ordered_strokes(12, loop, split=True) == []
+
+
+def test_a_stick_figure_moved_rigidly_gets_its_true_places_on_its_branches():
+    """Line art whose strokes meet at junctions (hips, shoulders): with
+    ``elastic_branches`` the runs between junctions get targets, and on a rigid motion they
+    are the true places though the handles' guess is off along them."""
+    case = make_soft_case(drawings.stick_figure(), seed=2, angle_range_deg=(0.0, 0.0))
+    config = Config(elastic_branches=True, elastic_min_branch_length=20.0)
+    setup = prepare(case.reference, case.deformed, config)
+    assert len(setup.branches[0]) >= 3
+    s = setup.ref_samples
+    true1 = setup.norm.to_units(case.points_at(s.curve, s.t, 1.0))
+    ref, deformed = setup.paths[0] + setup.branches[0], setup.paths[1] + setup.branches[1]
+    shortest = np.array([config.elastic_min_length] * len(setup.paths[0])
+                        + [config.elastic_min_branch_length] * len(setup.branches[0]))
+    tol = 0.02 * diagonal(case.reference.curves) * setup.norm.scale
+    guess = true1 + 1.5 * tol * np.array([0.8, -0.6])  # the handles off by 1.5 tolerances
+    goal = elastic.targets(setup.p, setup.q, ref, deformed, guess, config, shortest)
+    on_branch = np.concatenate([o for o, _ in setup.branches[0]])
+    have = on_branch[~np.isnan(goal[on_branch, 0])]
+    assert have.size > 0.5 * on_branch.size
+    assert np.mean(np.linalg.norm(goal[have] - true1[have], axis=1) < tol) > 0.9
+    none = elastic.targets(setup.p, setup.q, *setup.paths, guess, config)
+    assert np.isnan(none[on_branch]).all()  # without branches they get none

@@ -40,7 +40,7 @@ STEPS = np.array([1, 2, 0, 3])
 
 
 def ordered_strokes(n: int, edges: IntArray, component: IntArray | None = None,
-                    min_samples: int = 4) -> list[tuple[IntArray, bool]]:
+                    min_samples: int = 4, split: bool = False) -> list[tuple[IntArray, bool]]:
     """The simple strokes of a neighbour graph, each as its samples in order.
 
     Parameters
@@ -50,18 +50,34 @@ def ordered_strokes(n: int, edges: IntArray, component: IntArray | None = None,
     edges : (E, 2) int64
         Undirected neighbour edges.
     component : (n,) int64, optional
-        Each sample's connected component (:func:`.neighbors.strokes`, computed if not given).
+        Each sample's connected component (:func:`.neighbors.strokes`, computed if not given;
+        ignored with ``split``).
+    split : bool
+        Instead, the *branches* of the components that are not simple: each run between
+        junctions (samples with three or more neighbours, which are left out), a path or a
+        loop of its own.
 
     Returns
     -------
     list of (order (k,) int64, closed bool)
-        One per connected component that is a path or a loop of at least ``min_samples``.
+        One per connected component that is a path or a loop of at least ``min_samples``
+        (with ``split``: one per branch of at least ``min_samples``).
     """
     if n == 0 or edges.size == 0:
         return []
     e = np.unique(np.sort(edges, axis=1), axis=0)
     e = e[e[:, 0] != e[:, 1]]
     degree = np.bincount(e.ravel(), minlength=n)
+    branching = None
+    if split:
+        whole = strokes(e, n)
+        branching = np.bincount(whole[degree > 2], minlength=int(whole.max()) + 1)[whole] > 0
+        branching &= degree <= 2  # a junction is no branch's
+        e = e[(degree[e[:, 0]] <= 2) & (degree[e[:, 1]] <= 2)]
+        if e.size == 0 or not branching.any():
+            return []
+        degree = np.bincount(e.ravel(), minlength=n)
+        component = strokes(e, n)
     graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
     graph = graph + graph.T
     if component is None:
@@ -74,6 +90,8 @@ def ordered_strokes(n: int, edges: IntArray, component: IntArray | None = None,
     for c in range(count):
         nodes = by_component[bounds[c]:bounds[c + 1]]
         if nodes.size < min_samples or degree[nodes].max() > 2:
+            continue
+        if branching is not None and not branching[nodes[0]]:
             continue
         ends = nodes[degree[nodes] == 1]
         closed = ends.size == 0
@@ -200,7 +218,8 @@ def warp(reference: Array, deformed: Array, closed: bool, penalty: float,
 
 
 def targets(p: Array, q: Array, ref_strokes: list[tuple[IntArray, bool]],
-            def_strokes: list[tuple[IntArray, bool]], moved: Array, config: Config) -> Array:
+            def_strokes: list[tuple[IntArray, bool]], moved: Array, config: Config,
+            min_length: Array | None = None) -> Array:
     """Where each reference sample lands by the elastic correspondence (module docstring).
 
     Parameters
@@ -212,6 +231,9 @@ def targets(p: Array, q: Array, ref_strokes: list[tuple[IntArray, bool]],
     moved : (n, 2) float64
         The reference samples moved by their current handles: each reference stroke is
         matched to the deformed stroke most of them land nearest to.
+    min_length : (len(ref_strokes),) float64, optional
+        The shortest arc length of each reference stroke that gets targets
+        (``elastic_min_length`` for all if not given).
 
     Returns
     -------
@@ -228,7 +250,9 @@ def targets(p: Array, q: Array, ref_strokes: list[tuple[IntArray, bool]],
     spacing = config.elastic_spacing
     window = max(1, int(round(config.elastic_window / max(spacing, 1e-9))))
     budget = config.elastic_cells
-    for order, closed in ref_strokes:
+    if min_length is None:
+        min_length = np.full(len(ref_strokes), config.elastic_min_length)
+    for (order, closed), shortest in zip(ref_strokes, min_length, strict=True):
         mine = hit[order]
         if (mine >= 0).sum() < 3:
             continue
@@ -239,7 +263,7 @@ def targets(p: Array, q: Array, ref_strokes: list[tuple[IntArray, bool]],
         if d_closed != closed:
             continue
         where_r, pts_r, length = resample(p, order, closed, spacing)
-        if length < config.elastic_min_length:  # a small part: the data term knows it best
+        if length < shortest:  # a small part: the data term knows it best
             continue
         sig_r = turning(pts_r, closed, window)
         if float(np.std(sig_r)) < config.elastic_min_bend:

@@ -200,7 +200,14 @@ def elastic(setup: Setup, state: State, config: Config) -> tuple[State, Array | 
     if state.ref_ids.size == 0 or state.ref_ids.min() < 0:
         return state, None
     moved = _moved(state.handles, state.ref_ids, setup.p)
-    goal = elastic_targets(setup.p, setup.q, *setup.paths, moved, config)
+    ref, deformed = setup.paths
+    shortest = [config.elastic_min_length] * len(ref)
+    if config.elastic_branches:
+        ref_b, def_b = setup.branches
+        ref, deformed = ref + ref_b, deformed + def_b
+        shortest += [config.elastic_min_branch_length] * len(ref_b)
+    goal = elastic_targets(setup.p, setup.q, ref, deformed, moved, config,
+                           np.asarray(shortest, np.float64))
     extra = target_candidates(setup.p, goal, config, moved)
     return state.but(pool=cand.concat([state.pool, extra])), goal
 

@@ -93,6 +93,13 @@ class Setup:
         return (ordered_strokes(self.n, self.ref_edges, self.ref_strokes),
                 ordered_strokes(self.m, self.def_edges))
 
+    @cached_property
+    def branches(self) -> tuple[list[tuple[IntArray, bool]], list[tuple[IntArray, bool]]]:
+        """The runs between junctions of each frame's branching strokes, samples in order
+        (``ordered_strokes(..., split=True)``; ``Config.elastic_branches``)."""
+        return (ordered_strokes(self.n, self.ref_edges, split=True),
+                ordered_strokes(self.m, self.def_edges, split=True))
+
     @property
     def m(self) -> int:
         """Deformed samples."""
