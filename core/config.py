@@ -205,6 +205,9 @@ class Config:
     elastic_weight: float = 1.0
     #: ... the distance counted at most this many units.
     elastic_cap: float = 5.0
+    #: ... and the deformed strokes matched back onto the reference the same way (by the
+    #: handles' inverses), their targets charged in the reverse labelling too.
+    elastic_reverse: bool = True
     #: ... targets used from this iteration on (at least 1), each from the previous iteration's
     #: handles. Not used by coarse-to-fine solves (above ``coarse_samples``).
     elastic_after: int = 1
@@ -231,8 +234,8 @@ class Config:
     elastic_min_bend: float = 0.05
     #: ... branching strokes (three or more curves at a point: a stick figure's hips) cut at
     #: their junctions, each run between junctions (a *branch*) matched as a stroke of its own.
-    #: Off by default: measured mixed (docs/solver.md, "Branches").
-    elastic_branches: bool = False
+    #: (docs/solver.md, "Branches and reverse targets").
+    elastic_branches: bool = True
     #: ... only branches at least this long (units of arc length) get targets: a line-art
     #: limb between junctions is short but bends (whole strokes: ``elastic_min_length``).
     elastic_min_branch_length: float = 25.0

@@ -81,6 +81,14 @@ def test_the_hook_charges_the_distance_to_the_target_forward_only():
                                      [1.0, 1.0]])
     np.testing.assert_array_equal(hook(costs, labels, True), costs)
     assert elastic.target_hook(goal, p, Config(elastic_weight=0.0)) is None  # off
+    # with reverse targets (the deformed samples' own), the reverse costs are charged too
+    q = np.array([[10.0, 0.0], [3.0, 3.0]])
+    back = np.array([[0.0, 0.0], [np.nan, np.nan]])
+    both = elastic.target_hook(goal, p, config, reverse=(q, back))
+    inverse = labels.inverse()
+    np.testing.assert_allclose(both(np.ones((2, 2)), inverse, True),
+                               [[1.0 + 2.0 * 3.0, 1.0], [1.0, 1.0]])
+    np.testing.assert_allclose(both(costs, labels, False), out)
 
 
 def test_a_solve_with_elastic_targets_keeps_a_rigid_answer():
@@ -105,6 +113,10 @@ def test_a_solve_with_elastic_targets_keeps_a_rigid_answer():
                    Config(curve_level_clusters=False, elastic_weight=1.0))
     assert not (np.array_equal(plain.ref_labels, pulled.ref_labels)
                 and np.allclose(plain.handles, pulled.handles))
+    one_way = solve(bent.reference, bent.deformed,
+                    Config(curve_level_clusters=False, elastic_reverse=False))
+    assert not (np.array_equal(one_way.def_labels, pulled.def_labels)
+                and np.allclose(one_way.handles, pulled.handles))  # the reverse ones too
 
 
 def test_target_candidates_are_the_rigid_motion_of_rigid_targets():

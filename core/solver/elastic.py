@@ -301,31 +301,43 @@ def targets(p: Array, q: Array, ref_strokes: list[tuple[IntArray, bool]],
     return out
 
 
-def target_hook(goal: Array, p: Array, config: Config, then=None):
-    """A forward data-cost hook (``oneway.CostHook``): every label costs ``elastic_weight``
-    per unit of distance (capped at ``elastic_cap``) between where it moves a reference
-    sample and the sample's elastic target. ``then`` (the pins' hook) is applied first; the
-    reverse direction is left as it is."""
+def _charge(costs: Array, labels: cand.Candidates, points: Array, goal: Array,
+            config: Config) -> Array:
+    """``costs`` plus ``elastic_weight`` per unit of distance (at most ``elastic_cap``)
+    between where each label moves each point and the point's target (NaN: none)."""
     rows = np.flatnonzero(~np.isnan(goal[:, 0]))
-    if rows.size == 0 or config.elastic_weight <= 0.0:
-        return then
-    weight, cap = config.elastic_weight, config.elastic_cap
+    if rows.size == 0:
+        return costs
     step = max(1, config.chunk_elements // max(1, rows.size))
+    out = costs.copy()
+    mats = labels.matrices()
+    for start in range(0, mats.shape[0], step):
+        block = mats[start:start + step]
+        moved = np.einsum("lij,nj->nli", block[:, :, :2], points[rows]) + block[None, :, :, 2]
+        gap = np.linalg.norm(moved - goal[rows][:, None, :], axis=2)
+        out[rows, start:start + block.shape[0]] += (config.elastic_weight
+                                                    * np.minimum(gap, config.elastic_cap))
+    return out
 
-    def adjust(costs: Array, labels: cand.Candidates, reverse: bool) -> Array:
+
+def target_hook(goal: Array, p: Array, config: Config, then=None,
+                reverse: tuple[Array, Array] | None = None):
+    """A data-cost hook (``oneway.CostHook``): in the forward direction every label costs
+    ``elastic_weight`` per unit of distance (capped at ``elastic_cap``) between where it
+    moves a reference sample and the sample's elastic target; with ``reverse`` (the deformed
+    samples ``(m, 2)`` and their own targets in the reference ``(m, 2)``), the same in the
+    reverse direction. ``then`` (the pins' hook) is applied first."""
+    have_fwd = bool((~np.isnan(goal[:, 0])).any())
+    have_rev = reverse is not None and bool((~np.isnan(reverse[1][:, 0])).any())
+    if config.elastic_weight <= 0.0 or not (have_fwd or have_rev):
+        return then
+
+    def adjust(costs: Array, labels: cand.Candidates, backward: bool) -> Array:
         if then is not None:
-            costs = then(costs, labels, reverse)
-        if reverse:
-            return costs
-        out = costs.copy()
-        mats = labels.matrices()
-        for start in range(0, mats.shape[0], step):
-            block = mats[start:start + step]
-            moved = (np.einsum("lij,nj->nli", block[:, :, :2], p[rows])
-                     + block[None, :, :, 2])
-            gap = np.linalg.norm(moved - goal[rows][:, None, :], axis=2)
-            out[rows, start:start + block.shape[0]] += weight * np.minimum(gap, cap)
-        return out
+            costs = then(costs, labels, backward)
+        if not backward:
+            return _charge(costs, labels, p, goal, config)
+        return costs if reverse is None else _charge(costs, labels, *reverse, config)
 
     return adjust
 

@@ -151,7 +151,7 @@ def iter_solve(
                                config.replace(iterations=runs_all), energy, clock.elapsed(),
                                with_samples=(it == first and stage == "candidates"))
 
-    goal: Array | None = None  # elastic targets, from the previous iteration's handles
+    goal: tuple[Array, Array | None] | None = None  # elastic targets (forward, reverse)
     for it in range(first, runs_all):
         # labels below the curve from ``coarse.iterations`` on; the refinement (``it >=
         # runs``) as the last coarse iteration
@@ -177,7 +177,9 @@ def iter_solve(
         if small is None and it >= max(1, config.elastic_after):
             state, goal = stages.elastic(setup, state, config)
         if goal is not None:  # the elastic targets along the strokes (:mod:`.elastic`)
-            hook = target_hook(goal, setup.p, config, hook)
+            fwd_goal, rev_goal = goal
+            hook = target_hook(fwd_goal, setup.p, config, hook,
+                               None if rev_goal is None else (setup.q, rev_goal))
         if below:  # a sample leaves its handle only for a clearly better fit
             hook = stages.stay_hook(state, config.sample_label_margin,
                                     config.sample_label_free_cost, config.data_cost_cap, hook)

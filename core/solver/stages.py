@@ -190,11 +190,13 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
     return adjust
 
 
-def elastic(setup: Setup, state: State, config: Config) -> tuple[State, Array | None]:
+def elastic(setup: Setup, state: State, config: Config
+            ) -> tuple[State, tuple[Array, Array | None] | None]:
     """The elastic targets of the reference samples from the current handles
-    (:func:`.elastic.targets`) and the state with their candidates among its labels
-    (:func:`.elastic.target_candidates`); the state as it is and ``None`` when
-    ``elastic_weight`` is 0 or no handles are fitted yet."""
+    (:func:`.elastic.targets`), with ``elastic_reverse`` those of the deformed samples from
+    the handles' inverses (else ``None``), and the state with the forward targets'
+    candidates among its labels (:func:`.elastic.target_candidates`); the state as it is and
+    ``None`` when ``elastic_weight`` is 0 or no handles are fitted yet."""
     if config.elastic_weight <= 0.0 or state.handles.shape[0] == 0:
         return state, None
     if state.ref_ids.size == 0 or state.ref_ids.min() < 0:
@@ -202,14 +204,24 @@ def elastic(setup: Setup, state: State, config: Config) -> tuple[State, Array | 
     moved = _moved(state.handles, state.ref_ids, setup.p)
     ref, deformed = setup.paths
     shortest = [config.elastic_min_length] * len(ref)
+    shortest_def = [config.elastic_min_length] * len(deformed)
     if config.elastic_branches:
         ref_b, def_b = setup.branches
         ref, deformed = ref + ref_b, deformed + def_b
         shortest += [config.elastic_min_branch_length] * len(ref_b)
+        shortest_def += [config.elastic_min_branch_length] * len(def_b)
     goal = elastic_targets(setup.p, setup.q, ref, deformed, moved, config,
                            np.asarray(shortest, np.float64))
+    back = None
+    if config.elastic_reverse and state.def_ids.size and state.def_ids.min() >= 0:
+        lin = np.linalg.inv(state.handles[:, :, :2])
+        inverse = np.concatenate([lin, -np.einsum("lij,lj->li", lin, state.handles[:, :, 2])
+                                  [:, :, None]], axis=2)
+        back = elastic_targets(setup.q, setup.p, deformed, ref,
+                               _moved(inverse, state.def_ids, setup.q), config,
+                               np.asarray(shortest_def, np.float64))
     extra = target_candidates(setup.p, goal, config, moved)
-    return state.but(pool=cand.concat([state.pool, extra])), goal
+    return state.but(pool=cand.concat([state.pool, extra])), (goal, back)
 
 
 def bidirectional(setup: Setup, state: State, config: Config,
