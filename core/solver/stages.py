@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from ..config import Config
 from ..corrections import Corrections
-from ..geometry import Array
+from ..geometry import Array, invert
 from . import candidates as cand
 from . import constraints
 from .alternatives import flipped, kinematic, tree, upright_children, upright_roots
@@ -214,11 +214,8 @@ def elastic(setup: Setup, state: State, config: Config
                            np.asarray(shortest, np.float64))
     back = None
     if config.elastic_reverse and state.def_ids.size and state.def_ids.min() >= 0:
-        lin = np.linalg.inv(state.handles[:, :, :2])
-        inverse = np.concatenate([lin, -np.einsum("lij,lj->li", lin, state.handles[:, :, 2])
-                                  [:, :, None]], axis=2)
         back = elastic_targets(setup.q, setup.p, deformed, ref,
-                               _moved(inverse, state.def_ids, setup.q), config,
+                               _moved(invert(state.handles), state.def_ids, setup.q), config,
                                np.asarray(shortest_def, np.float64))
     extra = target_candidates(setup.p, goal, config, moved)
     return state.but(pool=cand.concat([state.pool, extra])), (goal, back)
