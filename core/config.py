@@ -233,13 +233,14 @@ class Config:
     #: turn over ``elastic_window``, radians): a circle or a straight line matches anywhere.
     elastic_min_bend: float = 0.05
     #: ... branching strokes (three or more curves at a point: a stick figure's hips) cut at
-    #: their junctions, each run between junctions (a *branch*) matched as a stroke of its own.
+    #: their junctions, each run between junctions (a *branch*) matched as a stroke of its own
     #: (docs/solver.md, "Branches and reverse targets").
     elastic_branches: bool = True
     #: ... only branches at least this long (units of arc length) get targets: a line-art
     #: limb between junctions is short but bends (whole strokes: ``elastic_min_length``).
     elastic_min_branch_length: float = 25.0
-    #: ... warp cells (reference points x deformed points, a loop's twice) per solve.
+    #: ... warp cells (reference points x deformed points, a loop's twice) per frame and
+    #: iteration (strokes beyond it get no targets).
     elastic_cells: int = 4_000_000
     #: ... rigid fits of windows of samples onto their targets join the labels of each such
     #: iteration, one per this many covered samples (0: none).
@@ -553,10 +554,18 @@ class Config:
         for name in ("smooth_weight", "reliable_weight", "unreliable_weight", "label_cost",
                      "weight_smoothness", "data_cost_cap", "tangent_weight", "pin_weight",
                      "pin_radius", "pin_tolerance", "weight_label_prior",
-                     "along_weight", "sample_label_margin", "sample_label_free_cost"):
+                     "along_weight", "sample_label_margin", "sample_label_free_cost",
+                     "elastic_weight", "elastic_cap", "elastic_window", "elastic_step_penalty",
+                     "elastic_min_share", "elastic_start_window", "elastic_prior",
+                     "elastic_min_length", "elastic_min_bend", "elastic_min_branch_length",
+                     "elastic_candidate_gap"):
             value = getattr(self, name)
             if not (value >= 0.0) or value != value or value == float("inf"):
                 problems.append(f"{name} must be a finite number >= 0")
+        if not 0.01 <= self.elastic_spacing < float("inf"):
+            problems.append("elastic_spacing must be a finite number >= 0.01")
+        if self.elastic_cells < 0 or self.elastic_candidate_stride < 0:
+            problems.append("elastic_cells and elastic_candidate_stride must be >= 0")
         if self.pin_neighbours < 0:
             problems.append("pin_neighbours must be >= 0")
         if self.max_candidates < 1:

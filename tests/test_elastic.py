@@ -69,7 +69,7 @@ def test_targets_of_a_turned_and_scrambled_outline_are_its_true_places():
     assert np.isnan(short).all()  # strokes shorter than elastic_min_length get none
 
 
-def test_the_hook_charges_the_distance_to_the_target_forward_only():
+def test_the_hook_charges_the_distance_to_the_targets_in_each_direction():
     config = Config(elastic_weight=2.0, elastic_cap=3.0)
     p = np.array([[0.0, 0.0], [1.0, 0.0], [5.0, 5.0]])
     goal = np.array([[0.0, 0.0], [1.0, 1.0], [np.nan, np.nan]])
@@ -180,5 +180,63 @@ def test_a_stick_figure_moved_rigidly_gets_its_true_places_on_its_branches():
     have = on_branch[~np.isnan(goal[on_branch, 0])]
     assert have.size > 0.5 * on_branch.size
     assert np.mean(np.linalg.norm(goal[have] - true1[have], axis=1) < tol) > 0.9
-    none = elastic.targets(setup.p, setup.q, *setup.paths, guess, config)
-    assert np.isnan(none[on_branch]).all()  # without branches they get none
+    assert np.mean(np.linalg.norm(guess[have] - true1[have], axis=1) < tol) == 0.0
+    # the per-stroke lengths are the branches' own: above their length, they get none
+    longer = shortest.copy()
+    longer[len(setup.paths[0]):] = 1e6
+    none = elastic.targets(setup.p, setup.q, ref, deformed, guess, config, longer)
+    assert np.isnan(none[on_branch]).all()
+
+
+def _rigid_state(case, config):
+    """The set-up of a rigidly moved case and a state whose one handle is the true motion."""
+    from toonrig.core.geometry import kabsch
+    from toonrig.core.solver.state import State
+
+    setup = prepare(case.reference, case.deformed, config)
+    s = setup.ref_samples
+    true1 = setup.norm.to_units(case.points_at(s.curve, s.t, 1.0))
+    motion = kabsch(setup.p, true1)
+    state = State(pool=cand.from_matrices(motion[None]), ref_ids=np.zeros(setup.n, np.int64),
+                  def_ids=np.zeros(setup.m, np.int64), handles=motion[None])
+    return setup, state, true1, motion
+
+
+def test_the_stage_gives_both_frames_their_true_places_and_branches_when_asked():
+    """``stages.elastic`` on the true handle of a rigidly moved stick figure: the forward
+    targets are the reference samples' true places, the reverse ones the deformed samples'
+    (by the inverted handle), and the branches get targets only with ``elastic_branches``."""
+    from toonrig.core.geometry import apply, invert
+    from toonrig.core.solver import stages
+
+    case = make_soft_case(drawings.stick_figure(), seed=2, angle_range_deg=(0.0, 0.0))
+    config = Config(elastic_min_branch_length=20.0)
+    setup, state, true1, motion = _rigid_state(case, config)
+    tol = 0.02 * diagonal(case.reference.curves) * setup.norm.scale
+    _, (goal, back) = stages.elastic(setup, state, config)
+    have = ~np.isnan(goal[:, 0])
+    assert have.mean() > 0.25  # the head is a circle: no targets
+    assert np.mean(np.linalg.norm(goal[have] - true1[have], axis=1) < tol) > 0.95
+    home = apply(invert(motion), setup.q)
+    assert back is not None
+    back_have = ~np.isnan(back[:, 0])
+    assert back_have.mean() > 0.25
+    assert np.mean(np.linalg.norm(back[back_have] - home[back_have], axis=1) < tol) > 0.95
+    on_branch = np.concatenate([o for o, _ in setup.branches[0]])
+    assert (~np.isnan(goal[on_branch, 0])).mean() > 0.5
+    _, (plain, none) = stages.elastic(setup, state, config.replace(elastic_branches=False,
+                                                                    elastic_reverse=False))
+    assert np.isnan(plain[on_branch]).all() and none is None
+
+
+def test_bad_elastic_settings_are_refused_with_their_names():
+    """Settings come from rig files and ``--set``: a spacing of 0 would resample a stroke
+    into unbounded points, a NaN length would let every stroke through."""
+    import pytest
+
+    for bad, name in ((dict(elastic_spacing=0.0), "elastic_spacing"),
+                      (dict(elastic_min_branch_length=float("nan")), "elastic_min_branch_length"),
+                      (dict(elastic_weight=-1.0), "elastic_weight"),
+                      (dict(elastic_cells=-5), "elastic_cells")):
+        with pytest.raises(ValueError, match=name):
+            Config(**bad)

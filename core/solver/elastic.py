@@ -6,11 +6,16 @@ articulation"). What bending keeps, away from the joints, is the stroke itself: 
 its tangent over a short stretch of arc length. This module matches each reference stroke to
 the deformed stroke the current handles put it on by dynamic time warping over that turning
 signature, and returns, for each reference sample, the deformed point it lands on — a
-*target* the data term then prefers (:func:`target_hook`, ``Config.elastic_weight``).
+*target* the data term then prefers (:func:`target_hook`, ``Config.elastic_weight``). The
+same match run the other way (deformed strokes onto the reference ones, by the handles'
+inverses) gives the deformed samples targets for the reverse labelling
+(``Config.elastic_reverse``).
 
 A stroke is a connected component of the neighbour graph (eq. 4.5: consecutive samples of a
-curve and curves that share an endpoint) that is a simple path or loop; strokes that branch
-(three curves at a point) get no targets. Both strokes are resampled every
+curve and curves that share an endpoint) that is a simple path or loop; a stroke that
+branches (three curves at a point: a stick figure's hips) is cut at its junctions, and each
+run between them is a *branch*, matched as a stroke of its own (``Config.elastic_branches``;
+the junctions get no targets). Both strokes are resampled every
 ``elastic_spacing`` units of arc length; the warp may advance the deformed stroke by 0-3
 resampled points per reference point (a stroke may stretch or shrink up to 3 times
 locally), each step but the diagonal one costing ``elastic_step_penalty``. The warp refines
@@ -18,11 +23,13 @@ where the current handles put the stroke and does not re-decide it: the deformed
 run the way the handles run along it, the warp starts within ``elastic_start_window`` of
 where they put the stroke's start, and every match costs ``elastic_prior`` (at most) for its
 distance from where they put that point, so flat stretches (a circle, a straight line) keep
-the handles' answer. The work is bounded by ``elastic_cells`` warp cells per solve (strokes
-beyond it get no targets).
+the handles' answer. The work is bounded by ``elastic_cells`` warp cells per frame and
+iteration (strokes beyond it get no targets).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,6 +42,8 @@ from . import candidates as cand
 from .neighbors import strokes
 
 IntArray = NDArray[np.int64]
+#: A data-cost hook, as ``oneway.CostHook`` (costs, labels, reverse) -> costs.
+CostHook = Callable[[Array, cand.Candidates, bool], Array]
 #: Deformed-stroke advance of each warp step (resampled points per reference point).
 STEPS = np.array([1, 2, 0, 3])
 
@@ -54,8 +63,8 @@ def ordered_strokes(n: int, edges: IntArray, component: IntArray | None = None,
         ignored with ``split``).
     split : bool
         Instead, the *branches* of the components that are not simple: each run between
-        junctions (samples with three or more neighbours, which are left out), a path or a
-        loop of its own.
+        junctions (samples with three or more neighbours, which are left out), an open path
+        of its own.
 
     Returns
     -------
@@ -94,8 +103,8 @@ def ordered_strokes(n: int, edges: IntArray, component: IntArray | None = None,
         if branching is not None and not branching[nodes[0]]:
             continue
         ends = nodes[degree[nodes] == 1]
-        closed = ends.size == 0
-        start = int(nodes[0] if closed else ends[0])
+        closed = ends.size == 0 and nodes.size >= 3  # a lone sample is no loop
+        start = int(ends[0] if ends.size else nodes[0])
         order = [start]
         previous, current = -1, start
         while len(order) < nodes.size:
@@ -303,8 +312,23 @@ def targets(p: Array, q: Array, ref_strokes: list[tuple[IntArray, bool]],
 
 def _charge(costs: Array, labels: cand.Candidates, points: Array, goal: Array,
             config: Config) -> Array:
-    """``costs`` plus ``elastic_weight`` per unit of distance (at most ``elastic_cap``)
-    between where each label moves each point and the point's target (NaN: none)."""
+    """The data costs with the distance to the targets added.
+
+    Parameters
+    ----------
+    costs : (k, L) float64
+        One direction's data costs, a row per point.
+    labels : Candidates
+        The ``L`` labels as they move these points (the inverses in the reverse direction).
+    points, goal : (k, 2) float64
+        The points and their targets (NaN: none).
+
+    Returns
+    -------
+    (k, L) float64
+        ``costs`` plus ``elastic_weight`` per unit of distance (at most ``elastic_cap``)
+        between where each label moves each point and the point's target.
+    """
     rows = np.flatnonzero(~np.isnan(goal[:, 0]))
     if rows.size == 0:
         return costs
@@ -320,13 +344,28 @@ def _charge(costs: Array, labels: cand.Candidates, points: Array, goal: Array,
     return out
 
 
-def target_hook(goal: Array, p: Array, config: Config, then=None,
-                reverse: tuple[Array, Array] | None = None):
-    """A data-cost hook (``oneway.CostHook``): in the forward direction every label costs
-    ``elastic_weight`` per unit of distance (capped at ``elastic_cap``) between where it
-    moves a reference sample and the sample's elastic target; with ``reverse`` (the deformed
-    samples ``(m, 2)`` and their own targets in the reference ``(m, 2)``), the same in the
-    reverse direction. ``then`` (the pins' hook) is applied first."""
+def target_hook(goal: Array, p: Array, config: Config, then: CostHook | None = None,
+                reverse: tuple[Array, Array] | None = None) -> CostHook | None:
+    """A data-cost hook (``oneway.CostHook``) that charges the distance to the targets.
+
+    Parameters
+    ----------
+    goal : (n, 2) float64
+        The reference samples' targets (NaN: none).
+    p : (n, 2) float64
+        The reference samples.
+    then : CostHook, optional
+        Applied first (the pins' hook).
+    reverse : ((m, 2), (m, 2)) float64, optional
+        The deformed samples and their own targets in the reference: charged in the reverse
+        direction the same way (:func:`_charge`); without it the reverse costs are left as
+        they are.
+
+    Returns
+    -------
+    CostHook or None
+        ``then`` when there is nothing to charge or ``elastic_weight`` is 0.
+    """
     have_fwd = bool((~np.isnan(goal[:, 0])).any())
     have_rev = reverse is not None and bool((~np.isnan(reverse[1][:, 0])).any())
     if config.elastic_weight <= 0.0 or not (have_fwd or have_rev):
