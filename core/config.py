@@ -271,6 +271,9 @@ class Config:
     #: ... except samples their own label fits worse than this (data units): free to move.
     #: Samples of a mirrored handle keep it (``data_cost_cap`` more for any other label).
     sample_label_free_cost: float = 2.0
+    #: ... and only samples with elastic targets (long bending strokes, branches) may leave
+    #: their whole-curve handle; the others pay ``data_cost_cap`` to, as mirrored ones do.
+    sample_label_targeted_only: bool = False
     #: Seed of every random choice: the same seed gives the same rig.
     seed: int = 0
     #: Draw the ``score_points`` samples that rank the candidates and the ``random_labels``

@@ -37,6 +37,42 @@ def test_a_sample_leaves_its_label_only_for_a_clearly_better_fit():
     assert stay_hook(state, margin=0.0) is None
 
 
+def test_locked_samples_keep_their_label_whatever_their_fit():
+    """``locked`` (``sample_label_targeted_only``: samples without elastic targets) pay
+    ``keep_flipped`` for any other label, even a poorly fit one, in their own direction."""
+    pool = _pool()
+    state = State(pool=pool, ref_ids=np.array([0, 0]), def_ids=np.array([1, 1]))
+    locked = (np.array([False, True]), np.array([True, False]))
+    hook = stay_hook(state, margin=3.0, free_cost=2.0, keep_flipped=10.0, locked=locked)
+    costs = np.array([[5.0, 1.0, 4.0], [5.0, 1.0, 4.0]])  # both poorly fit by their own
+    np.testing.assert_allclose(hook(costs, pool, False), [[5.0, 1.0, 4.0], [5.0, 11.0, 14.0]])
+    np.testing.assert_allclose(hook(np.array([[0.0, 1.0, 0.0], [0.0, 1.0, 0.0]]),
+                                    pool.inverse(), True),
+                               [[10.0, 1.0, 10.0], [3.0, 1.0, 3.0]])
+
+
+def test_with_targeted_only_a_cut_out_keeps_whole_curves():
+    """The bundled ``person`` is short cut-out parts, none with elastic targets: bent softly,
+    the plain hybrid splits some of its curves between handles; with
+    ``sample_label_targeted_only`` none is split."""
+    from toonrig.core.solver import solve
+    from toonrig.core.svg import read_svg
+    from toonrig.core.testing.soft import make_soft_case
+    from toonrig.resources import example_pairs
+
+    plain = Config(sample_label_iterations=2)
+    case = make_soft_case(read_svg(example_pairs()["person"][0], plain), 0, style="cut-out",
+                          config=plain)
+
+    def split_curves(config: Config) -> int:
+        result = solve(case.reference, case.deformed, config)
+        curve, labels = result.ref_samples.curve, result.ref_labels
+        return sum(np.unique(labels[curve == c]).size > 1 for c in np.unique(curve))
+
+    assert split_curves(plain) >= 1
+    assert split_curves(plain.replace(sample_label_targeted_only=True)) == 0
+
+
 def test_the_margin_composes_with_the_pins_hook():
     pool = _pool()
     state = State(pool=pool, ref_ids=np.array([1]), def_ids=np.array([1]))

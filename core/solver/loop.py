@@ -181,8 +181,15 @@ def iter_solve(
             hook = target_hook(fwd_goal, setup.p, config, hook,
                                None if rev_goal is None else (setup.q, rev_goal))
         if below:  # a sample leaves its handle only for a clearly better fit
+            locked = None
+            if config.sample_label_targeted_only:  # only along strokes the warp matched
+                fwd = np.isnan(goal[0][:, 0]) if goal is not None else np.ones(setup.n, bool)
+                rev = (np.isnan(goal[1][:, 0]) if goal is not None and goal[1] is not None
+                       else np.ones(setup.m, bool))
+                locked = (fwd, rev)
             hook = stages.stay_hook(state, config.sample_label_margin,
-                                    config.sample_label_free_cost, config.data_cost_cap, hook)
+                                    config.sample_label_free_cost, config.data_cost_cap, hook,
+                                    locked)
         yield snap(state, "candidates", it, float("nan"))
         # forward, then reverse; a big drawing's reverse cut beside the forward one
         def enter_way(direction: str, it: int = it) -> bool:

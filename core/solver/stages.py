@@ -156,7 +156,9 @@ def initial_pool(setup: Setup, config: Config, rng: np.random.Generator,
 
 
 def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
-              keep_flipped: float = 0.0, then: CostHook | None = None) -> CostHook | None:
+              keep_flipped: float = 0.0, then: CostHook | None = None,
+              locked: tuple[NDArray[np.bool_], NDArray[np.bool_]] | None = None
+              ) -> CostHook | None:
     """Data costs that make a sample keep its label unless another is clearly better.
 
     For the iterations with labels below the curve that follow whole-curve ones
@@ -167,8 +169,9 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
     ``free_cost`` (data units) pay no margin: they are free to move. Samples of a mirrored
     label pay ``keep_flipped`` instead, whatever their fit: a part symmetric about its long
     axis fits its mirror and a rotation about equally sample by sample, and the whole-curve
-    vote that chose the mirror (Kenney's arms) is the better judge. ``then`` (the pins' hook)
-    is applied first.
+    vote that chose the mirror (Kenney's arms) is the better judge. So do the samples marked
+    in ``locked`` (forward ``(n,)``, reverse ``(m,)`` bool). ``then`` (the pins' hook) is
+    applied first.
     """
     if margin <= 0:
         return then
@@ -180,6 +183,8 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
         own = def_ids if reverse else ref_ids
         rows = np.flatnonzero((own >= 0) & (own < costs.shape[1]))
         flipped = np.linalg.det(labels.matrices()[own[rows], :, :2]) < 0.0
+        if locked is not None:
+            flipped |= locked[1 if reverse else 0][rows]
         out = costs.copy()
         for keep, extra in ((rows[flipped], keep_flipped),
                             (rows[~flipped & (costs[rows, own[rows]] < free_cost)], margin)):
