@@ -200,3 +200,29 @@ def test_a_warm_resolve_runs_the_last_iterations_from_the_last_solve(arm):
     same(again, first)
     with pytest.raises(ValueError, match="resolve_iterations"):
         Config(resolve_iterations=-1)
+
+
+def test_a_hybrid_resolve_is_warm_too_and_runs_below_the_curve(arm):
+    """With labels below the curve after the whole-curve iterations
+    (``sample_label_iterations``), a re-solve after a correction starts from the last solve
+    as well: it runs only the last of the sample-level iterations, and its pin holds."""
+    from toonrig.core.solver.loop import iter_solve
+
+    hybrid = Config(iterations=2, samples_per_curve=5, resolve_iterations=1,
+                    sample_label_iterations=2, sample_label_targeted_only=True)
+    box = Reuse()
+    first = solve(*arm, hybrid, reuse=box)
+    assert first is not None and box.stats["warm"] == 0
+    corrections = Corrections(pins=(moved_pin(first, (2.0, -1.5)),))
+    shots = []
+    gen = iter_solve(*arm, hybrid, corrections=corrections, reuse=box)
+    try:
+        while True:
+            shots.append(next(gen))
+    except StopIteration as stop:
+        fast = stop.value
+    assert box.stats["warm"] == 1
+    assert {s.iteration for s in shots} == {3}  # the last of 2 + 2 iterations
+    full = solve(*arm, hybrid, corrections=corrections)
+    assert fast.unsatisfied == full.unsatisfied == ()
+    assert len(fast.handles) == len(first.handles)

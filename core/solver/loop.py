@@ -92,8 +92,7 @@ def iter_solve(
     active = constraints.prepare(corrections, reference, setup.ref_samples, setup.def_samples,
                                  setup.norm, config)
     done = reuse.finished_state(corrections) if reuse is not None else None
-    warm = (reuse.warm_state(config) if reuse is not None and not fine and done is None
-            else None)
+    warm = reuse.warm_state(config) if reuse is not None and done is None else None
     # Coarse to fine (issue 16, :mod:`.coarse`): a big drawing's iterations on a subset of its
     # samples, then ``refine_iterations`` more at full resolution.
     small = (coarse_problem(reference, deformed, setup, config)
