@@ -54,6 +54,19 @@ def moved_pin(first, shift: tuple[float, float]) -> Pin:
     return Pin((float(x[0]), float(x[1])), (float(y[0]), float(y[1])))
 
 
+def pictures_and_result(arm, config: Config, corrections: Corrections, box: Reuse):
+    """Every snapshot of a solve through ``iter_solve``, and its result."""
+    from toonrig.core.solver.loop import iter_solve
+
+    shots = []
+    gen = iter_solve(*arm, config, corrections=corrections, reuse=box)
+    try:
+        while True:
+            shots.append(next(gen))
+    except StopIteration as stop:
+        return shots, stop.value
+
+
 def copy_of(box: Reuse) -> Reuse:
     return Reuse(pickle.loads(pickle.dumps(box.kept)))  # also: what the app's child sends back
 
@@ -169,15 +182,7 @@ def test_a_warm_resolve_runs_the_last_iterations_from_the_last_solve(arm):
     first = solve(*arm, warm, reuse=box)
     assert first is not None and box.stats["warm"] == 0  # nothing to start from yet
     corrections = Corrections(pins=(moved_pin(first, (2.0, -1.5)),))
-    from toonrig.core.solver.loop import iter_solve
-
-    shots = []
-    gen = iter_solve(*arm, warm, corrections=corrections, reuse=box)
-    try:
-        while True:
-            shots.append(next(gen))
-    except StopIteration as stop:
-        fast = stop.value
+    shots, fast = pictures_and_result(arm, warm, corrections, box)
     assert box.stats["warm"] == 1 and box.stats["setup"] == 1
     # only the last iteration ran, and its first picture carries the samples (the app's)
     assert {s.iteration for s in shots} == {2} and shots[0].ref_samples is not None
@@ -206,21 +211,13 @@ def test_a_hybrid_resolve_is_warm_too_and_runs_below_the_curve(arm):
     """With labels below the curve after the whole-curve iterations
     (``sample_label_iterations``), a re-solve after a correction starts from the last solve
     as well: it runs only the last of the sample-level iterations, and its pin holds."""
-    from toonrig.core.solver.loop import iter_solve
-
     hybrid = Config(iterations=2, samples_per_curve=5, resolve_iterations=1,
                     sample_label_iterations=2, sample_label_targeted_only=True)
     box = Reuse()
     first = solve(*arm, hybrid, reuse=box)
     assert first is not None and box.stats["warm"] == 0
     corrections = Corrections(pins=(moved_pin(first, (2.0, -1.5)),))
-    shots = []
-    gen = iter_solve(*arm, hybrid, corrections=corrections, reuse=box)
-    try:
-        while True:
-            shots.append(next(gen))
-    except StopIteration as stop:
-        fast = stop.value
+    shots, fast = pictures_and_result(arm, hybrid, corrections, box)
     assert box.stats["warm"] == 1
     assert {s.iteration for s in shots} == {3}  # the last of 2 + 2 iterations
     full = solve(*arm, hybrid, corrections=corrections)
