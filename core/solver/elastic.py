@@ -29,7 +29,7 @@ iteration (strokes beyond it get no targets).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,9 +41,10 @@ from ..geometry import Array, kabsch
 from . import candidates as cand
 from .neighbors import strokes
 
+if TYPE_CHECKING:  # oneway imports the set-up, which imports this module
+    from .oneway import CostHook
+
 IntArray = NDArray[np.int64]
-#: A data-cost hook, as ``oneway.CostHook`` (costs, labels, reverse) -> costs.
-CostHook = Callable[[Array, cand.Candidates, bool], Array]
 #: Deformed-stroke advance of each warp step (resampled points per reference point).
 STEPS = np.array([1, 2, 0, 3])
 
