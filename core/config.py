@@ -286,6 +286,11 @@ class Config:
     #: Also propose mirrored motions: a part the artist drew flipped between the keys (Kenney's
     #: arms) then matches its own place, not its mirror twin's; its handle flips half-way.
     mirror_candidates: bool = True
+    #: ... only from pairs of samples on filled shapes: flipping a part is a cut-out practice
+    #: (a layer scaled by -1), while line art's strokes fit the mirror image of a look-alike
+    #: (a stick figure's arm on the other arm: a handle that turns over in every in-between).
+    mirror_filled_only: bool = True
+
     #: Data cost (units per sample) added to every mirrored candidate: ties go to rigid motions.
     mirror_penalty: float = 0.5
     #: A mirrored handle is kept only if its cluster's data cost beats the best rotation fitted
@@ -333,6 +338,12 @@ class Config:
     #: Find the handle tree (children pivot at their joints and are interpolated relative to
     #: their parents); off: every handle is a root pivoting at its centroid (DESIGN step 13).
     handle_tree: bool = True
+    #: How the tree picks its root (the handle the others swing from; it alone moves in a
+    #: straight line between the keys): ``"contacts-motion"`` the handle touching the most
+    #: others (a torso), of several the one that moves its samples least (a chain's hip, not
+    #: its foot); ``"contacts"`` then the most contact and the biggest; ``"motion"`` the one
+    #: moving least, whatever it touches.
+    tree_root: str = "contacts-motion"
     #: A child turning less than this (radians) relative to its parent pivots at the centre of
     #: their contact; beyond it, at the contact point their relative motion moves least.
     joint_min_turn: float = 0.1
@@ -575,6 +586,8 @@ class Config:
             problems.append("max_candidates must be at least 1")
         if self.refit_mode not in ("both", "coverage"):
             problems.append("refit_mode must be 'both' or 'coverage'")
+        if self.tree_root not in ("contacts-motion", "contacts", "motion"):
+            problems.append("tree_root must be 'contacts-motion', 'contacts' or 'motion'")
         if self.graphcut_backend not in ("auto", "gco", "maxflow"):
             problems.append("graphcut_backend must be 'auto', 'gco' or 'maxflow'")
         if self.gco_max_cycles < 1:

@@ -6,7 +6,7 @@ import numpy as np
 
 from toonrig.core import geometry as geo
 from toonrig.core.interpolate import interpolate_handles
-from toonrig.core.solver.joints import depth_order, handle_tree
+from toonrig.core.solver.joints import depth_order, handle_motion, handle_tree
 
 
 def arm_samples():
@@ -171,3 +171,81 @@ def test_a_torn_contact_is_no_joint():
     held, _ = handle_tree(xy, labels, 3, 1.5, np.stack([turn] * 3), 0.1, 1.0, np.pi, 6.0,
                           max_gap=12.0)
     assert (held >= 0).sum() == 2  # joints that hold are kept
+
+
+
+def leg_chain():
+    """A hip (0 -> 10 on x) and a bigger foot (10 -> 30): the hip turns 40° about the origin,
+    the foot 40° back about their joint, so the foot keeps its angle and swings along an arc;
+    the true in-between at ``s`` turns both joints by ``s`` of their angles."""
+    xy = np.stack([np.concatenate([np.linspace(0, 9.5, 20), np.linspace(10.5, 30, 40)]),
+                   np.zeros(60)], 1)
+    labels = np.repeat([0, 1], [20, 40])
+
+    def pose(s: float) -> np.ndarray:
+        hip = geo.rigid(s * np.radians(40.0), [0.0, 0.0], pivot=[0.0, 0.0])
+        foot = geo.compose(hip, geo.rigid(-s * np.radians(40.0), [0.0, 0.0],
+                                          pivot=[10.0, 0.0]))
+        return np.stack([hip, foot])
+
+    return xy, labels, pose
+
+
+def test_the_root_is_the_handle_that_moves_least():
+    xy, labels, pose = leg_chain()
+    moves = handle_motion(pose(1.0), labels, xy)
+    assert moves[0] < moves[1]
+    tip = np.array([[30.0, 0.0]])
+    true_half = geo.apply(pose(0.5)[1], tip)
+    # By contacts alone the bigger foot is the root: it hardly turns, so its centre slides
+    # along the straight line between its keys, off the arc it swings along.
+    by_contact, contact_pivots = handle_tree(xy, labels, 2, radius=1.5,
+                                             transforms=pose(1.0), min_turn=0.05)
+    assert by_contact.tolist() == [1, -1]
+    half = interpolate_handles(pose(1.0), contact_pivots, 0.5, by_contact)
+    assert np.linalg.norm(geo.apply(half[1], tip) - true_half) > 0.4  # 2 % of the length
+    # Rooted at the hip, which moves least, the in-between is the true half-way pose.
+    parents, pivots = handle_tree(xy, labels, 2, radius=1.5, transforms=pose(1.0),
+                                  min_turn=0.05, motion=moves)
+    assert parents.tolist() == [-1, 0]
+    np.testing.assert_allclose(pivots, [[0.0, 0.0], [10.0, 0.0]], atol=0.6)
+    half = interpolate_handles(pose(1.0), pivots, 0.5, parents)
+    np.testing.assert_allclose(geo.apply(half[1], tip), true_half, atol=0.1)
+
+
+def test_an_unknown_tree_root_rule_is_refused_by_name():
+    import pytest
+
+    from toonrig.core.config import Config
+
+    with pytest.raises(ValueError, match="tree_root"):
+        Config(tree_root="biggest")
+    assert Config().tree_root == "contacts-motion"
+
+
+def test_a_bent_leg_swings_from_the_part_that_moves_least():
+    """A leg bent at four soft joints (no part touches more than two others): rooted at its
+    foot, whose chain of turns nearly cancels, the whole leg slides along the foot's straight
+    path in the in-betweens; rooted at the part moving least, it swings as drawn."""
+    import dataclasses
+
+    from toonrig.core.config import Config
+    from toonrig.core.geometry import bezier_points, diagonal
+    from toonrig.core.rig import build_rig
+    from toonrig.core.solver import solve
+    from toonrig.core.testing import drawings
+    from toonrig.core.testing.soft import make_soft_case
+
+    case = make_soft_case(drawings.limb(), seed=0)
+
+    def half_error(config: Config) -> float:
+        result = solve(case.reference, case.deformed, config)
+        assert result is not None
+        rig = build_rig(case.reference, case.deformed, result, config)
+        s = result.ref_samples
+        drawn = bezier_points(rig.frame(0.5)[s.curve], s.t[:, None])[:, 0]
+        gap = np.linalg.norm(drawn - case.points_at(s.curve, s.t, 0.5), axis=1)
+        return float(gap.mean() / diagonal(case.reference.curves))
+
+    assert half_error(dataclasses.replace(Config(), tree_root="contacts")) > 0.06
+    assert half_error(Config()) < 0.03

@@ -24,8 +24,8 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
                 transforms: Array | None = None, min_turn: float = 0.0,
                 angle_scale: float = 0.0, mirror_turn: float | None = None,
                 gap_scale: float = 0.0, edges: NDArray[np.int64] | None = None,
-                max_gap: float | None = None
-                ) -> tuple[NDArray[np.int64], Array]:
+                max_gap: float | None = None, motion: Array | None = None,
+                motion_first: bool = False) -> tuple[NDArray[np.int64], Array]:
     """Parents and pivots of the handles from their reference clusters.
 
     Parameters
@@ -64,6 +64,11 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
         than this are not joined at all (the child becomes a root): a handle solved in the
         wrong place (a look-alike's) then carries no correctly solved neighbour through the
         in-betweens, as it would as their parent.
+    motion : (H,) float64, optional
+        How far each handle moves its samples between the keys: of the handles touching the
+        most others, the root is then the one that moves least (:func:`spanning_tree`).
+    motion_first : bool
+        With ``motion``, the root is the handle moving least, whatever it touches.
 
     Returns
     -------
@@ -115,7 +120,7 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
         weight = weight * np.exp(-np.where(np.isfinite(gap), gap, 0.0) / gap_scale)
         if max_gap is not None:  # a contact the two motions tear this far apart is no joint
             weight = np.where(np.isfinite(gap) & (gap > max_gap), 0.0, weight)
-    parents = spanning_tree(weight, sizes)
+    parents = spanning_tree(weight, sizes, motion, motion_first)
     pivots = centroid.copy()
     for child in np.flatnonzero(parents >= 0).tolist():
         parent = int(parents[child])
@@ -206,7 +211,8 @@ def symmetric_minima(a: NDArray[np.int64], b: NDArray[np.int64], values: Array, 
     return np.minimum(table, table.T)
 
 
-def spanning_tree(contact: Array, sizes: Array) -> NDArray[np.int64]:
+def spanning_tree(contact: Array, sizes: Array, motion: Array | None = None,
+                  motion_first: bool = False) -> NDArray[np.int64]:
     """Parents of a maximum spanning forest of the contact weights (Prim's algorithm).
 
     The root of each group of touching clusters is the one touching the most others (a torso
@@ -219,6 +225,11 @@ def spanning_tree(contact: Array, sizes: Array) -> NDArray[np.int64]:
         Symmetric non-negative contact weights between clusters.
     sizes : (H,) float64
         Cluster sizes (the last tie-break).
+    motion : (H,) float64, optional
+        How far each cluster moves: if given, of the clusters touching the most others the
+        root is the one moving least (the others swing from it).
+    motion_first : bool
+        With ``motion``, the root is the cluster moving least, the rules above breaking ties.
 
     Returns
     -------
@@ -230,7 +241,12 @@ def spanning_tree(contact: Array, sizes: Array) -> NDArray[np.int64]:
     placed = np.zeros(n, dtype=bool)
     degree = (contact > 0).sum(1)
     total = contact.sum(1)
-    rank = sorted(range(n), key=lambda h: (-degree[h], -total[h], -sizes[h], h))
+    if motion is None:
+        rank = sorted(range(n), key=lambda h: (-degree[h], -total[h], -sizes[h], h))
+    elif motion_first:
+        rank = sorted(range(n), key=lambda h: (motion[h], -degree[h], -total[h], -sizes[h], h))
+    else:
+        rank = sorted(range(n), key=lambda h: (-degree[h], motion[h], -total[h], -sizes[h], h))
     while not placed.all():
         root = int(next(h for h in rank if not placed[h]))
         placed[root] = True
@@ -265,6 +281,24 @@ def _joint(transforms: Array, parent: int, child: int, la: NDArray[np.int64],
         return centre
     moved = np.linalg.norm(apply(relative, points) - points, axis=1)
     return points[int(np.argmin(moved))]
+
+
+def handle_motion(transforms: Array, labels: NDArray[np.int64], xy: Array) -> Array:
+    """Mean distance ``(H,)`` each handle moves its own samples between the keys.
+
+    Parameters
+    ----------
+    transforms : (H, 2, 3) float64
+    labels : (N,) int64
+        Handle of each sample.
+    xy : (N, 2) float64
+        The samples (the transforms' space).
+    """
+    h = transforms[labels]
+    moved = np.einsum("nij,nj->ni", h[:, :, :2], xy) + h[:, :, 2]
+    count = np.bincount(labels, minlength=transforms.shape[0])
+    return (np.bincount(labels, np.linalg.norm(moved - xy, axis=1),
+                        minlength=transforms.shape[0]) / np.maximum(count, 1))
 
 
 def relative_motions(transforms: Array, parents: NDArray[np.int64]) -> Array:

@@ -32,7 +32,7 @@ from ..errors import ToonrigError
 from ..geometry import Array, compose, invert, rotation_angle
 from ..sampling import sample_within_budget
 from . import combine
-from .joints import handle_tree
+from .joints import handle_motion, handle_tree
 from .loop import iter_solve, run_to_end
 from .neighbors import neighbor_edges
 from .progress import Progress, ProgressCallback
@@ -267,8 +267,12 @@ def key_tree(xy: Array, labels: IntArray, n_handles: int, transforms: Array, rad
         np.add.at(centroid, labels, xy)
         centroid /= np.maximum(np.bincount(labels, minlength=n_handles), 1)[:, None]
         return None, centroid
+    # One root for every key: the handle that moves least over all of them.
+    motion = (np.sum([handle_motion(t, labels, xy) for t in transforms], axis=0)
+              if config.tree_root != "contacts" else None)
     trees = [handle_tree(xy, labels, n_handles, radius, t, config.joint_min_turn,
-                         config.tree_angle_scale, np.pi, config.tree_gap_scale * radius, edges)
+                         config.tree_angle_scale, np.pi, config.tree_gap_scale * radius, edges,
+                         motion=motion, motion_first=config.tree_root == "motion")
              for t in transforms]
     turn = np.abs(rotation_angle(transforms))  # (K, H)
     votes: dict[tuple[int, ...], list[int]] = {}

@@ -27,7 +27,7 @@ from .distance import NearestField, mirror_contexts
 from .elastic import target_candidates
 from .elastic import targets as elastic_targets
 from .graphcut import CutProblem
-from .joints import free_from_mirrors, handle_tree
+from .joints import free_from_mirrors, handle_motion, handle_tree
 from .progress import sub
 from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
 from .repair import repair_joints
@@ -149,6 +149,11 @@ def initial_pool(setup: Setup, config: Config, rng: np.random.Generator,
                                      sub(cancel, 0.2 * k, 0.2 * (k + 1)))
         if pairs is None:
             return None
+        if mirror and config.mirror_filled_only:
+            # Flipping a part is a cut-out practice (a layer scaled by -1); line art's
+            # strokes fit their look-alikes' mirror images (a stick figure's other arm).
+            keep = setup.ref_filled[pairs[0]] & setup.def_filled[pairs[1]]
+            pairs = (pairs[0][keep], pairs[1][keep], pairs[2][keep])
         proposals.append(cand.pair_transforms(p, v, q, u, *pairs, mirror=mirror))
     pool_all = cand.deduplicate(cand.concat(proposals), config)
     return cand.prune(pool_all, p, v, setup.def_field, config, rng, setup.ref_strokes,
@@ -500,7 +505,10 @@ def finish(setup: Setup, state: State, config: Config, timings: dict[str, float]
                                   config.joint_min_turn, config.tree_angle_scale, np.pi,
                                   config.tree_gap_scale * radius, _along(setup, config),
                                   None if config.tree_open_joint < 0
-                                  else config.tree_open_joint * config.tree_gap_scale * radius)
+                                  else config.tree_open_joint * config.tree_gap_scale * radius,
+                                  handle_motion(handles, ref_ids, setup.ref_samples.xy)
+                                  if config.tree_root != "contacts" else None,
+                                  config.tree_root == "motion")
     if parents is not None and config.free_from_mirrors:
         parents = free_from_mirrors(handles, parents)
     if parents is not None:

@@ -58,6 +58,8 @@ class Setup:
     contact_mid : (K, 2) float64
         Their midpoints.
     n_ref_curves, n_def_curves : int
+    ref_filled, def_filled : (n,), (m,) bool
+        Whether each sample's element is painted with a fill (a cut-out shape, not line art).
     """
 
     ref_samples: Samples
@@ -80,6 +82,8 @@ class Setup:
     contact_mid: Array
     n_ref_curves: int
     n_def_curves: int
+    ref_filled: NDArray[np.bool_]
+    def_filled: NDArray[np.bool_]
 
     @property
     def n(self) -> int:
@@ -228,8 +232,24 @@ def prepare(reference: Drawing, deformed: Drawing, config: Config,
         p_desc=ref_field.descriptors[:n],  # each sample's own context, along its tangent
         q_desc=def_field.descriptors[: q.shape[0]], touch=touch, contacts=contacts,
         contact_mid=contact_mid, n_ref_curves=reference.n_curves,
-        n_def_curves=deformed.n_curves)
+        n_def_curves=deformed.n_curves,
+        ref_filled=filled_curves(reference)[ref_s.curve],
+        def_filled=filled_curves(deformed)[def_s.curve])
     return setup if config.curve_level_clusters else below_the_curve(setup)
+
+
+def filled_curves(drawing: Drawing) -> NDArray[np.bool_]:
+    """``(n,)`` whether each curve's element is painted with a fill (``fill`` not ``none``,
+    ``fill-opacity`` above 0; SVG's default fill is black)."""
+    def painted(style) -> bool:
+        try:
+            opacity = float(style.get("fill-opacity", "1"))
+        except ValueError:
+            opacity = 1.0
+        return style.get("fill", "black").strip().lower() != "none" and opacity > 0.0
+
+    element = np.array([painted(e.style) for e in drawing.elements], dtype=bool)
+    return element[drawing.curve_element] if element.size else np.zeros(drawing.n_curves, bool)
 
 
 def below_the_curve(setup: Setup) -> Setup:
