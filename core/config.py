@@ -263,8 +263,8 @@ class Config:
     #: With whole-curve clusters: this many MORE iterations after ``iterations`` with labels
     #: below the curve, starting from the whole-curve handles (the hybrid: cut-out parts settle
     #: as whole curves first, then a curve may split where per-sample data clearly asks for
-    #: it). 0: whole curves throughout (the default; 2 is the hybrid measured in docs/solver.md).
-    sample_label_iterations: int = 0
+    #: it). 0: whole curves throughout (the default until session 13; docs/solver.md).
+    sample_label_iterations: int = 2
     #: ... in which every label but a sample's own costs this much more (data units per
     #: sample): a sample changes handle, and a curve splits, only where that fits clearly better.
     sample_label_margin: float = 3.0
@@ -273,7 +273,7 @@ class Config:
     sample_label_free_cost: float = 2.0
     #: ... and only samples with elastic targets (long bending strokes, branches) may leave
     #: their whole-curve handle; the others pay ``data_cost_cap`` to, as mirrored ones do.
-    sample_label_targeted_only: bool = False
+    sample_label_targeted_only: bool = True
     #: Seed of every random choice: the same seed gives the same rig.
     seed: int = 0
     #: Draw the ``score_points`` samples that rank the candidates and the ``random_labels``
@@ -339,11 +339,12 @@ class Config:
     #: their parents); off: every handle is a root pivoting at its centroid (DESIGN step 13).
     handle_tree: bool = True
     #: How the tree picks its root (the handle the others swing from; it alone moves in a
-    #: straight line between the keys): ``"contacts-motion"`` the handle touching the most
-    #: others (a torso), of several the one that moves its samples least (a chain's hip, not
-    #: its foot); ``"contacts"`` then the most contact and the biggest; ``"motion"`` the one
-    #: moving least, whatever it touches.
-    tree_root: str = "contacts-motion"
+    #: straight line between the keys): ``"motion"`` the handle that moves its samples least
+    #: per neighbour it touches (mean distance over the handles it touches: a torso touching
+    #: head, arms and legs, or a chain's hip rather than its foot); ``"contacts-motion"`` the
+    #: one touching the most others, of those the one moving least; ``"contacts"`` the one
+    #: touching the most others, then the most contact, then the biggest (session 12's rule).
+    tree_root: str = "motion"
     #: A child turning less than this (radians) relative to its parent pivots at the centre of
     #: their contact; beyond it, at the contact point their relative motion moves least.
     joint_min_turn: float = 0.1

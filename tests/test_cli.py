@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from toonrig.core import cli
+from toonrig.core.config import Config
 from toonrig.core.rigfile import load_rig
 from toonrig.core.svg import read_svg
 from toonrig.resources import example_pairs
@@ -62,7 +63,9 @@ def test_rig_command_reports_progress_and_writes_a_loadable_rig(tmp_path, capsys
     code, _, err = run(["rig", ref, de, "-o", out, "--iterations", "1", "--seed", "4",
                         "--label-cost", "300", "--samples-per-curve", "6"], capsys)
     assert code == 0
-    assert "iteration 1/1" in err and "wrote" in err
+    # --iterations counts the whole-curve iterations; the sample-level ones follow
+    total = 1 + Config().sample_label_iterations
+    assert f"iteration 1/{total}" in err and "wrote" in err
     assert "outside its folder" in err and "--allow-outside" in err
     rig = load_rig(out, allow_outside=True)
     assert rig.config.seed == 4 and rig.config.label_cost == 300.0

@@ -57,7 +57,8 @@ def test_coarse_labels_reach_every_sample(pair):
     # the coarse iterations' snapshots show labels on every full sample, never -1 after a cut
     assert all(s.ref_labels.shape == (n,) and s.def_labels.shape == (n,) for s in snaps)
     assert all((s.ref_labels >= 0).all() for s in snaps if s.stage != "candidates")
-    assert snaps[-1].iterations == config.iterations + config.refine_iterations
+    assert snaps[-1].iterations == (config.iterations + config.sample_label_iterations
+                                    + config.refine_iterations)
     assert result is not None and result.ref_labels.shape == (n,)
     assert (result.ref_labels >= 0).all() and (result.def_labels >= 0).all()
     # the two rigid halves: each reference sample lands on its true partner's place
@@ -114,9 +115,10 @@ def test_progress_counts_the_refinement_among_the_iterations(pair):
             snaps.append(next(run))
         except StopIteration:
             break
-    total = config.iterations + config.refine_iterations
+    total = config.iterations + config.sample_label_iterations + config.refine_iterations
     # (sampling is reported before the samples say the solve is coarse to fine)
     assert {e.iterations for e in events if e.stage != "sampling"} == {total}
-    assert {e.iterations for e in events} <= {config.iterations, total}
+    assert {e.iterations for e in events} <= {config.iterations, total,
+                                              config.iterations + config.sample_label_iterations}
     assert max(e.iteration for e in events) == total - 1
     assert {s.iterations for s in snaps} == {total}

@@ -31,7 +31,7 @@ def problem():
     left = ref[..., 0].mean(1) < 20.0
     dfm[left] = geo.apply(geo.rigid(0.5, np.array([3.0, -2.0])), ref[left])
     dfm[:3, :, 1] *= -1.0  # reflected strokes: mirrored candidates and contexts
-    config = Config()
+    config = Config(mirror_filled_only=False)  # strokes: mirrored candidates only so
     setup = prepare(drawing_from_curves(ref), drawing_from_curves(dfm), config)
     return setup, config
 

@@ -220,7 +220,7 @@ def test_an_unknown_tree_root_rule_is_refused_by_name():
 
     with pytest.raises(ValueError, match="tree_root"):
         Config(tree_root="biggest")
-    assert Config().tree_root == "contacts-motion"
+    assert Config().tree_root == "motion"
 
 
 def test_a_bent_leg_swings_from_the_part_that_moves_least():
@@ -249,3 +249,22 @@ def test_a_bent_leg_swings_from_the_part_that_moves_least():
 
     assert half_error(dataclasses.replace(Config(), tree_root="contacts")) > 0.06
     assert half_error(Config()) < 0.03
+
+
+def test_the_root_moves_least_per_neighbour():
+    """``motion_first`` ranks by motion over the handles touched: a torso touching four limbs
+    stays the root though one thigh, turning against the body's turn, moves less; in a chain
+    the end that moves least is."""
+    from toonrig.core.solver.joints import spanning_tree
+
+    star = np.zeros((5, 5))
+    star[0, 1:] = star[1:, 0] = 1.0
+    sizes = np.ones(5)
+    parents = spanning_tree(star, sizes, np.array([10.0, 8.0, 12.0, 15.0, 20.0]), True)
+    assert parents.tolist() == [-1, 0, 0, 0, 0]
+    chain = np.zeros((3, 3))
+    chain[0, 1] = chain[1, 0] = chain[1, 2] = chain[2, 1] = 1.0
+    motion = np.array([1.0, 5.0, 9.0])
+    assert spanning_tree(chain, np.ones(3)).tolist() == [1, -1, 1]
+    assert spanning_tree(chain, np.ones(3), motion, True).tolist() == [-1, 0, 1]
+    assert spanning_tree(chain, np.ones(3), motion).tolist() == [1, -1, 1]  # contacts first

@@ -60,7 +60,7 @@ def test_with_targeted_only_a_cut_out_keeps_whole_curves():
     from toonrig.core.testing.soft import make_soft_case
     from toonrig.resources import example_pairs
 
-    plain = Config(sample_label_iterations=2)
+    plain = Config(sample_label_iterations=2, sample_label_targeted_only=False)
     case = make_soft_case(read_svg(example_pairs()["person"][0], plain), 0, style="cut-out",
                           config=plain)
 

@@ -176,7 +176,8 @@ def test_ensure_makes_what_a_solve_would_keep(arm):
 
 
 def test_a_warm_resolve_runs_the_last_iterations_from_the_last_solve(arm):
-    warm = Config(iterations=3, samples_per_curve=5, resolve_iterations=1)
+    warm = Config(iterations=3, samples_per_curve=5, resolve_iterations=1,
+                  sample_label_iterations=0)  # whole curves (the hybrid: the next test)
     assert key_of(*arm, warm) == key_of(*arm, warm.replace(resolve_iterations=0))
     box = Reuse()
     first = solve(*arm, warm, reuse=box)

@@ -32,7 +32,7 @@ def problem():
     dfm[left] = geo.apply(geo.rigid(0.4, np.array([4.0, -2.0])), ref[left])
     # reflect a few strokes: mirrored candidates and contexts get used too
     dfm[:5, :, 1] *= -1.0
-    config = Config()
+    config = Config(mirror_filled_only=False)  # strokes: mirrored candidates only so
     setup = prepare(drawing_from_curves(ref), drawing_from_curves(dfm), config)
     return setup, config
 

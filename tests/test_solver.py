@@ -273,24 +273,35 @@ def test_a_match_is_scored_with_the_shape_context_of_its_own_curve():
 
 
 def test_a_part_drawn_mirrored_gets_a_mirrored_handle_on_its_own_place():
-    """Two look-alike wiggles; the artist flipped one of them between the keys."""
+    """Two look-alike filled wiggles; the artist flipped one of them between the keys."""
     curves, part = figure(21)
     centre = curves[part == 1].reshape(-1, 2).mean(0)
     flip = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 2.0 * centre[1]]])  # across y = centre
     transforms = [geo.IDENTITY, geo.compose(geo.rigid(0.3, [5.0, 0.0], pivot=centre), flip),
                   geo.rigid(-0.2, [0.0, 6.0], pivot=curves[part == 2].reshape(-1, 2).mean(0))]
     deformed = deform(curves, part, transforms, seed=4)
-    result = solve(drawing_from_curves(curves), drawing_from_curves(deformed), FAST)
+    filled = {"fill": "#c08040", "stroke": "#000000", "stroke-width": "1"}
+    result = solve(drawing_from_curves(curves, style=filled),
+                   drawing_from_curves(deformed, style=filled), FAST)
     assert within(result, part, transforms, curves) > 0.95
     dets = np.linalg.det(result.handles[:, :, :2])
     labels_of_flipped = np.unique(result.ref_labels[part[result.ref_samples.curve] == 1])
     assert labels_of_flipped.size == 1 and dets[labels_of_flipped[0]] < 0
     assert np.sum(dets < 0) == 1  # nothing else flips
 
-    unflipped = solve(drawing_from_curves(curves),
+    unflipped = solve(drawing_from_curves(curves, style=filled),
                       drawing_from_curves(deform(curves, part, [transforms[0], transforms[0],
-                                                                transforms[2]], seed=4)), FAST)
+                                                                transforms[2]], seed=4),
+                                          style=filled), FAST)
     assert np.all(np.linalg.det(unflipped.handles[:, :, :2]) > 0)
+    # Drawn as line art (strokes, no fill), a flip is not proposed unless asked for
+    # (``mirror_filled_only``: strokes fit their look-alikes' mirror images).
+    lines = solve(drawing_from_curves(curves), drawing_from_curves(deformed), FAST)
+    assert np.all(np.linalg.det(lines.handles[:, :, :2]) > 0)
+    asked = solve(drawing_from_curves(curves), drawing_from_curves(deformed),
+                  FAST.replace(mirror_filled_only=False))
+    assert within(asked, part, transforms, curves) > 0.95
+    assert np.sum(np.linalg.det(asked.handles[:, :, :2]) < 0) == 1
 
 
 def test_mirrored_candidates_invert_and_round_trip():

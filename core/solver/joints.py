@@ -68,7 +68,8 @@ def handle_tree(xy: Array, labels: NDArray[np.int64], n_handles: int, radius: fl
         How far each handle moves its samples between the keys: of the handles touching the
         most others, the root is then the one that moves least (:func:`spanning_tree`).
     motion_first : bool
-        With ``motion``, the root is the handle moving least, whatever it touches.
+        With ``motion``, the root is the handle with the least motion per neighbour it touches
+        (``motion / degree``), whatever the others touch.
 
     Returns
     -------
@@ -229,7 +230,8 @@ def spanning_tree(contact: Array, sizes: Array, motion: Array | None = None,
         How far each cluster moves: if given, of the clusters touching the most others the
         root is the one moving least (the others swing from it).
     motion_first : bool
-        With ``motion``, the root is the cluster moving least, the rules above breaking ties.
+        With ``motion``, the root is the cluster with the least motion per neighbour (its
+        motion over the clusters it touches), the rules above breaking ties.
 
     Returns
     -------
@@ -244,7 +246,8 @@ def spanning_tree(contact: Array, sizes: Array, motion: Array | None = None,
     if motion is None:
         rank = sorted(range(n), key=lambda h: (-degree[h], -total[h], -sizes[h], h))
     elif motion_first:
-        rank = sorted(range(n), key=lambda h: (motion[h], -degree[h], -total[h], -sizes[h], h))
+        rank = sorted(range(n), key=lambda h: (motion[h] / max(int(degree[h]), 1), -degree[h],
+                                               -total[h], -sizes[h], h))
     else:
         rank = sorted(range(n), key=lambda h: (-degree[h], motion[h], -total[h], -sizes[h], h))
     while not placed.all():
