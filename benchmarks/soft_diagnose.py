@@ -145,14 +145,8 @@ def elastic_share(case, setup: Setup, config: Config, handles: np.ndarray,
     s = setup.ref_samples
     h = handles[labels]
     moved = setup.norm.to_units(np.einsum("nij,nj->ni", h[:, :, :2], s.xy) + h[:, :, 2])
-    ref, deformed = setup.paths
-    shortest = [config.elastic_min_length] * len(ref)
-    if config.elastic_branches:  # as the solver's elastic stage (stages.elastic)
-        ref_b, def_b = setup.branches
-        ref, deformed = ref + ref_b, deformed + def_b
-        shortest += [config.elastic_min_branch_length] * len(ref_b)
-    goal = elastic.targets(setup.p, setup.q, ref, deformed, moved, config,
-                           np.asarray(shortest, np.float64))
+    ref, deformed, shortest, _ = stages.elastic_strokes(setup, config)
+    goal = elastic.targets(setup.p, setup.q, ref, deformed, moved, config, shortest)
     true1 = setup.norm.to_units(case.points_at(s.curve, s.t, 1.0))
     have = ~np.isnan(goal[:, 0])
     if not have.any():

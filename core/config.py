@@ -236,6 +236,9 @@ class Config:
     #: their junctions, each run between junctions (a *branch*) matched as a stroke of its own
     #: (docs/solver.md, "Branches and reverse targets").
     elastic_branches: bool = True
+    #: ... also those of filled shapes (outlines of cut-out parts that meet at shared
+    #: points; off: only strokes without a fill, line art, get branch targets).
+    elastic_filled_branches: bool = False
     #: ... only branches at least this long (units of arc length) get targets: a line-art
     #: limb between junctions is short but bends (whole strokes: ``elastic_min_length``).
     elastic_min_branch_length: float = 25.0

@@ -229,6 +229,26 @@ def test_the_stage_gives_both_frames_their_true_places_and_branches_when_asked()
     assert np.isnan(plain[on_branch]).all() and none is None
 
 
+
+def test_branches_of_filled_shapes_get_targets_only_when_asked():
+    """Cut-out parts whose outlines meet at shared points branch too (Kenney's zombie's
+    hands on its arms); their branches get no targets unless ``elastic_filled_branches``."""
+    from dataclasses import replace
+
+    from toonrig.core.solver import stages
+
+    case = make_soft_case(drawings.stick_figure(), seed=2, angle_range_deg=(0.0, 0.0))
+    config = Config(elastic_min_branch_length=20.0, elastic_reverse=False)
+    setup, state, _, _ = _rigid_state(case, config)
+    on_branch = np.concatenate([o for o, _ in setup.branches[0]])
+    filled = replace(setup, ref_filled=np.ones(setup.n, bool), def_filled=np.ones(setup.m, bool))
+    ref, _, _, _ = stages.elastic_strokes(filled, config)
+    assert len(ref) == len(setup.paths[0])
+    _, (goal, _) = stages.elastic(filled, state, config)
+    assert np.isnan(goal[on_branch]).all()
+    _, (asked, _) = stages.elastic(filled, state, config.replace(elastic_filled_branches=True))
+    assert (~np.isnan(asked[on_branch, 0])).mean() > 0.5
+
 def test_bad_elastic_settings_are_refused_with_their_names():
     """Settings come from rig files and ``--set``: a spacing of 0 would resample a stroke
     into unbounded points, a NaN length would let every stroke through."""

@@ -200,6 +200,33 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
     return adjust
 
 
+def elastic_strokes(setup: Setup, config: Config
+                    ) -> tuple[list[tuple[IntArray, bool]], list[tuple[IntArray, bool]], Array,
+                               Array]:
+    """The strokes of each frame that get elastic targets and the shortest arc length of each
+    that does: the simple strokes (``elastic_min_length``), with ``elastic_branches`` the
+    branches of line art's branching strokes (``elastic_min_branch_length``; those of filled
+    shapes too with ``elastic_filled_branches``).
+
+    Returns
+    -------
+    ref, deformed : list of (order, closed)
+    shortest_ref, shortest_def : (len(ref),), (len(deformed),) float64
+    """
+    ref, deformed = setup.paths
+    shortest = [config.elastic_min_length] * len(ref)
+    shortest_def = [config.elastic_min_length] * len(deformed)
+    if config.elastic_branches:
+        ref_b, def_b = setup.branches
+        if not config.elastic_filled_branches:  # line art's branches, not cut-out outlines
+            ref_b = [b for b in ref_b if not setup.ref_filled[b[0]].any()]
+            def_b = [b for b in def_b if not setup.def_filled[b[0]].any()]
+        ref, deformed = ref + ref_b, deformed + def_b
+        shortest += [config.elastic_min_branch_length] * len(ref_b)
+        shortest_def += [config.elastic_min_branch_length] * len(def_b)
+    return ref, deformed, np.asarray(shortest, np.float64), np.asarray(shortest_def, np.float64)
+
+
 def elastic(setup: Setup, state: State, config: Config
             ) -> tuple[State, tuple[Array, Array | None] | None]:
     """The elastic targets of the reference samples from the current handles
@@ -212,21 +239,13 @@ def elastic(setup: Setup, state: State, config: Config
     if state.ref_ids.size == 0 or state.ref_ids.min() < 0:
         return state, None
     moved = _moved(state.handles, state.ref_ids, setup.p)
-    ref, deformed = setup.paths
-    shortest = [config.elastic_min_length] * len(ref)
-    shortest_def = [config.elastic_min_length] * len(deformed)
-    if config.elastic_branches:
-        ref_b, def_b = setup.branches
-        ref, deformed = ref + ref_b, deformed + def_b
-        shortest += [config.elastic_min_branch_length] * len(ref_b)
-        shortest_def += [config.elastic_min_branch_length] * len(def_b)
-    goal = elastic_targets(setup.p, setup.q, ref, deformed, moved, config,
-                           np.asarray(shortest, np.float64))
+    ref, deformed, shortest, shortest_def = elastic_strokes(setup, config)
+    goal = elastic_targets(setup.p, setup.q, ref, deformed, moved, config, shortest)
     back = None
     if config.elastic_reverse and state.def_ids.size and state.def_ids.min() >= 0:
         back = elastic_targets(setup.q, setup.p, deformed, ref,
                                _moved(invert(state.handles), state.def_ids, setup.q), config,
-                               np.asarray(shortest_def, np.float64))
+                               shortest_def)
     extra = target_candidates(setup.p, goal, config, moved)
     return state.but(pool=cand.concat([state.pool, extra])), (goal, back)
 
