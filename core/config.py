@@ -236,9 +236,11 @@ class Config:
     #: their junctions, each run between junctions (a *branch*) matched as a stroke of its own
     #: (docs/solver.md, "Branches and reverse targets").
     elastic_branches: bool = True
-    #: ... also those of filled shapes (outlines of cut-out parts that meet at shared
-    #: points; off: only strokes without a fill, line art, get branch targets).
-    elastic_filled_branches: bool = False
+    #: ... and those of filled shapes (outlines of cut-out parts that meet at shared points):
+    #: ``"forward"`` in the forward labelling only, ``"both"`` in the reverse one too,
+    #: ``"off"`` never (only strokes without a fill, line art, get branch targets). In the
+    #: reverse labelling they held Kenney's zombie's hands on their look-alikes' places.
+    elastic_filled_branches: str = "forward"
     #: ... only branches at least this long (units of arc length) get targets: a line-art
     #: limb between junctions is short but bends (whole strokes: ``elastic_min_length``).
     elastic_min_branch_length: float = 25.0
@@ -590,6 +592,8 @@ class Config:
             problems.append("max_candidates must be at least 1")
         if self.refit_mode not in ("both", "coverage"):
             problems.append("refit_mode must be 'both' or 'coverage'")
+        if self.elastic_filled_branches not in ("forward", "both", "off"):
+            problems.append("elastic_filled_branches must be 'forward', 'both' or 'off'")
         if self.tree_root not in ("contacts-motion", "contacts", "motion"):
             problems.append("tree_root must be 'contacts-motion', 'contacts' or 'motion'")
         if self.graphcut_backend not in ("auto", "gco", "maxflow"):

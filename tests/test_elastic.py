@@ -4,6 +4,7 @@ their turning signatures, the targets of a known motion, and the data-cost hook.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from toonrig.core.config import Config
 from toonrig.core.geometry import diagonal
@@ -230,24 +231,36 @@ def test_the_stage_gives_both_frames_their_true_places_and_branches_when_asked()
 
 
 
-def test_branches_of_filled_shapes_get_targets_only_when_asked():
+def test_branches_of_filled_shapes_get_forward_targets_only():
     """Cut-out parts whose outlines meet at shared points branch too (Kenney's zombie's
-    hands on its arms); their branches get no targets unless ``elastic_filled_branches``."""
+    hands on its arms); by default (``elastic_filled_branches="forward"``) their branches
+    get targets in the forward labelling only, with ``"both"`` in the reverse one too, with
+    ``"off"`` in neither; line art's branches get them both ways."""
     from dataclasses import replace
 
     from toonrig.core.solver import stages
 
     case = make_soft_case(drawings.stick_figure(), seed=2, angle_range_deg=(0.0, 0.0))
-    config = Config(elastic_min_branch_length=20.0, elastic_reverse=False)
+    config = Config(elastic_min_branch_length=20.0)
+    assert config.elastic_filled_branches == "forward"
     setup, state, _, _ = _rigid_state(case, config)
     on_branch = np.concatenate([o for o, _ in setup.branches[0]])
+    on_def_branch = np.concatenate([o for o, _ in setup.branches[1]])
     filled = replace(setup, ref_filled=np.ones(setup.n, bool), def_filled=np.ones(setup.m, bool))
-    ref, _, _, _ = stages.elastic_strokes(filled, config)
-    assert len(ref) == len(setup.paths[0])
-    _, (goal, _) = stages.elastic(filled, state, config)
-    assert np.isnan(goal[on_branch]).all()
-    _, (asked, _) = stages.elastic(filled, state, config.replace(elastic_filled_branches=True))
-    assert (~np.isnan(asked[on_branch, 0])).mean() > 0.5
+
+    def covered(s, mode: str) -> tuple[float, float]:
+        _, (goal, back) = stages.elastic(s, state, config.replace(elastic_filled_branches=mode))
+        return (float((~np.isnan(goal[on_branch, 0])).mean()),
+                float((~np.isnan(back[on_def_branch, 0])).mean()))
+
+    fwd, rev = covered(filled, "forward")
+    assert fwd > 0.5 and rev == 0.0
+    assert covered(filled, "off") == (0.0, 0.0)
+    assert min(covered(filled, "both")) > 0.5
+    assert min(covered(setup, "off")) > 0.5  # line art: both ways whatever the setting
+    with pytest.raises(ValueError, match="elastic_filled_branches"):
+        Config(elastic_filled_branches="yes")
+
 
 def test_bad_elastic_settings_are_refused_with_their_names():
     """Settings come from rig files and ``--set``: a spacing of 0 would resample a stroke

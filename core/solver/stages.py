@@ -200,13 +200,14 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
     return adjust
 
 
-def elastic_strokes(setup: Setup, config: Config
+def elastic_strokes(setup: Setup, config: Config, reverse: bool = False
                     ) -> tuple[list[tuple[IntArray, bool]], list[tuple[IntArray, bool]], Array,
                                Array]:
     """The strokes of each frame that get elastic targets and the shortest arc length of each
-    that does: the simple strokes (``elastic_min_length``), with ``elastic_branches`` the
-    branches of line art's branching strokes (``elastic_min_branch_length``; those of filled
-    shapes too with ``elastic_filled_branches``).
+    that does: the simple strokes (``elastic_min_length``) and, with ``elastic_branches``, the
+    branches of branching strokes (``elastic_min_branch_length``): line art's, and those of
+    filled shapes as ``elastic_filled_branches`` says for the forward (or ``reverse``)
+    labelling.
 
     Returns
     -------
@@ -218,7 +219,8 @@ def elastic_strokes(setup: Setup, config: Config
     shortest_def = [config.elastic_min_length] * len(deformed)
     if config.elastic_branches:
         ref_b, def_b = setup.branches
-        if not config.elastic_filled_branches:  # line art's branches, not cut-out outlines
+        if config.elastic_filled_branches == "off" or (
+                reverse and config.elastic_filled_branches == "forward"):
             ref_b = [b for b in ref_b if not setup.ref_filled[b[0]].any()]
             def_b = [b for b in def_b if not setup.def_filled[b[0]].any()]
         ref, deformed = ref + ref_b, deformed + def_b
@@ -239,10 +241,11 @@ def elastic(setup: Setup, state: State, config: Config
     if state.ref_ids.size == 0 or state.ref_ids.min() < 0:
         return state, None
     moved = _moved(state.handles, state.ref_ids, setup.p)
-    ref, deformed, shortest, shortest_def = elastic_strokes(setup, config)
+    ref, deformed, shortest, _ = elastic_strokes(setup, config)
     goal = elastic_targets(setup.p, setup.q, ref, deformed, moved, config, shortest)
     back = None
     if config.elastic_reverse and state.def_ids.size and state.def_ids.min() >= 0:
+        ref, deformed, _, shortest_def = elastic_strokes(setup, config, reverse=True)
         back = elastic_targets(setup.q, setup.p, deformed, ref,
                                _moved(invert(state.handles), state.def_ids, setup.q), config,
                                shortest_def)
