@@ -295,7 +295,6 @@ class Config:
     #: (a layer scaled by -1), while line art's strokes fit the mirror image of a look-alike
     #: (a stick figure's arm on the other arm: a handle that turns over in every in-between).
     mirror_filled_only: bool = True
-
     #: Data cost (units per sample) added to every mirrored candidate: ties go to rigid motions.
     mirror_penalty: float = 0.5
     #: A mirrored handle is kept only if its cluster's data cost beats the best rotation fitted
@@ -345,8 +344,9 @@ class Config:
     handle_tree: bool = True
     #: How the tree picks its root (the handle the others swing from; it alone moves in a
     #: straight line between the keys): ``"motion"`` the handle that moves its samples least
-    #: per neighbour it touches (mean distance over the handles it touches: a torso touching
-    #: head, arms and legs, or a chain's hip rather than its foot); ``"contacts-motion"`` the
+    #: per neighbour (their mean distance between the keys over the number of handles it
+    #: touches: a torso touching head, arms and legs, a chain's hip rather than its foot);
+    #: ``"contacts-motion"`` the
     #: one touching the most others, of those the one moving least; ``"contacts"`` the one
     #: touching the most others, then the most contact, then the biggest (session 12's rule).
     tree_root: str = "motion"
