@@ -346,9 +346,9 @@ class Config:
     #: straight line between the keys): ``"motion"`` the handle that moves its samples least
     #: per neighbour (their mean distance between the keys over the number of handles it
     #: touches: a torso touching head, arms and legs, a chain's hip rather than its foot);
-    #: ``"contacts-motion"`` the
-    #: one touching the most others, of those the one moving least; ``"contacts"`` the one
-    #: touching the most others, then the most contact, then the biggest (session 12's rule).
+    #: ``"contacts-motion"`` the one touching the most others, of those the one moving least;
+    #: ``"contacts"`` the one touching the most others, then the most contact, then the
+    #: biggest (session 12's rule).
     tree_root: str = "motion"
     #: A child turning less than this (radians) relative to its parent pivots at the centre of
     #: their contact; beyond it, at the contact point their relative motion moves least.
