@@ -4,6 +4,7 @@ changes (:class:`State`), plus the set-up stage that samples and indexes both fr
 from __future__ import annotations
 
 import threading
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from time import perf_counter, process_time
@@ -239,14 +240,20 @@ def prepare(reference: Drawing, deformed: Drawing, config: Config,
 
 
 def filled_curves(drawing: Drawing) -> NDArray[np.bool_]:
-    """``(n,)`` whether each curve's element is painted with a fill (``fill`` not ``none``,
-    ``fill-opacity`` above 0; SVG's default fill is black)."""
-    def painted(style) -> bool:
+    """``(n,)`` whether each curve's element is painted with a fill: ``fill`` not ``none``
+    or ``transparent`` (SVG's default fill is black) and ``fill-opacity`` (a number or a
+    percentage; unreadable counts as opaque) and ``opacity`` above 0."""
+    def visible(value: str) -> bool:
+        text = value.strip()
         try:
-            opacity = float(style.get("fill-opacity", "1"))
+            return (float(text[:-1]) / 100.0 if text.endswith("%") else float(text)) > 0.0
         except ValueError:
-            opacity = 1.0
-        return style.get("fill", "black").strip().lower() != "none" and opacity > 0.0
+            return True
+
+    def painted(style: Mapping[str, str]) -> bool:
+        paint = style.get("fill", "black").strip().lower()
+        return (paint not in ("none", "transparent") and visible(style.get("fill-opacity", "1"))
+                and visible(style.get("opacity", "1")))
 
     element = np.array([painted(e.style) for e in drawing.elements], dtype=bool)
     return element[drawing.curve_element] if element.size else np.zeros(drawing.n_curves, bool)
