@@ -22,6 +22,7 @@ SVG = b"""<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">
   <path d="M 0 20 L 10 20 L 10 30 Z" fill="transparent"/>
   <path d="M 20 20 L 30 20 L 30 30 Z" style="fill-opacity: 0%"/>
   <path d="M 40 20 L 50 20 L 50 30 Z" style="fill-opacity: 40%"/>
+  <line x1="60" y1="20" x2="70" y2="30" stroke="black"/>
 </svg>"""
 
 
@@ -30,9 +31,9 @@ def test_filled_curves_follow_the_painted_fill():
     filled = filled_curves(drawing)
     per_element = [bool(filled[drawing.curve_element == e].all())
                    for e in range(len(drawing.elements))]
-    # SVG's default fill is black; none, transparent, a zero fill-opacity (or 0 %) and an
-    # inherited none are not
-    assert per_element == [True, False, False, False, True, False, False, True]
+    # SVG's default fill is black; none, transparent, a zero fill-opacity (or 0 %), an
+    # inherited none and a <line> are not
+    assert per_element == [True, False, False, False, True, False, False, True, False]
 
 
 def mirrored_count(case, config: Config) -> int:

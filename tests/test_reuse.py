@@ -107,6 +107,12 @@ def test_a_changed_setting_or_drawing_solves_from_scratch(arm, primed):
     other = FAST.replace(seed=3)
     assert not box.matches(*arm, other)
     assert key_of(*arm, FAST) != key_of(arm[1], arm[0], FAST)
+    # the same curves painted without a fill (mirrored candidates and branch targets differ)
+    from dataclasses import replace
+
+    bare = replace(arm[0], elements=tuple(replace(e, style={**e.style, "fill": "none"})
+                                          for e in arm[0].elements))
+    assert key_of(bare, arm[1], FAST) != key_of(*arm, FAST)
     run = copy_of(box)
     same(solve(*arm, other, reuse=run), solve(*arm, other))
     assert run.stats["setup"] == 0 and run.stats["cuts"] == 0

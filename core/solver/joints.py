@@ -216,9 +216,9 @@ def spanning_tree(contact: Array, sizes: Array, motion: Array | None = None,
                   motion_first: bool = False) -> NDArray[np.int64]:
     """Parents of a maximum spanning forest of the contact weights (Prim's algorithm).
 
-    The root of each group of touching clusters is the one touching the most others (a torso
-    touches head, arms and legs; a long-haired head is bigger but touches fewer), then the one
-    with the most contact, then the biggest.
+    Without ``motion``, the root of each group of touching clusters is the one touching the
+    most others (a torso touches head, arms and legs; a long-haired head is bigger but touches
+    fewer), then the one with the most contact, then the biggest.
 
     Parameters
     ----------

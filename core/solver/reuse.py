@@ -41,7 +41,7 @@ from ..drawing import Drawing
 from ..geometry import Array
 from . import candidates as cand
 from .graphcut import CutProblem, Labelling
-from .state import Setup, State, prepare
+from .state import Setup, State, filled_curves, prepare
 
 #: ``Config`` fields that do not change what is kept (the cache's own bound).
 UNKEYED = frozenset({"reuse_megabytes", "resolve_iterations"})
@@ -61,10 +61,12 @@ def corrections_key(corrections: Corrections | None) -> bytes:
 
 
 def key_of(reference: Drawing, deformed: Drawing, config: Config) -> bytes:
-    """Digest of what the kept set-up depends on: both drawings' curves and every setting."""
+    """Digest of what the kept set-up depends on: both drawings' curves, which of them are
+    filled (``state.filled_curves``: mirrored candidates, branch targets) and every setting."""
     digest = hashlib.blake2b(digest_size=20)
     for drawing in (reference, deformed):
-        for array in (drawing.curves, drawing.subpath_start, drawing.subpath_closed):
+        for array in (drawing.curves, drawing.subpath_start, drawing.subpath_closed,
+                      filled_curves(drawing)):
             digest.update(np.ascontiguousarray(array).tobytes())
             digest.update(repr(array.shape).encode())
     digest.update(repr([(f.name, getattr(config, f.name)) for f in fields(config)

@@ -240,8 +240,9 @@ def prepare(reference: Drawing, deformed: Drawing, config: Config,
 
 
 def filled_curves(drawing: Drawing) -> NDArray[np.bool_]:
-    """``(n,)`` whether each curve's element is painted with a fill: ``fill`` not ``none``
-    or ``transparent`` (SVG's default fill is black) and ``fill-opacity`` (a number or a
+    """``(n,)`` whether each curve's element is painted with a fill: not a ``<line>``,
+    ``fill`` not ``none`` or ``transparent`` (SVG's default fill is black, so an open path
+    without ``fill="none"`` is drawn filled and counts) and ``fill-opacity`` (a number or a
     percentage; unreadable counts as opaque) and ``opacity`` above 0."""
     def visible(value: str) -> bool:
         text = value.strip()
@@ -250,12 +251,14 @@ def filled_curves(drawing: Drawing) -> NDArray[np.bool_]:
         except ValueError:
             return True
 
-    def painted(style: Mapping[str, str]) -> bool:
+    def painted(tag: str, style: Mapping[str, str]) -> bool:
+        if tag == "line":  # a line has no inside to fill
+            return False
         paint = style.get("fill", "black").strip().lower()
         return (paint not in ("none", "transparent") and visible(style.get("fill-opacity", "1"))
                 and visible(style.get("opacity", "1")))
 
-    element = np.array([painted(e.style) for e in drawing.elements], dtype=bool)
+    element = np.array([painted(e.tag, e.style) for e in drawing.elements], dtype=bool)
     return element[drawing.curve_element] if element.size else np.zeros(drawing.n_curves, bool)
 
 
