@@ -42,7 +42,10 @@ def tree(handles: Array, points: Array, labels: NDArray[np.int64], radius: float
          config: Config, edges: NDArray[np.int64] | None = None
          ) -> tuple[NDArray[np.int64], Array]:
     """The current handle tree (parents, pivots) in solver units (see ``joints.handle_tree``;
-    ``edges``: neighbour pairs always in contact)."""
+    ``edges``: neighbour pairs always in contact), rooted by contacts whatever
+    ``Config.tree_root`` says: the iterations' alternatives and the upright passes of
+    ``stages.finish`` use this tree, only the final one follows ``tree_root`` (using it here
+    too measured worse on the tuning split: docs/solver.md, session 13)."""
     return handle_tree(points, labels, len(handles), radius, handles, config.joint_min_turn,
                        config.tree_angle_scale, None, config.tree_gap_scale * radius, edges)
 
