@@ -66,3 +66,35 @@ def test_a_bent_stick_figure_gets_no_mirrored_handle():
 
     assert mirrored(dataclasses.replace(Config(), mirror_filled_only=False)) > 0
     assert mirrored(Config()) == 0
+
+
+def test_line_art_skips_the_mirrored_partner_search_and_keeps_its_pool(monkeypatch):
+    """Without a fill in either key no mirrored pair could be kept, so the search for them is
+    not run, and the pool is the one without mirrored candidates at all."""
+    from dataclasses import replace
+
+    from toonrig.core.solver import candidates as cand
+
+    case = make_soft_case(drawings.stick_figure(), seed=1)
+    config = Config()
+    setup = prepare(case.reference, case.deformed, config)
+    calls = []
+    original = cand.candidate_pairs
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(cand, "candidate_pairs", counting)
+
+    def pool_of(s, c):
+        return stages.initial_pool(s, c, np.random.default_rng(0), None)
+
+    pool = pool_of(setup, config)
+    assert len(calls) == 1  # the rigid partners only
+    np.testing.assert_array_equal(pool.matrices(),
+                                  pool_of(setup, config.replace(mirror_candidates=False))
+                                  .matrices())
+    calls.clear()
+    filled = replace(setup, ref_filled=np.ones(setup.n, bool), def_filled=np.ones(setup.m, bool))
+    assert pool_of(filled, config).mirror.any() and len(calls) == 2

@@ -140,7 +140,9 @@ def initial_pool(setup: Setup, config: Config, rng: np.random.Generator,
     p, v, q, u = setup.p, setup.v, setup.q, setup.u
     descriptors = setup.def_field.descriptors
     contexts = [(setup.p_desc, False)]
-    if config.mirror_candidates:
+    # With mirrors on filled shapes only, a drawing with no fill in either key has none to seek.
+    any_fill = bool(setup.ref_filled.any() and setup.def_filled.any())
+    if config.mirror_candidates and (any_fill or not config.mirror_filled_only):
         # Parts drawn flipped between the keys: partners by the mirrored shape contexts.
         contexts.append((mirror_contexts(setup.p_desc, config), True))
     proposals = []
