@@ -551,6 +551,12 @@ class Config:
         """Return a copy with some fields changed (validated)."""
         return replace(self, **changes)
 
+    @property
+    def fine_iterations(self) -> int:
+        """The iterations with labels below the curve that follow the whole-curve ones (the
+        hybrid's ``sample_label_iterations``; 0 without whole-curve clusters)."""
+        return self.sample_label_iterations if self.curve_level_clusters else 0
+
     def to_dict(self) -> dict[str, Any]:
         """All fields as a JSON-ready dict."""
         return asdict(self)

@@ -73,7 +73,7 @@ def iter_solve(
     watch = Watch(cancel, progress)  # passed to the stages wherever they take ``cancel``
     # The hybrid: whole-curve iterations, then ``sample_label_iterations`` with labels below
     # the curve from where they left off (docs/solver.md, "Labels below the curve").
-    fine = config.sample_label_iterations if config.curve_level_clusters else 0
+    fine = config.fine_iterations
     runs = config.iterations + fine
     total = runs * len(STAGES)
     watch.iterations = runs  # and the refinement's once the set-up says it is coarse to fine

@@ -216,8 +216,7 @@ class Reuse:
         its finish, to start a re-solve from (``None`` when ``config.resolve_iterations`` is
         0, there is none, or it asks for every iteration anyway)."""
         run = self._require()
-        runs = config.iterations + (config.sample_label_iterations
-                                    if config.curve_level_clusters else 0)
+        runs = config.iterations + config.fine_iterations
         if (config.resolve_iterations <= 0 or run.old is None or not run.old.finals
                 or config.resolve_iterations >= runs):
             return None
