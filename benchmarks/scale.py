@@ -21,7 +21,8 @@ before and after are measured in the same session under the same load. Medians o
 ``--runs`` runs are printed. The machine is shared: CPU seconds are the steadier measure;
 wall seconds and the load average are printed beside them.
 
-With ``--set parallel_cuts=true`` a big drawing's reverse cut runs in the solver's helper process:
+``--set`` applies to every case (the strokes' own settings first). With ``parallel_cuts`` on
+(the default since Round 8) a big drawing's reverse cut runs in the solver's helper process:
 its CPU seconds are in the total once the CLI has reaped it but not in a stage column (they
 land in "other"), the "reverse cut" column is the wait for it beyond the forward cut, and the
 peak MB is the largest sum of the CLI's and the helper's resident memory seen.
@@ -134,7 +135,9 @@ if spec.get("strokes"):
     from toonrig.core.geometry import apply, rigid
     from toonrig.core.rig import build_rig
     n = spec["strokes"]
-    config = Config(samples_per_curve=8, adaptive_samples=False, max_samples=10**9)
+    from quality import parse_sets
+    config = Config(**{"samples_per_curve": 8, "adaptive_samples": False,
+                       "max_samples": 10**9, **parse_sets(spec.get("sets", []))})
     ref = strokes(n // 8)
     de = ref.copy()
     left = ref[..., 0].mean(1) < 0.5 * (ref[..., 0].min() + ref[..., 0].max())
@@ -394,6 +397,8 @@ def main(argv: list[str] | None = None) -> int:
                 argv_, spec = case_spec(case, folder)
                 if argv_:
                     argv_ = argv_ + [a for item in args.set for a in ("--set", item)]
+                else:  # the strokes script takes the settings too
+                    spec = {**spec, "sets": list(args.set)}
                 runs = []
                 for _ in range(args.runs):
                     got = run_once(argv_, spec, path, args.timeout)

@@ -178,15 +178,18 @@ class Config:
     #: Run each iteration's reverse cut in a helper process beside the forward one (both
     #: one-way cuts are independent; gco holds Python's lock, so threads cannot), on machines
     #: with 2 cores or more and for cuts of at least ``parallel_min_entries`` sites x labels.
-    #: The same labellings (``core/solver/helper.py``). Off by default: on this 2-core
-    #: machine the whole ``toonrig rig`` command measured Kenney 3.5 -> 5.0 s and boy.svg
-    #: 11.9 -> 11.2 s wall (the helper's start-up, the table's send, two cuts sharing the
-    #: caches; docs/solver.md "Round 7"). True: worth trying with cores to spare.
-    parallel_cuts: bool = False
+    #: The same labellings (``core/solver/helper.py``). The helper starts as a big solve
+    #: begins and big tables travel through shared memory; on this 2-core machine the whole
+    #: ``toonrig rig`` command measured boy.svg 11.5 -> 8.5 s and 10,000 samples 31 -> 22 s
+    #: wall, Kenney 4.0 -> 3.4 s (docs/solver.md "Round 8"). False: one process.
+    parallel_cuts: bool = True
     #: Smallest reverse cut (sites x labels) worth the helper: below it, sending the table
     #: and the helper's start costs more than the cut saves (the 26-curve character's cuts
     #: are ~40,000 entries; Kenney's 0.6-2.3 M, boy.svg's 0.4-3.4 M).
     parallel_min_entries: int = 200_000
+    #: Threads for a big table of data costs (numba's kernels release Python's lock, so two
+    #: cores fill it at once; the same costs, bit for bit). 1: this thread only.
+    cost_threads: int = 2
 
     # --- 10-11. clusters, re-fit and iterations (4.7-4.8) -------------------------------------
     #: Iterations of the main loop (thesis 4.8 used 5).
@@ -610,6 +613,8 @@ class Config:
             problems.append("cut_shortlist must be at least 0")
         if self.parallel_min_entries < 0:
             problems.append("parallel_min_entries must be at least 0")
+        if self.cost_threads < 1:
+            problems.append("cost_threads must be at least 1")
         if self.resolve_iterations < 0:
             problems.append("resolve_iterations must be at least 0")
         if self.coarse_samples < 0:

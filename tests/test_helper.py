@@ -105,7 +105,7 @@ def test_a_busy_helper_lets_the_caller_cut_itself():
 
 
 def test_small_cuts_and_the_setting_keep_the_cut_here():
-    assert not helper.wanted(10**9, Config())  # off by default
+    assert helper.wanted(10**9, Config())  # on by default
     config = Config(parallel_cuts=True)
     assert not helper.wanted(config.parallel_min_entries - 1, config)
     assert helper.wanted(config.parallel_min_entries, config)
@@ -127,3 +127,58 @@ def test_re_solves_keep_and_reuse_the_helpers_cuts():
     assert fast is not None
     same(fast, solve(ref, de, config.replace(parallel_cuts=False), corrections=corrections))
     assert box.stats["cuts"] >= 3
+
+
+def test_big_tables_travel_by_a_private_file_that_the_helper_deletes(tmp_path, monkeypatch):
+    monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path))
+    monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
+    cut = problem(sites=300, labels=40, seed=3)
+    message = helper.pack(cut)
+    assert isinstance(message, helper.SharedCut)
+    (path,) = tmp_path.iterdir()
+    assert (path.stat().st_mode & 0o077) == 0  # private to this user
+    assert message.problem.data.size == 0  # the pipe carries no table
+    back = helper.unpack(message)
+    assert not path.exists()
+    np.testing.assert_array_equal(back.data, cut.data)
+    assert back.digest == cut.digest
+    # small tables, or no shared folder: through the pipe as they are
+    monkeypatch.setattr(helper, "SHARED_MIN_BYTES", cut.data.nbytes + 1)
+    assert helper.pack(cut) is cut
+    monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
+    monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path / "missing"))
+    assert helper.pack(cut) is cut
+
+
+def test_a_shared_table_gives_the_helper_the_same_cut(tmp_path, monkeypatch):
+    monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path))
+    monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
+    cut = problem(seed=4)
+    pending = helper.submit(cut)
+    assert pending is not None
+    got, want = pending.result(), cut.solve()
+    assert np.array_equal(got.labels, want.labels) and got.energy == want.energy
+    assert not list(tmp_path.iterdir())  # read and deleted
+
+
+def test_a_stopped_helper_leaves_no_table_behind(tmp_path, monkeypatch):
+    monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path))
+    monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
+    pending = helper.submit(problem(sites=3000, labels=300, seed=5))
+    assert pending is not None
+    stop = threading.Event()
+    stop.set()
+    assert pending.result(stop).cancelled
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_big_solve_starts_the_helper_before_its_first_cut(monkeypatch):
+    started = []
+    monkeypatch.setattr(helper._HELPER, "prestart", lambda: started.append(1))
+    helper.prestart(10, Config())
+    assert not started  # a small solve: no helper
+    helper.prestart(Config().parallel_min_entries, Config())
+    assert started
+    started.clear()
+    helper.prestart(10**9, Config(parallel_cuts=False))
+    assert not started

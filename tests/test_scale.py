@@ -177,3 +177,36 @@ def test_data_costs_check_cancel_every_chunk_of_work(problem, monkeypatch, compi
     stop = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config,
                             lambda fraction: fraction > 0.3, setup.p_desc)
     assert stop is None
+
+
+@needs_numba
+def test_two_threads_fill_the_data_costs_as_one_does(problem, monkeypatch):
+    """``cost_threads=2`` hands every other block of a big table to a second thread: the
+    same table, bit for bit (and the threshold is what decides)."""
+    setup, config = problem
+    pool = stages.initial_pool(setup, config, np.random.default_rng(0), None)
+    _compiled(monkeypatch)
+    monkeypatch.setattr(kernels, "THREAD_ENTRIES", 1)  # this small table counts as big
+    monkeypatch.setattr(kernels, "cores", lambda: 2)
+    calls = []
+    real = kernels.other_thread
+
+    def counted():
+        calls.append(1)
+        return real()
+
+    monkeypatch.setattr(kernels, "other_thread", counted)
+    small_chunks = config.replace(chunk_elements=setup.n * 7)  # many blocks
+    two = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, small_chunks, None,
+                           setup.p_desc)
+    assert calls, "the second thread was not used"
+    calls.clear()
+    one = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field,
+                           small_chunks.replace(cost_threads=1), None, setup.p_desc)
+    assert not calls
+    np.testing.assert_array_equal(two, one)
+
+
+def test_cost_threads_is_validated():
+    with pytest.raises(ValueError, match="cost_threads"):
+        Config(cost_threads=0)

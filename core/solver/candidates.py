@@ -277,14 +277,29 @@ def _cost_matrix(
         # The same costs, bit for bit, one entry at a time (no N x L temporaries): issue 16.
         cos, sin, sign = np.cos(pool.angle), np.sin(pool.angle), pool.signs()
         step = max(1, config.chunk_elements // max(1, n))
-        for start in range(0, len(pool), step):
-            if checkpoint(cancel, start / max(1, len(pool))):
-                return None
+        # a big table's blocks two at a time, one in the other thread (each entry is computed
+        # alone, so the table is the same whichever thread fills it)
+        threads = (2 if config.cost_threads > 1 and n * len(pool) >= kernels.THREAD_ENTRIES
+                   and kernels.cores() > 1 else 1)
+        if threads > 1:
+            step = max(1, min(step, -(-len(pool) // 2)))
+
+        def fill(start: int) -> None:
             sl = slice(start, min(start + step, len(pool)))
             kernels.cost_block(cos[sl], sin[sl], pool.shift[sl], sign[sl], pool.mirror[sl],
                                points, tangents, descriptors, mirrored, field, cap,
                                config.tangent_weight, config.descriptor_weight,
                                config.mirror_penalty, out, start)
+
+        starts = range(0, len(pool), step)
+        for k in range(0, len(starts), threads):
+            if checkpoint(cancel, starts[k] / max(1, len(pool))):
+                return None
+            ahead = (kernels.other_thread().submit(fill, starts[k + 1])
+                     if threads > 1 and k + 1 < len(starts) else None)
+            fill(starts[k])
+            if ahead is not None:
+                ahead.result()
         return out
     # The query side of the context term: the points' contexts, then (for mirrored
     # candidates) their mirror images, by row. While the table of their L1 distances to the

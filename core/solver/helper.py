@@ -3,16 +3,19 @@
 Each iteration labels the reference samples (forward) and the deformed samples (reverse) with
 the same pool (thesis eqs. 4.1-4.5 in each direction); the two cuts are independent, and gco
 holds Python's lock through every expansion move, so threads cannot overlap them. On a machine
-with two cores or more, with ``Config.parallel_cuts`` on (off by default: on this project's
-2-core machine it did not pay for the whole command, docs/solver.md "Round 7"), a big drawing's
-reverse cut therefore goes to one helper process while this one cuts forward. The helper is
+with two cores or more, with ``Config.parallel_cuts`` on (the default), a big drawing's
+reverse cut therefore goes to one helper process while this one computes the forward data
+costs and cuts forward (docs/solver.md, "Round 8"). The helper is
 ``python -m toonrig.core.solver.helper`` talking over two pipes
 (:class:`multiprocessing.connection.Connection`): no fork of a process that runs threads, and,
 unlike ``multiprocessing``'s "spawn", no second run of the app's main script. The helper runs
 the very same :func:`.graphcut.expand` on the very same arrays, so the labellings are those of
 the serial solve, bit for bit (tested).
 
-The helper starts on the first big cut and then serves every later solve of this process. A
+The helper starts as a solve that will have big cuts begins (:func:`prestart`: its start-up
+then runs on the other core beside the sampling and the candidates) and serves every later
+solve of this process. Tables of a megabyte or more go through a file in ``/dev/shm``
+(:class:`SharedCut`) rather than the pipe. A
 cancel stops the helper at once (it is terminated; the next big cut starts a new one), so
 cancelling stays as quick as between two moves of a serial cut. Whatever goes wrong with the
 helper (it cannot start or import toonrig, dies, or this is a frozen bundle, which has no
@@ -27,8 +30,9 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from multiprocessing.connection import Connection
 from typing import Any
 
@@ -36,17 +40,14 @@ import numpy as np
 
 from ..config import Config
 from .graphcut import CutProblem, Labelling
+from .kernels import cores
 
 #: Seconds between two looks at the cancel event (and progress heartbeats) while waiting.
 POLL_SECONDS = 0.05
-
-
-def cores() -> int:
-    """CPU cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
+#: Where big tables go (:class:`SharedCut`); memory-backed on Linux. Elsewhere, the pipe.
+SHARED_FOLDER = "/dev/shm"
+#: Smallest table (bytes) sent by a file rather than through the pipe.
+SHARED_MIN_BYTES = 1 << 20
 
 
 def wanted(entries: int, config: Config) -> bool:
@@ -60,19 +61,71 @@ def _serve(inbox: Connection, outbox: Connection) -> None:  # pragma: no cover -
     closes."""
     while True:
         try:
-            problem = inbox.recv()
+            message = inbox.recv()
         except (EOFError, OSError):
             return
-        if problem is None:
+        if message is None:
             return
         try:
-            answer: tuple[str, Any] = ("ok", problem.solve())
+            answer: tuple[str, Any] = ("ok", unpack(message).solve())
         except Exception as exc:  # noqa: BLE001 - reported to the caller, which cuts itself
             answer = ("error", f"{type(exc).__name__}: {exc}")
         try:
             outbox.send(answer)
         except (BrokenPipeError, OSError):
             return
+
+
+@dataclass(frozen=True)
+class SharedCut:
+    """A :class:`.graphcut.CutProblem` whose data-cost table travels in a file in shared
+    memory (``/dev/shm``) rather than through the pipe: a 2,500 x 2,000 table is 40 MB,
+    which a pipe moves at a few hundred MB/s while this process waits (docs/solver.md,
+    "Round 8"). The helper reads the file and deletes it."""
+
+    path: str
+    shape: tuple[int, int]
+    problem: CutProblem  # its ``data`` an empty placeholder
+
+
+def pack(problem: CutProblem) -> CutProblem | SharedCut:
+    """What :meth:`Helper.submit` sends: small tables as they are, big ones by a file in
+    :data:`SHARED_FOLDER` (created private and new, never an existing path)."""
+    data = problem.data
+    if data.nbytes < SHARED_MIN_BYTES or not os.path.isdir(SHARED_FOLDER):
+        return problem
+    try:
+        handle, path = tempfile.mkstemp(prefix="toonrig-cut-", suffix=".f64", dir=SHARED_FOLDER)
+    except OSError:
+        return problem
+    try:
+        with os.fdopen(handle, "wb") as out:
+            np.ascontiguousarray(data, dtype=np.float64).tofile(out)
+    except OSError:
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+        return problem
+    light = replace(problem, data=np.zeros((0, data.shape[1])))
+    return SharedCut(path, (int(data.shape[0]), int(data.shape[1])), light)
+
+
+def unpack(message: CutProblem | SharedCut) -> CutProblem:
+    """The problem :func:`pack` sent (its file read and deleted)."""
+    if not isinstance(message, SharedCut):
+        return message
+    try:
+        data = np.fromfile(message.path, dtype=np.float64)
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(message.path)
+    return replace(message.problem, data=data.reshape(message.shape))
+
+
+def discard(message: CutProblem | SharedCut) -> None:
+    """Delete the file of a message the helper will not read."""
+    if isinstance(message, SharedCut):
+        with contextlib.suppress(OSError):
+            os.unlink(message.path)
 
 
 @dataclass
@@ -108,6 +161,7 @@ class Helper:
         self._conn: Connection | None = None  # from the helper
         self.usable = True  # False once it could not start: cut here from then on
         self.started = 0  # processes started (tests)
+        self._outstanding: CutProblem | SharedCut | None = None  # the message being cut
 
     def _start(self) -> bool:
         if self._process is not None and self._process.poll() is None:
@@ -165,7 +219,13 @@ class Helper:
                 if not self._start():
                     raise OSError("no helper")
                 assert self._send is not None
-                self._send.send(problem)
+                message = pack(problem)
+                try:
+                    self._send.send(message)
+                except Exception:
+                    discard(message)
+                    raise
+                self._outstanding = message
             except Exception:  # noqa: BLE001 - a helper that died or cannot take it
                 self._stop()
                 self._busy.release()
@@ -191,6 +251,20 @@ class Helper:
                         self._stop()
                     return f"helper lost: {exc}"
         finally:
+            outstanding, self._outstanding = self._outstanding, None
+            if outstanding is not None:  # read and deleted by the helper unless it was stopped
+                discard(outstanding)
+            self._busy.release()
+
+    def prestart(self) -> None:
+        """Start the helper now (it imports toonrig and gco, about half a second of the
+        other core) so that it is ready by the first big cut; nothing if it runs or is busy."""
+        if not self._busy.acquire(blocking=False):
+            return
+        try:
+            with self._lock:
+                self._start()
+        finally:
             self._busy.release()
 
     def close(self) -> None:
@@ -211,16 +285,27 @@ _HELPER = Helper()
 atexit.register(_HELPER.close)
 
 
+def prestart(entries: int, config: Config) -> None:
+    """Start this process's helper ahead of time if cuts of ``entries`` sites x labels
+    will go to it (:func:`wanted`): its start-up then overlaps the sampling and the
+    candidates instead of delaying the first cut."""
+    if wanted(entries, config):
+        _HELPER.prestart()
+
+
 def submit(problem: CutProblem) -> Pending | None:
     """:meth:`Helper.submit` on this process's helper."""
     return _HELPER.submit(problem)
 
 
-__all__ = ["Helper", "Pending", "cores", "submit", "wanted"]
+__all__ = ["Helper", "Pending", "SharedCut", "cores", "pack", "prestart", "submit", "unpack",
+           "wanted"]
 
 if __name__ == "__main__":  # pragma: no cover - the helper process
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the solve that started it decides
     from toonrig.core.solver.helper import _serve as serve
 
+    with contextlib.suppress(ImportError):  # loaded now, while the caller samples
+        import gco  # noqa: F401
     serve(Connection(int(sys.argv[1]), writable=False),
           Connection(int(sys.argv[2]), readable=False))

@@ -31,8 +31,32 @@ MIN_ENTRIES = 1_500_000
 MIN_TABLE_ENTRIES = 3_000_000
 MIN_SUPPORT_ENTRIES = 20_000_000
 
+#: Table entries from which :func:`cost_blocks` splits the data costs between two threads
+#: (the kernels release Python's lock): below it, handing a block to the other thread
+#: costs more than it saves.
+THREAD_ENTRIES = 1_000_000
+
 _KERNELS: dict[str, Callable[..., Any]] | None = None
 _FAILED = False
+_OTHER: Any = None  # the second thread of cost_blocks (a ThreadPoolExecutor), made once
+
+
+def cores() -> int:
+    """CPU cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def other_thread() -> Any:
+    """The second thread of the data costs (:func:`~.candidates.cost_matrix`)."""
+    global _OTHER
+    if _OTHER is None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        _OTHER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="toonrig-costs")
+    return _OTHER
 
 
 def available() -> bool:

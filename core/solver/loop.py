@@ -18,7 +18,7 @@ from ..config import DEFAULT_CONFIG, Config
 from ..corrections import Corrections
 from ..drawing import Drawing
 from ..geometry import Array
-from . import constraints, oneway, stages
+from . import constraints, helper, oneway, stages
 from .coarse import applies, coarse_problem
 from .elastic import target_hook
 from .progress import ProgressCallback, Watch
@@ -111,6 +111,8 @@ def iter_solve(
     if enter("candidates", 0, 0, 0.2, 1.0):
         return None
     pool_setup = small.setup if small is not None else setup
+    # the first iteration has about one label per sample (up to ``max_local_candidates``)
+    helper.prestart(pool_setup.m * min(pool_setup.n, config.max_local_candidates), config)
     if reuse is None:
         initial = stages.initial_pool(pool_setup, config, rng, watch)
     else:

@@ -92,9 +92,10 @@ def both_ways(setup: Setup, state: State, config: Config, cancel,
     """Forward, then reverse :func:`unidirectional` steps, yielded in that order.
 
     ``enter(direction)`` starts each direction's progress stage (``True``: cancelled). When
-    the reverse cut is big enough (:func:`.helper.wanted`), both directions' data costs come
-    first, then the reverse cut goes to the helper process and the forward one runs here,
-    and the reverse waits for the helper: the same labellings as one after the other.
+    the reverse cut is big enough (:func:`.helper.wanted`), the reverse data costs come
+    first and their cut goes to the helper process, while the forward costs are computed
+    and cut here; the reverse then waits for the helper: the same labellings as one after
+    the other.
     """
     if enter("forward"):
         yield None
@@ -113,15 +114,21 @@ def both_ways(setup: Setup, state: State, config: Config, cancel,
         reverse = unidirectional(setup, state, "reverse", config, cancel, adjust, reuse)
         yield None if reverse is None else ("reverse", *reverse)
         return
-    d_fwd = costs_of(setup, state, "forward", config, sub(cancel, 0.0, 0.3), adjust, reuse)
-    d_rev = (None if d_fwd is None else
-             costs_of(setup, state, "reverse", config, sub(cancel, 0.3, 0.6), adjust, reuse))
-    if d_fwd is None or d_rev is None:
+    # the reverse table first, so the helper cuts it while this process computes the forward
+    # table and cuts it (neither depends on the other's labelling)
+    d_rev = costs_of(setup, state, "reverse", config, sub(cancel, 0.0, 0.3), adjust, reuse)
+    if d_rev is None:
         yield None
         return
     rev = _problem(setup, "reverse", d_rev, config)
     kept = reuse.kept_cut(rev) if reuse is not None else None
     pending = None if kept is not None else helper.submit(rev)
+    d_fwd = costs_of(setup, state, "forward", config, sub(cancel, 0.3, 0.6), adjust, reuse)
+    if d_fwd is None:
+        if pending is not None:
+            pending.result(_CANCELLED)  # stop the helper's cut too
+        yield None
+        return
     forward_step = _labelled(state, "forward", d_fwd,
                              _cut(_problem(setup, "forward", d_fwd, config), cancel, reuse))
     if forward_step is None:

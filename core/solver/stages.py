@@ -192,10 +192,14 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
         flipped = np.linalg.det(labels.matrices()[own[rows], :, :2]) < 0.0
         if locked is not None:
             flipped |= locked[1 if reverse else 0][rows]
-        out = costs.copy()
-        for keep, extra in ((rows[flipped], keep_flipped),
-                            (rows[~flipped & (costs[rows, own[rows]] < free_cost)], margin)):
-            out[keep] += extra
+        groups = ((rows[flipped], keep_flipped),
+                  (rows[~flipped & (costs[rows, own[rows]] < free_cost)], margin))
+        # one pass over the table (a copy, then adding to whole rows, read it three times)
+        addend = np.zeros(costs.shape[0])
+        for keep, extra in groups:
+            addend[keep] = extra
+        out = np.add(costs, addend[:, None])
+        for keep, extra in groups:
             out[keep, own[keep]] -= extra
         return out
 
