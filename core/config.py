@@ -183,10 +183,16 @@ class Config:
     #: ``toonrig rig`` command measured boy.svg 11.5 -> 8.5 s and 10,000 samples 31 -> 22 s
     #: wall, Kenney 4.0 -> 3.4 s (docs/solver.md "Round 8"). False: one process.
     parallel_cuts: bool = True
-    #: Smallest reverse cut (sites x labels) worth the helper: below it, sending the table
-    #: and the helper's start costs more than the cut saves (the 26-curve character's cuts
-    #: are ~40,000 entries; Kenney's 0.6-2.3 M, boy.svg's 0.4-3.4 M).
-    parallel_min_entries: int = 200_000
+    #: A solve's first reverse cut goes to the helper if it has at least this many sites x
+    #: labels (and the helper starts ahead when the first cut will be that big): the
+    #: 26-curve character's cuts are ~40,000 entries, Kenney's first 2.3 M, boy.svg's 3.4 M,
+    #: 10,000 samples' 5 M.
+    parallel_min_entries: int = 3_000_000
+    #: ... and a later one if the solve's last forward cut, scaled by entries, took at least
+    #: this many seconds (a cut's cost is its sites, neighbours and moves, known best by
+    #: timing one): Kenney's cuts take 0.05-0.2 s and gain nothing from the helper, boy.svg's
+    #: 0.4-2 s.
+    parallel_min_seconds: float = 0.25
     #: Threads for a big table of data costs (numba's kernels release Python's lock, so two
     #: cores fill it at once; the same costs, bit for bit). 1: this thread only.
     cost_threads: int = 2
@@ -613,6 +619,8 @@ class Config:
             problems.append("cut_shortlist must be at least 0")
         if self.parallel_min_entries < 0:
             problems.append("parallel_min_entries must be at least 0")
+        if self.parallel_min_seconds < 0:
+            problems.append("parallel_min_seconds must be at least 0")
         if self.cost_threads < 1:
             problems.append("cost_threads must be at least 1")
         if self.resolve_iterations < 0:

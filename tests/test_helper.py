@@ -182,3 +182,30 @@ def test_a_big_solve_starts_the_helper_before_its_first_cut(monkeypatch):
     started.clear()
     helper.prestart(10**9, Config(parallel_cuts=False))
     assert not started
+
+
+def test_later_cuts_go_to_the_helper_when_the_last_forward_cut_was_slow():
+    config = Config(parallel_cuts=True, parallel_min_seconds=0.25)
+    # first cut: by entries
+    assert not helper.wanted(config.parallel_min_entries - 1, config)
+    # later: the last forward cut's seconds, scaled to this cut's entries
+    assert helper.wanted(10, config, (0.3, 10))
+    assert not helper.wanted(10, config, (0.2, 10))
+    assert helper.wanted(40, config, (0.1, 10))  # 4x the entries of a 0.1 s cut
+    assert not helper.wanted(10**9, config.replace(parallel_cuts=False), (9.0, 10))
+
+
+def test_a_solve_times_its_forward_cuts_for_the_next_decision(person, monkeypatch):
+    seen = []
+    real = helper.wanted
+
+    def spy(entries, config, last=None):
+        seen.append(last)
+        return real(entries, config, last)
+
+    monkeypatch.setattr(helper, "wanted", spy)
+    solve(*person, SMALL)
+    # the helper's early start and the first iteration decide by entries
+    assert seen[:2] == [None, None]
+    assert all(s is not None and s[0] > 0.0 and s[1] > 0 for s in seen[2:])
+    assert len(seen) == 1 + SMALL.iterations + SMALL.fine_iterations

@@ -50,9 +50,16 @@ SHARED_FOLDER = "/dev/shm"
 SHARED_MIN_BYTES = 1 << 20
 
 
-def wanted(entries: int, config: Config) -> bool:
-    """Whether a cut of ``entries`` data-cost entries (sites x labels) goes to the helper."""
-    return (config.parallel_cuts and entries >= config.parallel_min_entries and cores() >= 2
+def wanted(entries: int, config: Config, last: tuple[float, int] | None = None) -> bool:
+    """Whether a cut of ``entries`` data-cost entries (sites x labels) goes to the helper:
+    a solve's first cut when it has at least ``parallel_min_entries``; a later one when the
+    solve's last forward cut, ``last`` = (seconds, entries), scaled to ``entries``, took at
+    least ``parallel_min_seconds``: the two directions' cuts are about as big, and what a
+    cut costs is known best by timing one (its sites, neighbours and moves count, not only
+    its entries)."""
+    big = entries >= config.parallel_min_entries if last is None else (
+        last[0] * entries / max(1, last[1]) >= config.parallel_min_seconds)
+    return (config.parallel_cuts and big and cores() >= 2
             and not getattr(sys, "frozen", False) and _HELPER.usable)
 
 

@@ -153,6 +153,7 @@ def iter_solve(
                                with_samples=(it == first and stage == "candidates"))
 
     goal: tuple[Array, Array | None] | None = None  # elastic targets (forward, reverse)
+    pace: dict[str, tuple[float, int]] = {}  # the last forward cut's seconds (helper's cue)
     for it in range(first, runs_all):
         # labels below the curve from ``coarse.iterations`` on; the refinement (``it >=
         # runs``) as the last coarse iteration
@@ -196,7 +197,8 @@ def iter_solve(
         def enter_way(direction: str, it: int = it) -> bool:
             return enter(direction, it, 1 if direction == "forward" else 2)
 
-        for way in oneway.both_ways(setup, state, config, watch, enter_way, hook, reuse):
+        for way in oneway.both_ways(setup, state, config, watch, enter_way, hook, reuse,
+                                    pace):
             if way is None or stopped(watch):
                 return None
             direction, state, energy = way

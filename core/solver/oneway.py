@@ -9,6 +9,7 @@ helper process (:mod:`.helper`) while this process cuts forward; the labellings 
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable, Iterator
 
 import numpy as np
@@ -88,21 +89,27 @@ def reverse_result(pending: helper.Pending, cancel) -> Labelling:
 
 def both_ways(setup: Setup, state: State, config: Config, cancel,
               enter: Callable[[str], bool], adjust: CostHook | None = None,
-              reuse: Reuse | None = None) -> Iterator[Step]:
+              reuse: Reuse | None = None, pace: dict[str, tuple[float, int]] | None = None
+              ) -> Iterator[Step]:
     """Forward, then reverse :func:`unidirectional` steps, yielded in that order.
 
     ``enter(direction)`` starts each direction's progress stage (``True``: cancelled). When
     the reverse cut is big enough (:func:`.helper.wanted`), the reverse data costs come
     first and their cut goes to the helper process, while the forward costs are computed
     and cut here; the reverse then waits for the helper: the same labellings as one after
-    the other.
+    the other. ``pace`` (one per solve) keeps how long the last forward cut took and its
+    entries, which decide whether a later reverse cut is worth the helper
+    (:func:`.helper.wanted`).
     """
     if enter("forward"):
         yield None
         return
+    pace = {} if pace is None else pace
     entries = setup.m * len(state.pool)
-    if not helper.wanted(entries, config):
+    if not helper.wanted(entries, config, pace.get("forward")):
+        start = time.perf_counter()
         forward = unidirectional(setup, state, "forward", config, cancel, adjust, reuse)
+        pace["forward"] = (time.perf_counter() - start, entries)
         if forward is None:
             yield None
             return
@@ -123,6 +130,7 @@ def both_ways(setup: Setup, state: State, config: Config, cancel,
     rev = _problem(setup, "reverse", d_rev, config)
     kept = reuse.kept_cut(rev) if reuse is not None else None
     pending = None if kept is not None else helper.submit(rev)
+    start = time.perf_counter()  # the forward costs and cut, as timed without the helper
     d_fwd = costs_of(setup, state, "forward", config, sub(cancel, 0.3, 0.6), adjust, reuse)
     if d_fwd is None:
         if pending is not None:
@@ -131,6 +139,7 @@ def both_ways(setup: Setup, state: State, config: Config, cancel,
         return
     forward_step = _labelled(state, "forward", d_fwd,
                              _cut(_problem(setup, "forward", d_fwd, config), cancel, reuse))
+    pace["forward"] = (time.perf_counter() - start, entries)
     if forward_step is None:
         if pending is not None:
             pending.result(_CANCELLED)  # stop the helper's cut too
