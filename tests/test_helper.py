@@ -154,9 +154,15 @@ def test_a_shared_table_gives_the_helper_the_same_cut(tmp_path, monkeypatch):
     monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path))
     monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
     cut = problem(seed=4)
+    want = cut.solve()
+
+    def no_fallback(self, cancel=None):
+        raise AssertionError("the helper failed and the cut ran here")
+
+    monkeypatch.setattr(CutProblem, "solve", no_fallback)  # in this process only
     pending = helper.submit(cut)
     assert pending is not None
-    got, want = pending.result(), cut.solve()
+    got = pending.result()
     assert np.array_equal(got.labels, want.labels) and got.energy == want.energy
     assert not list(tmp_path.iterdir())  # read and deleted
 

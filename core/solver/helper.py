@@ -77,6 +77,7 @@ def _serve(inbox: Connection, outbox: Connection) -> None:  # pragma: no cover -
             answer: tuple[str, Any] = ("ok", unpack(message).solve())
         except Exception as exc:  # noqa: BLE001 - reported to the caller, which cuts itself
             answer = ("error", f"{type(exc).__name__}: {exc}")
+        del message  # the table's memory goes back while the helper waits for the next
         try:
             outbox.send(answer)
         except (BrokenPipeError, OSError):
@@ -117,15 +118,17 @@ def pack(problem: CutProblem) -> CutProblem | SharedCut:
 
 
 def unpack(message: CutProblem | SharedCut) -> CutProblem:
-    """The problem :func:`pack` sent (its file read and deleted)."""
+    """The problem :func:`pack` sent, its table mapped from the file (no copy: the file's
+    memory is the table's until the problem is dropped; copy-on-write, as gco takes only
+    writeable arrays), the file's name deleted."""
     if not isinstance(message, SharedCut):
         return message
     try:
-        data = np.fromfile(message.path, dtype=np.float64)
+        data = np.memmap(message.path, dtype=np.float64, mode="c", shape=message.shape)
     finally:
         with contextlib.suppress(OSError):
             os.unlink(message.path)
-    return replace(message.problem, data=data.reshape(message.shape))
+    return replace(message.problem, data=data)
 
 
 def discard(message: CutProblem | SharedCut) -> None:
