@@ -215,3 +215,27 @@ def test_a_solve_times_its_forward_cuts_for_the_next_decision(person, monkeypatc
     assert seen[:2] == [None, None]
     assert all(s is not None and s[0] > 0.0 and s[1] > 0 for s in seen[2:])
     assert len(seen) == 1 + SMALL.iterations + SMALL.fine_iterations
+
+
+def test_a_shared_table_is_in_memory_once_for_both_processes(tmp_path, monkeypatch):
+    monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path))
+    monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
+    cut = problem(seed=6)
+    pending = helper.submit(cut)
+    assert pending is not None
+    mine = pending.problem
+    assert isinstance(mine.data, np.memmap)  # this process maps the file the helper reads
+    np.testing.assert_array_equal(mine.data, cut.data)
+    assert mine.digest == cut.digest
+    got = pending.result()
+    assert np.array_equal(got.labels, cut.solve().labels)
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_solve_through_shared_tables_is_the_serial_solve(person, tmp_path, monkeypatch):
+    monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path))
+    monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
+    serial = solve(*person, SMALL.replace(parallel_cuts=False))
+    both = solve(*person, SMALL.replace(parallel_min_entries=0, parallel_min_seconds=0.0))
+    same(serial, both)
+    assert not list(tmp_path.iterdir())

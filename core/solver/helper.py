@@ -221,7 +221,9 @@ class Helper:
 
     def submit(self, problem: CutProblem) -> Pending | None:
         """Send ``problem`` to the helper; ``None`` when it is busy (another solve's cut) or
-        cannot start, and the caller cuts itself."""
+        cannot start, and the caller cuts itself. A table sent through shared memory is then
+        the pending problem's too (``Pending.problem.data`` maps the same file, so the table
+        is in memory once for both processes)."""
         if not self._busy.acquire(blocking=False):
             return None
         with self._lock:
@@ -230,6 +232,9 @@ class Helper:
                     raise OSError("no helper")
                 assert self._send is not None
                 message = pack(problem)
+                if isinstance(message, SharedCut):  # this process reads the same memory
+                    problem = replace(problem, data=np.memmap(
+                        message.path, dtype=np.float64, mode="c", shape=message.shape))
                 try:
                     self._send.send(message)
                 except Exception:

@@ -130,6 +130,9 @@ def both_ways(setup: Setup, state: State, config: Config, cancel,
     rev = _problem(setup, "reverse", d_rev, config)
     kept = reuse.kept_cut(rev) if reuse is not None else None
     pending = None if kept is not None else helper.submit(rev)
+    if pending is not None:  # the same table, in the memory the helper reads it from
+        rev = pending.problem
+        d_rev = rev.data
     start = time.perf_counter()  # the forward costs and cut, as timed without the helper
     d_fwd = costs_of(setup, state, "forward", config, sub(cancel, 0.3, 0.6), adjust, reuse)
     if d_fwd is None:
