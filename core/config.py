@@ -179,9 +179,10 @@ class Config:
     #: one-way cuts are independent; gco holds Python's lock, so threads cannot), on machines
     #: with 2 cores or more and for cuts of at least ``parallel_min_entries`` sites x labels.
     #: The same labellings (``core/solver/helper.py``). The helper starts as a big solve
-    #: begins and big tables travel through shared memory; on this 2-core machine the whole
-    #: ``toonrig rig`` command measured boy.svg 11.5 -> 8.5 s and 10,000 samples 31 -> 22 s
-    #: wall, Kenney 4.0 -> 3.4 s (docs/solver.md "Round 8"). False: one process.
+    #: begins and big tables travel through shared memory; on this 2-core machine, in pairs
+    #: one after the other, boy.svg's whole ``toonrig rig`` took 12.8-15.0 -> 11.3-11.7 s and
+    #: 10,000 samples 28-34 -> 22-23 s wall; Kenney's small cuts stay here (docs/solver.md
+    #: "Round 8"). False: one process.
     parallel_cuts: bool = True
     #: A solve's first reverse cut goes to the helper if it has at least this many sites x
     #: labels (and the helper starts ahead when the first cut will be that big): the
