@@ -177,7 +177,8 @@ class Config:
     cut_skip: bool = True
     #: Run each iteration's reverse cut in a helper process beside the forward one (both
     #: one-way cuts are independent; gco holds Python's lock, so threads cannot), on machines
-    #: with 2 cores or more and for cuts of at least ``parallel_min_entries`` sites x labels.
+    #: with 2 cores or more, a POSIX ``/dev/shm`` and for cuts of at least
+    #: ``parallel_min_entries`` sites x labels (elsewhere: one process).
     #: The same labellings (``core/solver/helper.py``). The helper starts as a big solve
     #: begins and big tables travel through shared memory; on this 2-core machine, in pairs
     #: one after the other, boy.svg's whole ``toonrig rig`` took 12.8-15.0 -> 11.3-11.7 s and

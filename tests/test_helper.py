@@ -11,7 +11,7 @@ import pytest
 from toonrig.core.config import Config
 from toonrig.core.corrections import Corrections, resolve_curve
 from toonrig.core.solver import helper, solve
-from toonrig.core.solver.graphcut import CutProblem
+from toonrig.core.solver.graphcut import CutProblem, Labelling
 from toonrig.core.solver.reuse import Reuse
 from toonrig.core.svg import read_svg
 from toonrig.resources import example_pairs
@@ -142,12 +142,12 @@ def test_big_tables_travel_by_a_private_file_that_the_helper_deletes(tmp_path, m
     assert not path.exists()
     np.testing.assert_array_equal(back.data, cut.data)
     assert back.digest == cut.digest
-    # small tables, or no shared folder: through the pipe as they are
+    # small tables through the pipe as they are; big ones without a shared folder not at all
     monkeypatch.setattr(helper, "SHARED_MIN_BYTES", cut.data.nbytes + 1)
     assert helper.pack(cut) is cut
     monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
     monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path / "missing"))
-    assert helper.pack(cut) is cut
+    assert helper.pack(cut) is None
 
 
 def test_a_shared_table_gives_the_helper_the_same_cut(tmp_path, monkeypatch):
@@ -235,7 +235,54 @@ def test_a_shared_table_is_in_memory_once_for_both_processes(tmp_path, monkeypat
 def test_a_solve_through_shared_tables_is_the_serial_solve(person, tmp_path, monkeypatch):
     monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path))
     monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
+    answers = []
+    real_wait = helper._HELPER.wait
+
+    def recorded(cancel):
+        answer = real_wait(cancel)
+        answers.append(answer)
+        return answer
+
+    monkeypatch.setattr(helper._HELPER, "wait", recorded)
     serial = solve(*person, SMALL.replace(parallel_cuts=False))
     both = solve(*person, SMALL.replace(parallel_min_entries=0, parallel_min_seconds=0.0))
     same(serial, both)
+    assert answers and all(isinstance(a, Labelling) for a in answers)  # the helper cut them
     assert not list(tmp_path.iterdir())
+
+
+def test_a_big_table_without_shared_memory_is_cut_here(monkeypatch):
+    monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
+    monkeypatch.setattr(helper, "SHARED_FOLDER", "/nonexistent-toonrig")
+    cut = problem(seed=7)
+    assert helper.pack(cut) is None
+    assert helper.submit(cut) is None  # not pushed through the pipe
+    assert helper.submit(problem(seed=8)) is None  # still refused; the helper is not busy:
+    assert helper._HELPER._busy.acquire(blocking=False)
+    helper._HELPER._busy.release()
+    assert not helper.wanted(10**9, Config())  # and no helper at all without the folder
+
+
+def test_closing_a_solve_mid_iteration_frees_the_helper(person, tmp_path, monkeypatch):
+    from toonrig.core.solver import iter_solve
+
+    monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path))
+    monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
+    run = iter_solve(*person, SMALL.replace(parallel_min_entries=0))
+    for snap in run:
+        if snap.stage == "forward":  # the reverse cut is in the helper now
+            break
+    run.close()
+    assert helper._HELPER._busy.acquire(blocking=False), "the helper stayed busy"
+    helper._HELPER._busy.release()
+    assert not list(tmp_path.iterdir())
+
+
+def test_closing_the_helper_deletes_a_table_it_never_read(tmp_path, monkeypatch):
+    monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path))
+    monkeypatch.setattr(helper, "SHARED_MIN_BYTES", 1)
+    pending = helper.submit(problem(sites=3000, labels=300, seed=9))
+    assert pending is not None
+    helper._HELPER.close()
+    assert not list(tmp_path.iterdir())
+    assert pending.result().labels.size == 3000  # the cut then runs here

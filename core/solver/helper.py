@@ -59,8 +59,11 @@ def wanted(entries: int, config: Config, last: tuple[float, int] | None = None) 
     its entries)."""
     big = entries >= config.parallel_min_entries if last is None else (
         last[0] * entries / max(1, last[1]) >= config.parallel_min_seconds)
-    return (config.parallel_cuts and big and cores() >= 2
-            and not getattr(sys, "frozen", False) and _HELPER.usable)
+    # POSIX with a shared-memory folder: elsewhere the tables would go through the pipe,
+    # which measured slower than one process (docs/solver.md, "Round 7")
+    return (config.parallel_cuts and big and cores() >= 2 and os.name == "posix"
+            and os.path.isdir(SHARED_FOLDER) and not getattr(sys, "frozen", False)
+            and _HELPER.usable)
 
 
 def _serve(inbox: Connection, outbox: Connection) -> None:  # pragma: no cover - the helper
@@ -96,23 +99,29 @@ class SharedCut:
     problem: CutProblem  # its ``data`` an empty placeholder
 
 
-def pack(problem: CutProblem) -> CutProblem | SharedCut:
+def pack(problem: CutProblem) -> CutProblem | SharedCut | None:
     """What :meth:`Helper.submit` sends: small tables as they are, big ones by a file in
-    :data:`SHARED_FOLDER` (created private and new, never an existing path)."""
+    :data:`SHARED_FOLDER` (created private and new, never an existing path); ``None`` when
+    a big table cannot be shared (the folder is missing or full), and the caller cuts it
+    itself rather than push it through the pipe."""
     data = problem.data
-    if data.nbytes < SHARED_MIN_BYTES or not os.path.isdir(SHARED_FOLDER):
+    if data.nbytes < SHARED_MIN_BYTES:
         return problem
+    if data.dtype != np.float64 or not os.path.isdir(SHARED_FOLDER):
+        return None
     try:
         handle, path = tempfile.mkstemp(prefix="toonrig-cut-", suffix=".f64", dir=SHARED_FOLDER)
     except OSError:
-        return problem
+        return None
     try:
         with os.fdopen(handle, "wb") as out:
-            np.ascontiguousarray(data, dtype=np.float64).tofile(out)
-    except OSError:
+            np.ascontiguousarray(data).tofile(out)
+    except BaseException as exc:  # a full folder, or an interrupt: no file left behind
         with contextlib.suppress(OSError):
             os.unlink(path)
-        return problem
+        if isinstance(exc, OSError):
+            return None
+        raise
     light = replace(problem, data=np.zeros((0, data.shape[1])))
     return SharedCut(path, (int(data.shape[0]), int(data.shape[1])), light)
 
@@ -232,17 +241,24 @@ class Helper:
                     raise OSError("no helper")
                 assert self._send is not None
                 message = pack(problem)
-                if isinstance(message, SharedCut):  # this process reads the same memory
-                    problem = replace(problem, data=np.memmap(
-                        message.path, dtype=np.float64, mode="c", shape=message.shape))
+                if message is None:  # too big for the pipe and no shared memory: cut here
+                    self._busy.release()
+                    return None
                 try:
-                    self._send.send(message)
-                except Exception:
+                    if isinstance(message, SharedCut):  # this process reads the same memory
+                        problem = replace(problem, data=np.memmap(
+                            message.path, dtype=np.float64, mode="c", shape=message.shape))
+                except BaseException:
                     discard(message)
                     raise
                 self._outstanding = message
+                # sent from a thread: a helper still importing (or a full pipe) must not
+                # hold this solve, whose cancel is checked while it waits for the answer
+                threading.Thread(target=_send_quietly, args=(self._send, message),
+                                 name="toonrig-helper-send", daemon=True).start()
             except Exception:  # noqa: BLE001 - a helper that died or cannot take it
                 self._stop()
+                self._discard_outstanding()
                 self._busy.release()
                 return None
         return Pending(self, problem)
@@ -257,7 +273,8 @@ class Helper:
                         self._stop()
                     return None
                 try:
-                    assert self._conn is not None
+                    if self._conn is None:  # closed meanwhile (at exit): cut here
+                        return "helper closed"
                     if self._conn.poll(POLL_SECONDS):
                         status, value = self._conn.recv()
                         return value if status == "ok" else str(value)
@@ -266,10 +283,14 @@ class Helper:
                         self._stop()
                     return f"helper lost: {exc}"
         finally:
-            outstanding, self._outstanding = self._outstanding, None
-            if outstanding is not None:  # read and deleted by the helper unless it was stopped
-                discard(outstanding)
+            self._discard_outstanding()
             self._busy.release()
+
+    def _discard_outstanding(self) -> None:
+        """Delete the file of the message last sent (gone already if the helper read it)."""
+        outstanding, self._outstanding = self._outstanding, None
+        if outstanding is not None:
+            discard(outstanding)
 
     def prestart(self) -> None:
         """Start the helper now (it imports toonrig and gco, about half a second of the
@@ -289,6 +310,14 @@ class Helper:
                 with contextlib.suppress(OSError):
                     self._send.send(None)
             self._stop()
+            self._discard_outstanding()
+
+
+def _send_quietly(connection: Connection, message: Any) -> None:
+    """Send ``message``; a helper that died or was stopped meanwhile is noticed by the wait
+    (it finds the pipe closed) and the cut runs in this process."""
+    with contextlib.suppress(OSError, ValueError):
+        connection.send(message)
 
 
 def _cancelled(cancel: Any) -> bool:

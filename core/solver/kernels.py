@@ -31,14 +31,14 @@ MIN_ENTRIES = 1_500_000
 MIN_TABLE_ENTRIES = 3_000_000
 MIN_SUPPORT_ENTRIES = 20_000_000
 
-#: Table entries from which :func:`cost_blocks` splits the data costs between two threads
-#: (the kernels release Python's lock): below it, handing a block to the other thread
-#: costs more than it saves.
+#: Table entries from which the data costs (:func:`~.candidates.cost_matrix`) are split
+#: between two threads (the kernels release Python's lock): below it, handing a block to
+#: the other thread costs more than it saves.
 THREAD_ENTRIES = 1_000_000
 
 _KERNELS: dict[str, Callable[..., Any]] | None = None
 _FAILED = False
-_OTHER: Any = None  # the second thread of cost_blocks (a ThreadPoolExecutor), made once
+_OTHER: Any = None  # the data costs' second thread (a ThreadPoolExecutor), made once
 
 
 def cores() -> int:
@@ -50,7 +50,7 @@ def cores() -> int:
 
 
 def other_thread() -> Any:
-    """The second thread of the data costs (:func:`~.candidates.cost_matrix`)."""
+    """The second thread of the data costs (:func:`~.candidates.cost_matrix`), made once."""
     global _OTHER
     if _OTHER is None:
         from concurrent.futures import ThreadPoolExecutor
