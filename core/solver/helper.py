@@ -315,8 +315,10 @@ class Helper:
 
 def _send_quietly(connection: Connection, message: Any) -> None:
     """Send ``message``; a helper that died or was stopped meanwhile is noticed by the wait
-    (it finds the pipe closed) and the cut runs in this process."""
-    with contextlib.suppress(OSError, ValueError):
+    (it finds the pipe closed) and the cut runs in this process. A stop that closes the
+    connection while this thread writes makes ``multiprocessing`` raise ``TypeError`` (its
+    handle is ``None``), which means the same."""
+    with contextlib.suppress(OSError, ValueError, TypeError):
         connection.send(message)
 
 
