@@ -286,3 +286,104 @@ def test_closing_the_helper_deletes_a_table_it_never_read(tmp_path, monkeypatch)
     helper._HELPER.close()
     assert not list(tmp_path.iterdir())
     assert pending.result().labels.size == 3000  # the cut then runs here
+
+
+class Interrupt(BaseException):
+    """Stands in for Ctrl-C (a KeyboardInterrupt would stop pytest itself)."""
+
+
+class InterruptingCancel:
+    """A cancel whose check raises, as Ctrl-C or a progress callback's error does mid-wait."""
+
+    def is_set(self) -> bool:
+        raise Interrupt
+
+
+def test_an_interrupted_wait_stops_the_helper_and_waits_once():
+    big = problem(3000, 400, seed=10)
+    pending = helper.submit(big)
+    assert pending is not None
+    with pytest.raises(Interrupt):
+        pending.result(InterruptingCancel())
+    assert helper._HELPER._process is None  # stopped: its answer cannot reach the next cut
+    # a second wait (a solve's clean-up after the error) neither waits nor frees twice
+    assert pending.result().cancelled
+    cut = problem(seed=11)
+    again = helper.submit(cut)
+    assert again is not None  # the helper is free again, exactly once
+    assert helper.submit(problem(seed=12)) is None  # ... and busy with this cut
+    got = again.result()
+    assert np.array_equal(got.labels, cut.solve().labels)  # its own answer, not the old one
+
+
+def test_an_interrupt_while_a_table_is_written_frees_the_helper(tmp_path, monkeypatch):
+    monkeypatch.setattr(helper, "SHARED_FOLDER", str(tmp_path))
+
+    def interrupted(_problem):
+        raise Interrupt
+
+    monkeypatch.setattr(helper, "pack", interrupted)
+    with pytest.raises(Interrupt):
+        helper.submit(problem(seed=13))
+    monkeypatch.undo()
+    again = helper.submit(problem(seed=14))
+    assert again is not None  # not left busy for the rest of the process
+    again.result()
+
+
+def test_a_helper_that_cannot_start_is_given_up_after_two_tries(monkeypatch):
+    own = helper.Helper()
+    monkeypatch.setattr(helper.sys, "executable", "/bin/false")  # exits at once
+    for _ in range(helper.MAX_START_FAILURES):
+        assert own.usable
+        pending = own.submit(problem(seed=15))
+        assert pending is not None
+        assert not pending.result().cancelled  # cut here instead
+    assert not own.usable  # no new interpreter for every later big cut
+    own.close()
+
+
+def test_a_module_in_the_working_folder_does_not_break_the_helper(tmp_path, monkeypatch):
+    (tmp_path / "numpy.py").write_text("raise ImportError('not numpy')\n")
+    monkeypatch.chdir(tmp_path)
+    own = helper.Helper()
+    cut = problem(seed=16)
+    pending = own.submit(cut)
+    assert pending is not None
+    answer = own.wait(None)
+    assert isinstance(answer, Labelling), answer  # the helper answered, it did not fail
+    assert np.array_equal(answer.labels, cut.solve().labels)
+    own.close()
+
+
+def test_a_message_that_cannot_be_sent_is_cut_here_not_waited_for(monkeypatch):
+    from multiprocessing.connection import Connection
+
+    real = Connection.send
+
+    def failing(self, obj):
+        if obj is None:  # the helper's stop message still goes
+            return real(self, obj)
+        raise MemoryError("no memory to pickle the table")
+
+    monkeypatch.setattr(Connection, "send", failing)
+    own = helper.Helper()
+    cut = problem(seed=17)
+    pending = own.submit(cut)
+    assert pending is not None
+    got: list = []
+    waiter = threading.Thread(target=lambda: got.append(pending.result()), daemon=True)
+    waiter.start()
+    waiter.join(timeout=60)
+    assert got, "the wait never ended"
+    assert np.array_equal(got[0].labels, cut.solve().labels)
+    own.close()
+
+
+def test_an_orphaned_helper_stops_cutting(monkeypatch):
+    gone = helper._ParentGone()
+    assert not gone.is_set()
+    monkeypatch.setattr(helper.os, "getppid", lambda: -1)  # the parent died: adopted
+    assert gone.is_set()
+    got = problem(seed=18).solve(gone)
+    assert got.cancelled

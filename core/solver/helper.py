@@ -32,7 +32,7 @@ import subprocess
 import sys
 import tempfile
 import threading
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from multiprocessing.connection import Connection
 from typing import Any
 
@@ -48,6 +48,9 @@ POLL_SECONDS = 0.05
 SHARED_FOLDER = "/dev/shm"
 #: Smallest table (bytes) sent by a file rather than through the pipe.
 SHARED_MIN_BYTES = 1 << 20
+#: Helpers in a row that may die before their first answer (a broken install, a module in
+#: the way) before this process stops starting them and cuts everything here.
+MAX_START_FAILURES = 2
 
 
 def wanted(entries: int, config: Config, last: tuple[float, int] | None = None) -> bool:
@@ -66,9 +69,21 @@ def wanted(entries: int, config: Config, last: tuple[float, int] | None = None) 
             and _HELPER.usable)
 
 
+class _ParentGone:
+    """The helper's cancel: set once the process that started it is gone (killed), so an
+    orphaned helper stops at its next expansion move instead of finishing the cut."""
+
+    def __init__(self) -> None:
+        self._parent = os.getppid()
+
+    def is_set(self) -> bool:
+        return os.getppid() != self._parent
+
+
 def _serve(inbox: Connection, outbox: Connection) -> None:  # pragma: no cover - the helper
     """The helper's loop: one :class:`.graphcut.CutProblem` solved per message until the pipe
-    closes."""
+    closes (or the process that started it is gone)."""
+    orphaned = _ParentGone()
     while True:
         try:
             message = inbox.recv()
@@ -77,7 +92,7 @@ def _serve(inbox: Connection, outbox: Connection) -> None:  # pragma: no cover -
         if message is None:
             return
         try:
-            answer: tuple[str, Any] = ("ok", unpack(message).solve())
+            answer: tuple[str, Any] = ("ok", unpack(message).solve(orphaned))
         except Exception as exc:  # noqa: BLE001 - reported to the caller, which cuts itself
             answer = ("error", f"{type(exc).__name__}: {exc}")
         del message  # the table's memory goes back while the helper waits for the next
@@ -153,16 +168,22 @@ class Pending:
 
     helper: Helper
     problem: CutProblem
+    _done: bool = field(default=False, init=False)
 
     def result(self, cancel: Any = None) -> Labelling:
         """The labelling (``cancelled`` set when ``cancel`` stopped the wait).
 
         ``cancel`` is a ``threading.Event`` or a :class:`~.progress.Watch`; it is checked (a
-        watch also reports progress) every :data:`POLL_SECONDS`.
+        watch also reports progress) every :data:`POLL_SECONDS`. One wait per cut: a second
+        call (after an error or an interrupt in the first) returns a cancelled labelling and
+        leaves the helper, which may serve another solve by then, alone.
         """
+        sites = self.problem.data.shape[0]
+        if self._done:
+            return Labelling(np.zeros(sites, np.int64), float("inf"), cancelled=True)
+        self._done = True
         answer = self.helper.wait(cancel)
         if answer is None:  # cancelled: the helper was stopped mid-cut
-            sites = self.problem.data.shape[0]
             return Labelling(np.zeros(sites, np.int64), float("inf"), cancelled=True)
         if isinstance(answer, Labelling):
             return answer
@@ -180,6 +201,8 @@ class Helper:
         self._conn: Connection | None = None  # from the helper
         self.usable = True  # False once it could not start: cut here from then on
         self.started = 0  # processes started (tests)
+        self._answered = False  # whether the running helper has answered a cut yet
+        self._failures = 0  # helpers in a row that died before their first answer
         self._outstanding: CutProblem | SharedCut | None = None  # the message being cut
 
     def _start(self) -> bool:
@@ -194,7 +217,9 @@ class Helper:
             return False
         try:
             process = subprocess.Popen(
-                [sys.executable, "-m", "toonrig.core.solver.helper", str(down_read),
+                # -P: the working folder is not put on the helper's path (a ``numpy.py``
+                # there would break the helper alone; the caller, a console script, is immune)
+                [sys.executable, "-P", "-m", "toonrig.core.solver.helper", str(down_read),
                  str(up_write)],
                 pass_fds=(down_read, up_write), stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -210,6 +235,7 @@ class Helper:
         self._send = Connection(down_write, readable=False)
         self._conn = Connection(up_read, writable=False)
         self.started += 1
+        self._answered = False
         return True
 
     def _stop(self) -> None:
@@ -254,12 +280,15 @@ class Helper:
                 self._outstanding = message
                 # sent from a thread: a helper still importing (or a full pipe) must not
                 # hold this solve, whose cancel is checked while it waits for the answer
-                threading.Thread(target=_send_quietly, args=(self._send, message),
+                threading.Thread(target=_send_quietly,
+                                 args=(self._send, message, self._process),
                                  name="toonrig-helper-send", daemon=True).start()
-            except Exception:  # noqa: BLE001 - a helper that died or cannot take it
-                self._stop()
+            except BaseException as exc:  # a helper that died or cannot take it, or an
+                self._stop()  # interrupt while the table was written: free the helper
                 self._discard_outstanding()
                 self._busy.release()
+                if not isinstance(exc, Exception):
+                    raise
                 return None
         return Pending(self, problem)
 
@@ -272,16 +301,25 @@ class Helper:
                     with self._lock:
                         self._stop()
                     return None
+                conn = self._conn
                 try:
-                    if self._conn is None:  # closed meanwhile (at exit): cut here
+                    if conn is None:  # closed meanwhile (at exit): cut here
                         return "helper closed"
-                    if self._conn.poll(POLL_SECONDS):
-                        status, value = self._conn.recv()
+                    if conn.poll(POLL_SECONDS):
+                        status, value = conn.recv()
+                        self._answered, self._failures = True, 0
                         return value if status == "ok" else str(value)
-                except (EOFError, OSError) as exc:  # it died: a new one next time
-                    with self._lock:
+                except (EOFError, OSError, TypeError) as exc:  # it died: a new one next time
+                    with self._lock:  # (TypeError: closed under this poll, at exit)
+                        if not self._answered:
+                            self._failures += 1
+                            self.usable = self._failures < MAX_START_FAILURES
                         self._stop()
                     return f"helper lost: {exc}"
+        except BaseException:  # an interrupt (or a progress callback's error) mid-wait:
+            with self._lock:  # stop the helper, whose answer would be read as the next cut's
+                self._stop()
+            raise
         finally:
             self._discard_outstanding()
             self._busy.release()
@@ -313,13 +351,22 @@ class Helper:
             self._discard_outstanding()
 
 
-def _send_quietly(connection: Connection, message: Any) -> None:
+def _send_quietly(connection: Connection, message: Any,
+                  process: subprocess.Popen | None) -> None:
     """Send ``message``; a helper that died or was stopped meanwhile is noticed by the wait
     (it finds the pipe closed) and the cut runs in this process. A stop that closes the
     connection while this thread writes makes ``multiprocessing`` raise ``TypeError`` (its
-    handle is ``None``), which means the same."""
-    with contextlib.suppress(OSError, ValueError, TypeError):
+    handle is ``None``), which means the same. A message that cannot be sent at all (out of
+    memory while pickling it) stops the helper, which would otherwise wait for it while
+    this process waits for the answer: the wait then finds the pipe closed too."""
+    try:
         connection.send(message)
+    except (OSError, ValueError, TypeError):
+        pass
+    except Exception:  # noqa: BLE001 - never answered: make the wait see it
+        if process is not None:
+            with contextlib.suppress(OSError):
+                process.terminate()
 
 
 def _cancelled(cancel: Any) -> bool:
