@@ -449,3 +449,33 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_otherwise() -> None:
     assert plain.getvalue().splitlines() == [
         "toonrig: batch [1/4] arm: done in 2.0 s, 3 handles",
         "toonrig: batch [2/4] bad: failed in 0.1 s: bad.svg: not XML"]
+
+
+HELPER_PROBE = """
+import json, sys
+from toonrig.core.solver import helper
+
+def refuse(self):  # a helper would start here: say so, and cut in this process
+    open(sys.argv[2], "w").write("started")
+    return False
+
+helper.Helper._start = refuse
+if sys.argv[3] == "control":
+    helper.disable = lambda: None
+from toonrig.core.batch.child import run_request
+
+run_request(json.loads(sys.argv[1]))
+"""
+
+
+@pytest.mark.parametrize("mode", ["batch", "control"])
+def test_a_batch_job_solves_without_the_helper_process(tmp_path, mode) -> None:
+    request = one_job(tmp_path, FAST + ";parallel_min_entries=0;parallel_min_seconds=0", "arm")
+    request.update(stderr_path=str(tmp_path / "err.txt"),
+                   result_path=str(tmp_path / "result.json"), memory_mb=0)
+    marker = tmp_path / "helper.txt"
+    subprocess.run([sys.executable, "-c", HELPER_PROBE, json.dumps(request), str(marker), mode],
+                   check=True, timeout=300)
+    assert json.loads((tmp_path / "result.json").read_text())["status"] == "done"
+    # jobs run side by side on the cores, and the memory limit must bound the whole job
+    assert marker.exists() == (mode == "control")

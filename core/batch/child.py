@@ -2,7 +2,8 @@
 
 :func:`run_request` is the first thing the job's process runs: it leaves the terminal's
 process group (Ctrl-C is the batch's to handle), sends fd 1 and 2 to the job's stderr file,
-caps its own address space (``RLIMIT_AS``), runs :func:`toonrig.core.batch.job.run_job` and
+caps its own address space (``RLIMIT_AS``), solves without the solver's helper process
+(:func:`toonrig.core.solver.helper.disable`), runs :func:`toonrig.core.batch.job.run_job` and
 writes the result as JSON to the job's result file. ``python -m toonrig.core.batch.child``
 does the same with the request read from stdin.
 """
@@ -54,7 +55,10 @@ def run_request(request: dict[str, Any]) -> None:
     """Run one job in this (its own) process; see the module docstring."""
     _detach(request["stderr_path"])
     limit_memory(int(request.get("memory_mb", 0)))
+    from ..solver import helper
     from .job import job_from_dict, run_job
+
+    helper.disable()  # the cores run jobs side by side; the memory limit bounds the whole job
     from .stamp import Keys
 
     result = run_job(job_from_dict(request["job"]), Keys(**request["keys"]),

@@ -386,13 +386,21 @@ def prestart(entries: int, config: Config) -> None:
         _HELPER.prestart()
 
 
+def disable() -> None:
+    """No helper in this process from now on: every cut runs here. A batch job calls it
+    (docs/batch.md): jobs already run side by side on the cores, and a job's memory limit
+    (``RLIMIT_AS``, which a helper would inherit as a limit of its own) must bound the
+    whole job."""
+    _HELPER.usable = False
+
+
 def submit(problem: CutProblem) -> Pending | None:
     """:meth:`Helper.submit` on this process's helper."""
     return _HELPER.submit(problem)
 
 
-__all__ = ["Helper", "Pending", "SharedCut", "cores", "pack", "prestart", "submit", "unpack",
-           "wanted"]
+__all__ = ["Helper", "Pending", "SharedCut", "cores", "disable", "pack", "prestart", "submit",
+           "unpack", "wanted"]
 
 if __name__ == "__main__":  # pragma: no cover - the helper process
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the solve that started it decides
