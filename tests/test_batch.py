@@ -479,3 +479,23 @@ def test_a_batch_job_solves_without_the_helper_process(tmp_path, mode) -> None:
     assert json.loads((tmp_path / "result.json").read_text())["status"] == "done"
     # jobs run side by side on the cores, and the memory limit must bound the whole job
     assert marker.exists() == (mode == "control")
+
+
+@pytest.mark.parametrize("rows, said", [
+    ("a.svg,b.svg,m.csv\n", "which is the manifest"),
+    ("a.svg,b.svg,keys/c.svg\na.svg,keys/c.svg,r2.rig.json\n", "which is an input of m.csv:3"),
+    ("a.svg,b.svg,c.rig.json,,,,\na.svg,c.rig.json,d.rig.json\n", "which is an input"),
+    ("a.svg,b.svg,m.report.json\n", "which is the report"),
+    ("a.svg,b.svg,r\x00.rig.json\n", "cannot be used"),
+])
+def test_no_job_writes_an_input_the_manifest_or_the_report(tmp_path, rows, said) -> None:
+    (tmp_path / "m.csv").write_text("reference,deformed,rig\n" + rows)
+    with pytest.raises(ManifestError, match=said):
+        load_manifest(tmp_path / "m.csv", report=tmp_path / "m.report.json")
+
+
+def test_no_job_writes_the_csv_a_toml_manifest_reads(tmp_path) -> None:
+    (tmp_path / "inner.csv").write_text("reference,deformed,rig\na.svg,b.svg,inner.csv\n")
+    (tmp_path / "m.toml").write_text('csv = "inner.csv"\n')
+    with pytest.raises(ManifestError, match="inner.csv, which is the CSV the manifest reads"):
+        load_manifest(tmp_path / "m.toml")

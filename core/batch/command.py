@@ -100,7 +100,7 @@ def run_batch_command(args: argparse.Namespace) -> int:
 
     check_writable(out)
     engine = _engine(args)
-    manifest = load_manifest(manifest_path, {"set": list(args.set)})
+    manifest = load_manifest(manifest_path, {"set": list(args.set)}, report=out)
     say = (lambda text: None) if args.quiet else (
         lambda text: print(f"toonrig: {text}", file=sys.stderr, flush=True))
     for warning in manifest.warnings:

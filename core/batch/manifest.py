@@ -130,7 +130,8 @@ class Manifest:
 
 
 def load_manifest(path: str | os.PathLike[str],
-                  defaults: Mapping[str, Any] | None = None) -> Manifest:
+                  defaults: Mapping[str, Any] | None = None,
+                  report: Path | None = None) -> Manifest:
     """Read a ``.csv`` or ``.toml`` manifest.
 
     Parameters
@@ -140,18 +141,22 @@ def load_manifest(path: str | os.PathLike[str],
     defaults : mapping, optional
         Values for every job that a row (or the TOML's ``[defaults]``) does not set; ``set``
         items here come before the TOML's and the row's.
+    report : Path, optional
+        The report the batch will write: no job may write it.
 
     Raises
     ------
     ManifestError
-        Unreadable, too large, not CSV/TOML, a required column missing, or two jobs writing
-        the same file.
+        Unreadable, too large, not CSV/TOML, a required column missing, two jobs writing
+        the same file, or a job writing an input (any job's SVGs or corrections, the
+        manifest, the CSV a TOML manifest reads, the report).
     """
     path = Path(os.path.abspath(path))  # workers elsewhere need absolute paths
     text = _read_text(path)
     base = dict(defaults or {})
+    protected = {} if report is None else {Path(os.path.abspath(report)): "the report"}
     if path.suffix.lower() == ".toml":
-        rows, more_defaults, warnings = _toml_rows(path, text)
+        rows, more_defaults, warnings = _toml_rows(path, text, protected)
         try:
             base = _merge_defaults(base, more_defaults)
         except _RowError as exc:
@@ -164,7 +169,7 @@ def load_manifest(path: str | os.PathLike[str],
         raise ManifestError(f"{path}: the manifest lists no jobs")
     if len(jobs) > MAX_JOBS:
         raise ManifestError(f"{path}: more than {MAX_JOBS} jobs")
-    _check_outputs(path, jobs)
+    _check_outputs(path, jobs, protected)
     return Manifest(path, tuple(_unique_names(jobs)), tuple(warnings))
 
 
@@ -212,8 +217,10 @@ def _csv_rows(path: Path, text: str) -> tuple[list[tuple[str, dict[str, str]]], 
     return rows, warnings
 
 
-def _toml_rows(path: Path, text: str) -> tuple[list[tuple[str, dict[str, Any]]],
-                                               dict[str, Any], list[str]]:
+def _toml_rows(path: Path, text: str, sources: dict[Path, str]
+               ) -> tuple[list[tuple[str, dict[str, Any]]], dict[str, Any], list[str]]:
+    """The rows, defaults and warnings of a TOML manifest; the CSV it reads is added to
+    ``sources`` (no job may write it)."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -238,6 +245,7 @@ def _toml_rows(path: Path, text: str) -> tuple[list[tuple[str, dict[str, Any]]],
         if not isinstance(data["csv"], str):
             raise ManifestError(f"{path}: csv must be a file name")
         csv_path = _resolve(data["csv"], path.parent)
+        sources[csv_path] = "the CSV the manifest reads"
         csv_rows, warnings = _csv_rows(csv_path, _read_text(csv_path))
         # Paths in the CSV are relative to the CSV; make them absolute here.
         for name, values in csv_rows:
@@ -384,17 +392,35 @@ def _stem(rig: Path) -> str:
     return name
 
 
-def _check_outputs(path: Path, jobs: list[Job]) -> None:
-    """Two jobs writing one rig, or a job overwriting an input, would race or destroy work."""
+def _key(path: Path, manifest: Path) -> Path:
+    try:
+        return path.resolve()
+    except (OSError, ValueError):  # a NUL byte, a loop of links
+        raise ManifestError(f"{manifest}: the path {str(path)!r} cannot be used") from None
+
+
+def _check_outputs(path: Path, jobs: list[Job],
+                   protected: Mapping[Path, str] | None = None) -> None:
+    """Two jobs writing one file, or a job overwriting any job's input, the manifest (or the
+    CSV it reads) or the report would race or destroy work."""
+    inputs = {_key(p, path): what for p, what in {path: "the manifest",
+                                                  **(protected or {})}.items()}
+    for job in jobs:
+        for given in (job.reference, *job.deformed, job.corrections):
+            if given is not None:
+                inputs.setdefault(_key(given, path), f"an input of {job.row}")
     seen: dict[Path, str] = {}
     for job in jobs:
-        inputs = {job.reference, *job.deformed}
-        if job.rig in inputs:
+        if job.rig in {job.reference, *job.deformed}:
             raise ManifestError(f"{path}: {job.row}: the rig {job.rig} is one of its SVGs")
-        for out in (job.rig, job.export):
+        stamp = job.rig.with_name(_stem(job.rig) + ".batch.json")  # stamp.stamp_path
+        for out in (job.rig, job.export, stamp):
             if out is None:
                 continue
-            key = out.resolve()
+            key = _key(out, path)
+            if key in inputs:
+                raise ManifestError(f"{path}: {job.row} would write {out}, which is "
+                                    f"{inputs[key]}")
             if key in seen:
                 raise ManifestError(f"{path}: {seen[key]} and {job.row} both write {out}")
             seen[key] = job.row
