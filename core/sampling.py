@@ -167,16 +167,30 @@ def sample_within_budget(reference: Drawing, deformed: Drawing, config: Config
     per_curve : int
         The samples per curve used.
     """
-    per_curve = config.samples_per_curve
-    while True:
-        used = config.replace(samples_per_curve=per_curve,
+    def at(per_curve: int) -> Config:
+        return config.replace(samples_per_curve=per_curve,
                               min_samples_per_curve=min(config.min_samples_per_curve, per_curve))
-        ref_s = sample_curves(reference.curves, used)
-        def_s = sample_curves(deformed.curves, used)
-        fits = max(len(ref_s), len(def_s)) <= config.max_samples
-        if fits or per_curve <= config.budget_min_samples_per_curve:
-            break
-        per_curve -= 1
+
+    lengths = [arc_length_tables(np.asarray(d.curves, np.float64),
+                                 config.arclength_resolution)[1][:, -1]
+               if d.n_curves else np.zeros(0) for d in (reference, deformed)]
+
+    def fits(per_curve: int) -> bool:  # counted, not sampled: cheap at any rate
+        return max(int(samples_per_curve(lens, at(per_curve)).sum())
+                   for lens in lengths) <= config.max_samples
+
+    # The most samples per curve (at most the setting, at least the floor) that fit: the
+    # counts grow with the rate, so a bisection finds what stepping down one by one would.
+    per_curve = config.samples_per_curve
+    floor = min(per_curve, config.budget_min_samples_per_curve)
+    if not fits(per_curve):
+        lo, hi = floor, per_curve  # fits(hi) is False; lo is the answer unless lo + 1 fits
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+        per_curve = lo
+    ref_s = sample_curves(reference.curves, at(per_curve))
+    def_s = sample_curves(deformed.curves, at(per_curve))
     for drawing, s in ((reference, ref_s), (deformed, def_s)):
         if len(s) > config.max_samples:
             raise LimitError(
