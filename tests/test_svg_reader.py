@@ -345,3 +345,25 @@ def test_real_files_match_qt(name):
     qt = qt_ink_bbox(path, vb)
     # Qt's ink includes stroke widths and anti-aliasing; allow 2% of the viewBox diagonal
     assert np.abs(ours - qt).max() < 0.02 * math.hypot(vb[2], vb[3]), (ours, qt)
+
+
+@pytest.mark.parametrize("radii", ["1e308 1e308", "1e-320 1e-320"])
+def test_arcs_of_absurd_radii_are_their_chords(radii):
+    drawing = parse_svg(svg(f'<path d="M 10 10 A {radii} 0 1 1 50 30"/>'))
+    assert drawing.n_curves == 1
+    ends = drawing.curves[0, [0, 3]]
+    np.testing.assert_allclose(ends, [[10, 10], [50, 30]], atol=1e-9)
+    assert np.all(np.isfinite(drawing.curves))
+
+
+@pytest.mark.parametrize("attrs", ['transform="scale(1e200)"', 'transform="scale(1e-200)"'])
+def test_a_transform_beyond_float_range_is_refused_by_name(attrs):
+    with pytest.raises(SvgError, match="transform"):
+        parse_svg(svg(f'<g {attrs}><path d="M 0 0 L 10 10"/></g>'))
+
+
+def test_a_selector_too_deep_to_compile_is_skipped():
+    deep = " ".join(["g"] * 2000)
+    drawing = parse_svg(svg(f'<style>{deep} {{ stroke: red }}</style>'
+                            '<path d="M 0 0 L 10 10"/>'))
+    assert drawing.n_curves == 1

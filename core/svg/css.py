@@ -107,7 +107,7 @@ class StyleSheets:
                 decls = parse_declarations(tinycss2.serialize(rule.content))
                 try:
                     selectors = cssselect2.compile_selector_list(rule.prelude)
-                except cssselect2.SelectorError:
+                except (cssselect2.SelectorError, RecursionError):  # a 2,000-deep selector
                     skipped["rule with an unsupported selector"] = skipped.get(
                         "rule with an unsupported selector", 0) + 1
                     continue

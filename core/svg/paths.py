@@ -144,6 +144,10 @@ def arc_to_cubics(
         delta -= 2 * math.pi
     elif sweep and delta < 0:
         delta += 2 * math.pi
+    if not (math.isfinite(delta) and math.isfinite(theta) and math.isfinite(cx + cy)):
+        # radii so far beyond (or below) the coordinates' scale that the conversion lost
+        # its precision (1e308, 1e-320): the arc is indistinguishable from its chord
+        return [_line(x0, y0, x1, y1)]
     n = max(1, math.ceil(abs(delta) / max_angle - 1e-9))
     step = delta / n
     k = 4.0 / 3.0 * math.tan(step / 4.0)

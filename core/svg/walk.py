@@ -393,9 +393,12 @@ class Walker:
             raise LimitError(f"{self.name}: more than {self.max_curves} curves"
                              + raise_hint("max_curves", self.max_curves))
         lin = ctm[:, :2]
-        det = float(lin[0, 0] * lin[1, 1] - lin[0, 1] * lin[1, 0])
+        with np.errstate(over="ignore", invalid="ignore"):  # inf is refused just below
+            det = float(lin[0, 0] * lin[1, 1] - lin[0, 1] * lin[1, 0])
         size = float(np.max(np.abs(lin))) if np.all(np.isfinite(ctm)) else math.inf
-        if not math.isfinite(size) or abs(det) <= self.config.svg_singular_tolerance * size**2:
+        # (det and size**2 as floats: a finite scale(1e200) overflows to inf, not an error)
+        if (not math.isfinite(size) or not math.isfinite(det)
+                or abs(det) <= self.config.svg_singular_tolerance * np.float64(size) ** 2):
             raise self.fail(f"singular or non-finite transform on {self.describe(node, tag)}")
         if not np.all(np.isfinite(sub.curves)):
             raise self.fail(f"non-finite coordinates in {self.describe(node, tag)}")
