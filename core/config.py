@@ -7,6 +7,7 @@ bounding-box diagonal is :attr:`Config.scale_size` (thesis section 4.3, "Uniform
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
@@ -665,8 +666,40 @@ class Config:
             value = getattr(self, name)
             if not (value >= 0.0) or value == float("inf"):
                 problems.append(f"{name} must be a finite number >= 0")
+        problems += self._range_problems()
         if problems:
             raise ValueError("; ".join(problems))
+
+    def _range_problems(self) -> list[str]:
+        """Every number finite; sizes, counts and scales positive and bounded (settings come
+        from ``--set`` and from untrusted rig files: a zero ring count or a NaN radius would
+        otherwise fail deep inside a stage, and a NaN would silently turn a check off)."""
+        problems = []
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                problems.append(f"{f.name} must be a finite number")
+        for name, lo, hi in (("descriptor_rings", 1, 64), ("descriptor_sectors", 1, 64),
+                             ("score_points", 1, 1_000_000), ("local_support", 1, 10_000),
+                             ("repair_contact_points", 1, 10_000),
+                             ("arclength_resolution", 2, 65_536), ("distance_grid", 2, 4096),
+                             ("max_local_candidates", 1, 10_000_000),
+                             ("seed", 0, 2**63 - 1)):
+            if not lo <= getattr(self, name) <= hi:
+                problems.append(f"{name} must be between {lo} and {hi}")
+        for name, hi in (("descriptor_radius", 1e6), ("descriptor_spacing", 1e6),
+                         ("scale_size", 1e6), ("svg_arc_max_degrees", 360.0),
+                         ("max_coordinate", 1e300)):
+            if not 0.0 < getattr(self, name) <= hi:
+                problems.append(f"{name} must be above 0 and at most {hi:g}")
+        for name in ("smooth_weight", "reliable_weight", "unreliable_weight", "along_weight",
+                     "label_cost", "data_cost_cap"):  # the graph cut's energies stay in range
+            if getattr(self, name) > 1e9:
+                problems.append(f"{name} must be at most 1e9")
+        for name in ("min_extent", "svg_singular_tolerance"):
+            if getattr(self, name) < 0.0:
+                problems.append(f"{name} must be at least 0")
+        return problems
 
 
 DEFAULT_CONFIG = Config()
