@@ -39,6 +39,9 @@ MAX_ITEMS = 10_000
 MAX_GROUP = 10_000
 MAX_NAME = 200
 MAX_FILE_BYTES = 5_000_000
+#: Largest coordinate or matrix entry (the SVG reader's ``max_coordinate``): beyond it the
+#: solver's k-d trees and transforms overflow.
+MAX_NUMBER = 1e15
 
 #: A curve: rig-file index, or ``"ID:SEG"`` / ``"ID"`` / ``"#INDEX"``.
 CurveRef = int | str
@@ -165,10 +168,15 @@ EMPTY = Corrections()
 
 # --- parsing (untrusted) ----------------------------------------------------------------------
 def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
-            float(value)):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise CorrectionsError(f"{where} is not a finite number")
-    return float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # an integer of hundreds of digits
+        number = math.inf
+    if not math.isfinite(number) or abs(number) > MAX_NUMBER:
+        raise CorrectionsError(f"{where} is not a finite number within ±{MAX_NUMBER:g}")
+    return number
 
 
 def _curve(value: Any, where: str) -> CurveRef:
@@ -290,8 +298,8 @@ def load_corrections(path: str | os.PathLike[str]) -> Corrections:
     raw = read_regular(path, MAX_FILE_BYTES, CorrectionsError, "corrections file")
     try:
         data = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
-        raise CorrectionsError(f"{path}: not a JSON corrections file") from None
+    except (UnicodeDecodeError, ValueError, RecursionError):  # ValueError: JSON's errors and
+        raise CorrectionsError(f"{path}: not a JSON corrections file") from None  # 4,300+ digits
     try:
         return corrections_from_dict(data)
     except CorrectionsError as exc:

@@ -193,7 +193,7 @@ def load_rig(path: str | os.PathLike[str], reader: Reader | None = None, *,
     raw = read_regular(path, DEFAULT_CONFIG.max_file_bytes, RigFileError, "rig file")
     try:
         data = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:  # (an int of 4,300+ digits)
         detail = f"line {exc.lineno}" if isinstance(exc, json.JSONDecodeError) else "bad text"
         raise RigFileError(f"{path}: corrupt or truncated rig file (not JSON, {detail})") from None
     return rig_from_dict(data, path, reader, allow_outside=allow_outside)

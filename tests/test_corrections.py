@@ -100,6 +100,9 @@ def test_edits_return_new_objects() -> None:
     ({"parent": ["a"]}, "parent is not an object"),
     ({"lock": [{"curves": ["a"], "matrix": [[2, 0, 0], [0, 2, 0]]}]}, "not a rigid motion"),
     ({"lock": [{"curves": []}]}, "lock[0].curves is empty"),
+    ({"pins": [[1e300, 1e300, -1e300, 1e300]]}, "within ±1e+15"),  # k-d trees overflow
+    ({"pins": [[10 ** 400, 0, 0, 0]]}, "within ±1e+15"),
+    ({"lock": [{"curves": ["a"], "matrix": [[1, 0, 1e300], [0, 1, 1e300]]}]}, "within ±1e+15"),
 ])
 def test_malformed_corrections_are_one_line_errors(data, words) -> None:
     with pytest.raises(CorrectionsError) as info:
@@ -177,6 +180,20 @@ def test_parent_overrides_the_handle_tree(arm, plain) -> None:
     new_parent = labels[resolve_curve(child_name, ref)[0]]
     assert res.parents is not None and res.parents[new_child] == new_parent
     assert res.parents[new_parent] == -1 and res.unsatisfied == ()
+
+
+def test_a_cycle_of_parent_corrections_is_reported_not_a_crash(arm) -> None:
+    res = solve(*arm, FAST, corrections=Corrections(parent=((f"{UPPER}:0", f"{LOWER}:0"),
+                                                            (f"{LOWER}:0", f"{UPPER}:0"))))
+    assert res.parents is not None and (res.parents < 0).any()  # still a tree
+    assert any("not kept in the handle tree" in u for u in res.unsatisfied)
+
+
+def test_a_corrections_file_with_a_huge_integer_is_not_json(tmp_path) -> None:
+    bad = tmp_path / "digits.json"
+    bad.write_text('{"pins": [[' + "9" * 5000 + ', 0, 0, 0]]}')
+    with pytest.raises(CorrectionsError, match="digits.json: not a JSON corrections file"):
+        load_corrections(bad)
 
 
 def test_contradictions_are_reported_by_name(arm) -> None:

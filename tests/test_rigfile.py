@@ -160,3 +160,12 @@ def test_saving_needs_drawings_from_files() -> None:
     rig = build_rig(ref, de, res, Config())
     with pytest.raises(RigFileError, match="not read from a file"):
         save_rig(rig, "/tmp/never.rig.json")
+
+
+def test_a_rig_file_with_a_huge_integer_is_one_line(tmp_path) -> None:
+    from toonrig.core.rigfile import load_rig
+
+    bad = tmp_path / "digits.rig.json"
+    bad.write_text('{"version": ' + "9" * 5000 + "}")  # past Python's 4,300-digit limit
+    with pytest.raises(RigFileError, match="digits.rig.json: corrupt or truncated rig file"):
+        load_rig(bad)

@@ -361,7 +361,9 @@ def override_tree(parents: NDArray[np.int64], pivots: Array,
         parents[child] = parent
         changed.append(child)
     for child in changed:
-        pivots[child] = _joint_point(xy, labels, child, int(parents[child]), handles, radius)
+        if parents[child] >= 0:  # (a cycle of parent corrections turned this one into a root)
+            pivots[child] = _joint_point(xy, labels, child, int(parents[child]), handles,
+                                         radius)
     return parents, pivots
 
 
