@@ -687,11 +687,11 @@ class Config:
                              ("seed", 0, 2**63 - 1)):
             if not lo <= getattr(self, name) <= hi:
                 problems.append(f"{name} must be between {lo} and {hi}")
-        for name, hi in (("descriptor_radius", 1e6), ("descriptor_spacing", 1e6),
-                         ("scale_size", 1e6), ("svg_arc_max_degrees", 360.0),
-                         ("max_coordinate", 1e300)):
-            if not 0.0 < getattr(self, name) <= hi:
-                problems.append(f"{name} must be above 0 and at most {hi:g}")
+        for name, top in (("descriptor_radius", 1e6), ("descriptor_spacing", 1e6),
+                          ("scale_size", 1e6), ("svg_arc_max_degrees", 360.0),
+                          ("max_coordinate", 1e300)):
+            if not 0.0 < getattr(self, name) <= top:
+                problems.append(f"{name} must be above 0 and at most {top:g}")
         for name in ("smooth_weight", "reliable_weight", "unreliable_weight", "along_weight",
                      "label_cost", "data_cost_cap"):  # the graph cut's energies stay in range
             if getattr(self, name) > 1e9:
