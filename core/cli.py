@@ -475,11 +475,22 @@ def _inputs(args: argparse.Namespace, rig: Any) -> tuple[Any, ...]:
     return (args.rig, *(d.source for d in rig.drawings))
 
 
+#: ``--size`` (pixels, the longer side) and ``--fps`` accepted: beyond them an image would not
+#: fit in memory (or Qt), and a frame rate would not fit the formats' delays (GIF's 1/100 s).
+MAX_SIZE = 16_384
+MIN_FPS, MAX_FPS = 0.01, 1000.0
+
+
+def _check_size(size: int | None) -> None:
+    if size is not None and not 1 <= size <= MAX_SIZE:
+        raise UsageError(f"--size must be 1 to {MAX_SIZE} pixels, got {size}")
+
+
 def _cmd_export(args: argparse.Namespace) -> int:
-    if args.size is not None and args.size < 1:
-        raise UsageError("--size must be at least 1 pixel")
-    if args.fps is not None and not args.fps > 0:
-        raise UsageError("--fps must be positive")
+    _check_size(args.size)
+    if args.fps is not None and not MIN_FPS <= args.fps <= MAX_FPS:
+        raise UsageError(f"--fps must be {MIN_FPS:g} to {MAX_FPS:g} frames a second, "
+                         f"got {args.fps:g}")
     if args.inbetweens is not None and args.inbetweens > args.max_inbetweens:
         raise UsageError(msg.too_many_frames(args.inbetweens, args.max_inbetweens))
     cycle = args.loop == CYCLE
@@ -594,8 +605,7 @@ def _say_wrote(args: argparse.Namespace, path: Path) -> None:
 def _cmd_pose(args: argparse.Namespace) -> int:
     if not 0.0 <= args.t < float("inf"):
         raise UsageError(f"--t must be a time >= 0 (0 = the reference), got {args.t}")
-    if args.size is not None and args.size < 1:
-        raise UsageError("--size must be at least 1 pixel")
+    _check_size(args.size)
     kind = msg.pose_format(args.output)
     if kind is None:
         raise UsageError(msg.pose_format_message(args.output))

@@ -193,3 +193,18 @@ def test_reader_warnings_name_the_file_once(tmp_path, capsys) -> None:
     warnings = [line for line in err.splitlines() if "warning:" in line]
     assert any("CSS @import ignored" in w for w in warnings)
     assert warnings and all(w.count("lamp_ref.svg") == 1 for w in warnings)
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["export", "{rig}", "-o", "{tmp}/l.json", "--format", "lottie", "--fps", "inf"],
+     "--fps must be 0.01 to 1000"),
+    (["export", "{rig}", "-o", "{tmp}/g", "--format", "gif", "--fps", "1e-300"],
+     "--fps must be 0.01 to 1000"),
+    (["pose", "{rig}", "--t", "0.5", "-o", "{tmp}/p.png", "--size", "100000"],
+     "--size must be 1 to 16384 pixels"),
+])
+def test_frame_rates_and_sizes_beyond_the_formats_are_one_line(rig_file, tmp_path, capsys,
+                                                               argv, words) -> None:
+    code, _, err = run([a.format(rig=rig_file, tmp=tmp_path) for a in argv], capsys)
+    assert code == 2 and words in one_error(err)
+    assert not list(tmp_path.iterdir())  # nothing written
