@@ -121,7 +121,7 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
     rig.add_argument("--no-reuse", action="store_true",
                      help="with --from: always solve again, even if nothing changed")
     _add_allow_outside(rig)
-    rig.add_argument("-o", "--output", required=True, metavar="OUT.rig.json",
+    rig.add_argument("-o", "--output", required=True, type=_output, metavar="OUT.rig.json",
                      help="rig file to write")
     rig.add_argument("--samples-per-curve", type=int, metavar="K",
                      help=f"samples per curve (default {_D.samples_per_curve})")
@@ -160,7 +160,7 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
                             "keys as one numbered sequence (two keys: t = i/(K+1), i = 0..K+1); "
                             "lottie and animated-svg write them as one animation file.")
     export.add_argument("rig", metavar="RIG", help="a *.rig.json file")
-    export.add_argument("-o", "--output", required=True, metavar="DIR",
+    export.add_argument("-o", "--output", required=True, type=_output, metavar="DIR",
                         help="output folder (created if missing); for lottie and animated-svg "
                              "the file to write (or a folder to write animation.json/.svg in)")
     export.add_argument("--inbetweens", type=_positive_int, metavar="K",
@@ -202,7 +202,7 @@ def _build_parsers() -> tuple[_Parser, _Parser]:
                            "with --loop)")
     pose.add_argument("--loop", action="store_true",
                       help="the keys form a cycle: T in (N-1, N] goes back to the reference")
-    pose.add_argument("-o", "--output", required=True, metavar="OUT.svg",
+    pose.add_argument("-o", "--output", required=True, type=_output, metavar="OUT.svg",
                       help="file to write: .svg, or .png for a picture")
     pose.add_argument("--size", type=int, metavar="PX", default=None,
                       help="longer side in pixels for .png (default: the SVG's size)")
@@ -257,10 +257,24 @@ def _parse_setting(item: str) -> dict[str, Any]:
         raise UsageError(f"--set {exc}") from None
 
 
+def _output(text: str) -> str:
+    """``-o``: not empty (an empty path would mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path")
+    return text
+
+
 def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any, Any]:
     """``(config, reference, keys, corrections, timing, old rig)`` from the arguments (or
     ``--from``; the old rig is ``None`` without it)."""
-    from .corrections import EMPTY, check_curves, check_keys, fill_locks, load_corrections
+    from .corrections import (
+        EMPTY,
+        CorrectionsError,
+        check_curves,
+        check_keys,
+        fill_locks,
+        load_corrections,
+    )
 
     corrections = EMPTY if args.corrections is None else load_corrections(args.corrections)
     if args.from_rig is not None:
@@ -291,8 +305,13 @@ def _rig_inputs(args: argparse.Namespace) -> tuple[Any, Any, list[Any], Any, Any
 
     reference = read_svg(args.reference, config)
     keys = [read_svg(key, config) for key in args.deformed]
-    check_curves(corrections, reference)
-    check_keys(corrections, len(keys) + 1)
+    try:
+        check_curves(corrections, reference)
+        check_keys(corrections, len(keys) + 1)
+    except CorrectionsError as exc:  # name the file the user gave
+        if args.corrections is None:
+            raise
+        raise CorrectionsError(f"{args.corrections}: {exc}") from None
     from .timeline import DEFAULT_TIMING
 
     return config, reference, keys, corrections, _timing(args, DEFAULT_TIMING, len(keys)), None

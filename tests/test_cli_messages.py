@@ -208,3 +208,12 @@ def test_frame_rates_and_sizes_beyond_the_formats_are_one_line(rig_file, tmp_pat
     code, _, err = run([a.format(rig=rig_file, tmp=tmp_path) for a in argv], capsys)
     assert code == 2 and words in one_error(err)
     assert not list(tmp_path.iterdir())  # nothing written
+
+
+@pytest.mark.parametrize("command", ["export", "pose", "rig"])
+def test_an_empty_output_path_is_refused(rig_file, tmp_path, capsys, command) -> None:
+    argv = {"export": ["export", rig_file, "-o", ""],
+            "pose": ["pose", rig_file, "--t", "0.5", "-o", ""],
+            "rig": ["rig", "--from", rig_file, "-o", " "]}[command]
+    code, _, err = run(argv, capsys)
+    assert code == 2 and "-o/--output: an empty path" in one_error(err)

@@ -123,6 +123,7 @@ def test_cli_rig_with_a_pin_on_a_missing_key_is_one_line(keys3, tmp_path, capsys
                      str(tmp_path / "x.rig.json"), "-q"])
     err = capsys.readouterr().err
     assert code != 0 and err.count("\n") == 1 and "names key 5" in err
+    assert f"{corr}: pins[0]" in err  # the file named
     assert not (tmp_path / "x.rig.json").exists()
 
 
