@@ -344,8 +344,10 @@ class Helper:
     def close(self) -> None:
         """Stop the helper (at exit; a later big cut starts a new one)."""
         with self._lock:
-            if self._send is not None:
-                with contextlib.suppress(OSError):
+            # an idle helper is asked to leave; one that may be reading a table (a send thread
+            # still writing) is only terminated: a second write could wait on a full pipe
+            if self._send is not None and self._outstanding is None:
+                with contextlib.suppress(OSError, ValueError, TypeError):
                     self._send.send(None)
             self._stop()
             self._discard_outstanding()
