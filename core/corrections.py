@@ -275,7 +275,8 @@ def corrections_from_dict(data: Any) -> Corrections:
                    for c, p in _mapping(data.get("parent", {}), "parent").items())
     names = []
     for c, name in _mapping(data.get("names", {}), "names").items():
-        if not isinstance(name, str) or len(name) > MAX_NAME or "\n" in name:
+        if not isinstance(name, str) or len(name) > MAX_NAME or not name.isprintable():
+            # (no line breaks, NULs or terminal escapes: names are printed and exported)
             raise CorrectionsError(f"names[{c!r}] is not a one-line name of at most "
                                    f"{MAX_NAME} characters")
         names.append((_key_curve(c), name))

@@ -499,3 +499,10 @@ def test_no_job_writes_the_csv_a_toml_manifest_reads(tmp_path) -> None:
     (tmp_path / "m.toml").write_text('csv = "inner.csv"\n')
     with pytest.raises(ManifestError, match="inner.csv, which is the CSV the manifest reads"):
         load_manifest(tmp_path / "m.toml")
+
+
+def test_a_row_whose_rig_is_its_export_says_so(tmp_path) -> None:
+    (tmp_path / "m.csv").write_text("reference,deformed,rig,export,inbetweens\n"
+                                    "a.svg,b.svg,x.rig.json,x.rig.json,2\n")
+    with pytest.raises(ManifestError, match=r"m.csv:2 writes .*x.rig.json twice"):
+        load_manifest(tmp_path / "m.csv")

@@ -97,6 +97,8 @@ def test_edits_return_new_objects() -> None:
     ({"together": [[-1]]}, "negative curve index"),
     ({"names": {"a": 3}}, "names['a'] is not a one-line name"),
     ({"names": {"a": "x\ny"}}, "one-line name"),
+    ({"names": {"a": "x\x1b[31m"}}, "one-line name"),  # a terminal escape
+    ({"names": {"a": "x\x00"}}, "one-line name"),
     ({"parent": ["a"]}, "parent is not an object"),
     ({"lock": [{"curves": ["a"], "matrix": [[2, 0, 0], [0, 2, 0]]}]}, "not a rigid motion"),
     ({"lock": [{"curves": []}]}, "lock[0].curves is empty"),

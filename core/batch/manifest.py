@@ -421,6 +421,9 @@ def _check_outputs(path: Path, jobs: list[Job],
             if key in inputs:
                 raise ManifestError(f"{path}: {job.row} would write {out}, which is "
                                     f"{inputs[key]}")
+            if key in seen and seen[key] == job.row:
+                raise ManifestError(f"{path}: {job.row} writes {out} twice (its rig and "
+                                    "its export)")
             if key in seen:
                 raise ManifestError(f"{path}: {seen[key]} and {job.row} both write {out}")
             seen[key] = job.row
