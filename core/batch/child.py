@@ -54,12 +54,16 @@ def _detach(stderr_path: str) -> None:
 def run_request(request: dict[str, Any]) -> None:
     """Run one job in this (its own) process; see the module docstring."""
     _detach(request["stderr_path"])
-    limit_memory(int(request.get("memory_mb", 0)))
+    # everything a job imports, loaded before the cap (a no-op in a process forked from the
+    # pool's server, which loaded it once): a module compiled under the cap could fail as a
+    # SyntaxError instead of the MemoryError that says what happened
     from ..solver import helper
+    from . import warm  # noqa: F401
     from .job import job_from_dict, run_job
+    from .stamp import Keys
 
     helper.disable()  # the cores run jobs side by side; the memory limit bounds the whole job
-    from .stamp import Keys
+    limit_memory(int(request.get("memory_mb", 0)))
 
     result = run_job(job_from_dict(request["job"]), Keys(**request["keys"]),
                      solve=bool(request.get("solve", True)))

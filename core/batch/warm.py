@@ -16,5 +16,21 @@ import numpy  # noqa: E402,F401
 import scipy.ndimage  # noqa: E402,F401
 import scipy.spatial  # noqa: E402,F401
 
-from .. import cli, export, rig, rigfile, solver, svg  # noqa: E402,F401
-from . import child, job  # noqa: E402,F401
+# ... and every module a job imports on its way (measured: a rig and an export), so that no
+# module is compiled under the job's memory cap (a parser out of memory can raise
+# SyntaxError rather than MemoryError; with PYTHONDONTWRITEBYTECODE nothing is cached)
+from .. import (  # noqa: E402,F401
+    cli,
+    export,
+    exportset,
+    qp,
+    rig,
+    rigfile,
+    rigidity,
+    rigschema,
+    solver,
+    subdivide,
+    svg,
+)
+from ..solver import helper  # noqa: E402,F401
+from . import child, job, stamp  # noqa: E402,F401
