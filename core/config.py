@@ -666,7 +666,11 @@ class Config:
             value = getattr(self, name)
             if not (value >= 0.0) or value == float("inf"):
                 problems.append(f"{name} must be a finite number >= 0")
-        problems += self._range_problems()
+        named = {p.split()[0] for p in problems}
+        for problem in self._range_problems():  # one message per setting
+            if problem.split()[0] not in named:
+                named.add(problem.split()[0])
+                problems.append(problem)
         if problems:
             raise ValueError("; ".join(problems))
 

@@ -399,6 +399,12 @@ def _key(path: Path, manifest: Path) -> Path:
         raise ManifestError(f"{manifest}: the path {str(path)!r} cannot be used") from None
 
 
+def stamp_path(rig: Path) -> Path:
+    """``NAME.batch.json`` beside ``NAME.rig.json`` (or ``NAME.json``): the batch's stamp
+    (:mod:`.stamp`)."""
+    return rig.with_name(_stem(rig) + ".batch.json")
+
+
 def _check_outputs(path: Path, jobs: list[Job],
                    protected: Mapping[Path, str] | None = None) -> None:
     """Two jobs writing one file, or a job overwriting any job's input, the manifest (or the
@@ -413,18 +419,17 @@ def _check_outputs(path: Path, jobs: list[Job],
     for job in jobs:
         if job.rig in {job.reference, *job.deformed}:
             raise ManifestError(f"{path}: {job.row}: the rig {job.rig} is one of its SVGs")
-        stamp = job.rig.with_name(_stem(job.rig) + ".batch.json")  # stamp.stamp_path
-        for out in (job.rig, job.export, stamp):
+        for out in (job.rig, job.export, stamp_path(job.rig)):
             if out is None:
                 continue
             key = _key(out, path)
             if key in inputs:
                 raise ManifestError(f"{path}: {job.row} would write {out}, which is "
                                     f"{inputs[key]}")
-            if key in seen and seen[key] == job.row:
-                raise ManifestError(f"{path}: {job.row} writes {out} twice (its rig and "
-                                    "its export)")
             if key in seen:
+                if seen[key] == job.row:
+                    raise ManifestError(f"{path}: {job.row} writes {out} twice (its rig and "
+                                        "its export)")
                 raise ManifestError(f"{path}: {seen[key]} and {job.row} both write {out}")
             seen[key] = job.row
 

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..atomic import atomic_write_text
-from .manifest import Job
+from .manifest import Job, stamp_path
 
 FORMAT = "toonrig.batch"
 VERSION = 1
@@ -80,15 +80,6 @@ def job_keys(job: Job, version: str | None = None) -> Keys:
                       "format": job.format, "easing": job.easing, "size": job.size,
                       "fps": job.fps})
     return Keys(rig, export)
-
-
-def stamp_path(rig: Path) -> Path:
-    """``NAME.batch.json`` beside ``NAME.rig.json`` (or ``NAME.json``)."""
-    name = rig.name
-    for suffix in (".rig.json", ".json"):
-        if name.lower().endswith(suffix):
-            return rig.with_name(name[: -len(suffix)] + ".batch.json")
-    return rig.with_name(name + ".batch.json")
 
 
 def read_stamp(rig: Path) -> dict[str, Any] | None:

@@ -178,12 +178,10 @@ class Pending:
         call (after an error or an interrupt in the first) returns a cancelled labelling and
         leaves the helper, which may serve another solve by then, alone.
         """
-        sites = self.problem.data.shape[0]
-        if self._done:
-            return Labelling(np.zeros(sites, np.int64), float("inf"), cancelled=True)
-        self._done = True
-        answer = self.helper.wait(cancel)
-        if answer is None:  # cancelled: the helper was stopped mid-cut
+        done, self._done = self._done, True  # set first: the wait may raise
+        answer = None if done else self.helper.wait(cancel)
+        if answer is None:  # cancelled (the helper was stopped mid-cut), or waited for already
+            sites = self.problem.data.shape[0]
             return Labelling(np.zeros(sites, np.int64), float("inf"), cancelled=True)
         if isinstance(answer, Labelling):
             return answer

@@ -130,7 +130,6 @@ def both_ways(setup: Setup, state: State, config: Config, cancel,
     rev = _problem(setup, "reverse", d_rev, config)
     kept = reuse.kept_cut(rev) if reuse is not None else None
     pending = None if kept is not None else helper.submit(rev)
-    awaited = False
     try:
         if pending is not None:  # the same table, in the memory the helper reads it from
             rev = pending.problem
@@ -138,19 +137,19 @@ def both_ways(setup: Setup, state: State, config: Config, cancel,
         start = time.perf_counter()  # the forward costs and cut, as timed without the helper
         d_fwd = costs_of(setup, state, "forward", config, sub(cancel, 0.3, 0.6), adjust, reuse)
         if d_fwd is None:
-            awaited = _stop(pending)
+            _stop(pending)
             yield None
             return
         forward_step = _labelled(state, "forward", d_fwd,
                                  _cut(_problem(setup, "forward", d_fwd, config), cancel, reuse))
         pace["forward"] = (time.perf_counter() - start, entries)
         if forward_step is None:
-            awaited = _stop(pending)
+            _stop(pending)
             yield None
             return
         yield forward_step
         if enter("reverse"):
-            awaited = _stop(pending)
+            _stop(pending)
             yield None
             return
         if kept is not None:
@@ -159,20 +158,17 @@ def both_ways(setup: Setup, state: State, config: Config, cancel,
             run = _cut(rev, cancel, reuse)
         else:
             run = reverse_result(pending, cancel)
-            awaited = True
             if reuse is not None:
                 reuse.keep_cut(rev, run)
         yield _labelled(forward_step[1], "reverse", d_rev, run)
     finally:  # an error or a closed generator: stop the helper's cut, free the helper
-        if not awaited:
-            _stop(pending)
+        _stop(pending)  # (nothing if it was waited for: a pending cut is waited for once)
 
 
-def _stop(pending: helper.Pending | None) -> bool:
-    """Stop the helper's cut of ``pending`` (if any); ``True``."""
+def _stop(pending: helper.Pending | None) -> None:
+    """Stop the helper's cut of ``pending`` (if any, and not waited for yet)."""
     if pending is not None:
         pending.result(_CANCELLED)
-    return True
 
 
 _CANCELLED = threading.Event()
