@@ -31,6 +31,12 @@ of their true t = 1 position):
 ``--oracle-candidates`` adds every true part's t = 1 motion to the initial pool: if the
 scores barely move, the pool is not what loses (docs/solver.md, "The data term under
 articulation").
+
+``--energy`` prints, instead, whether the first forward graph cut (eqs. 4.1-4.5: the initial
+pool, the true motions added) could pick the true parts: the energy of the labelling it finds,
+the energy of the true parts labelled with their true motions, and the best cut with only the
+true motions as labels. A cut below the truth says the energy, not the optimiser, prefers
+another labelling (docs/solver.md, "Session 17").
 """
 
 from __future__ import annotations
@@ -48,6 +54,7 @@ from toonrig.core.rig import build_rig
 from toonrig.core.solver import candidates as cand
 from toonrig.core.solver import elastic, solve, stages
 from toonrig.core.solver.distance import build_field
+from toonrig.core.solver.graphcut import CutProblem, Labelling, energy
 from toonrig.core.solver.neighbors import context_strokes
 from toonrig.core.solver.state import Setup, prepare
 
@@ -208,6 +215,36 @@ def diagnose(case, config: Config, oracle: bool = False) -> dict:
     }
 
 
+def first_cut_energy(case, config: Config) -> dict:
+    """The ``--energy`` row of ``case`` (module docstring)."""
+    setup = prepare(case.reference, case.deformed, config)
+    pool = stages.initial_pool(setup, config, np.random.default_rng(config.seed), None)
+    first_true = len(pool)
+    pool = cand.concat([pool, true_motions(case, setup)])
+    costs = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config, None,
+                             setup.p_desc)
+    weights = np.full(len(setup.ref_edges), config.smooth_weight)
+
+    def cut(data: np.ndarray) -> Labelling:
+        return CutProblem(data, setup.ref_edges, weights, config.label_cost,
+                          config.gco_max_cycles, config.graphcut_backend, config.cut_shortlist,
+                          config.cut_skip).solve()
+
+    found, only_true = cut(costs), cut(costs[:, first_true:])
+    labels = first_true + case.parts_of(setup.ref_samples.xy)
+    n = len(labels)
+    return {"case": case.name, "parts": case.n_parts, "labels": len(pool),
+            "cut": found.energy,
+            "truth": energy(costs, setup.ref_edges, weights, config.label_cost, labels),
+            "true only": only_true.energy, "cut labels": int(np.unique(found.labels).size),
+            "data cut": float(costs[np.arange(n), found.labels].mean()),
+            "data truth": float(costs[np.arange(n), labels].mean())}
+
+
+ENERGY_COLS = ("parts", "labels", "cut", "truth", "true only", "cut labels", "data cut",
+               "data truth")
+
+
 COLS = ("parts", "handles", "mirror", "oracle", "fitlab", "corr", "handle", "skin", "ARI",
         "purity", "split", "half", "worst", "ctx", "pool", "elastic", "cover", "hcover")
 
@@ -219,24 +256,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cases", default="", help="comma-separated case names (default all)")
     parser.add_argument("--oracle-candidates", action="store_true",
                         help="add each true part's t = 1 motion to the initial candidate pool")
+    parser.add_argument("--energy", action="store_true",
+                        help="the first forward cut's energy against the true parts' instead")
     args = parser.parse_args(argv)
     config = Config(**parse_sets(args.set))
     wanted = {c for c in args.cases.split(",") if c}
-    print("| case | " + " | ".join(COLS) + " |")
-    print("|---" * (1 + len(COLS)) + "|")
+    cols = ENERGY_COLS if args.energy else COLS
+    print("| case | " + " | ".join(cols) + " |")
+    print("|---" * (1 + len(cols)) + "|")
     rows = []
     for case in soft_cases(args.split, config):
         if wanted and case.name not in wanted:
             continue
-        row = diagnose(case, config, args.oracle_candidates)
+        row = (first_cut_energy(case, config) if args.energy
+               else diagnose(case, config, args.oracle_candidates))
         rows.append(row)
         cells = " | ".join(f"{row[k]:.3f}" if isinstance(row[k], float) else str(row[k])
-                           for k in COLS)
+                           for k in cols)
         print(f"| {row['case']} | {cells} |", flush=True)
     if rows:
-        keys = [k for k in COLS if isinstance(rows[0][k], float)]
+        keys = [k for k in cols if isinstance(rows[0][k], float)]
         print("| mean | " + " | ".join(
-            f"{np.nanmean([r[k] for r in rows]):.3f}" if k in keys else "" for k in COLS) + " |")
+            f"{np.nanmean([r[k] for r in rows]):.3f}" if k in keys else "" for k in cols) + " |")
     return 0
 
 
