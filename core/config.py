@@ -152,6 +152,20 @@ class Config:
     #: inside a stroke where the fit asks for it (see docs/solver.md, "Labels below the curve").
     along_weight: float = 20.0
     unreliable_weight: float = 10.0  # eq. 4.9, matched pairs across frames
+    #: One-way labellings that keep joints closed (``core/solver/gapcut.py``): after each
+    #: one-way cut, neighbours with different labels also pay this much per unit of
+    #: distance between where their two handles take them (at most ``gap_cap`` units), and
+    #: expansion moves lower that energy. 0 (default): Potts only. 4 mends look-alike parts
+    #: laid on each other's places (a mirrored finger: soft held out t = 1/2 1.48 -> 1.19 %)
+    #: but loses on cut-outs (``turns.py`` held out 0.940 -> 0.870) and costs time
+    #: (docs/solver.md, "Session 17").
+    gap_weight: float = 0.0
+    #: ... the gap counted up to this many units (a truncated metric: each move stays one cut).
+    gap_cap: float = 10.0
+    #: ... labels tried besides those in use: the cheapest at the most samples.
+    gap_candidates: int = 40
+    #: ... most rounds of those moves per one-way cut.
+    gap_cycles: int = 3
     #: Cost per label in use (Delong et al. 2012); sets how many handles come out.
     label_cost: float = 8.0
     #: Curves whose endpoints lie closer than this (units) are neighbours (and joints).
@@ -596,7 +610,7 @@ class Config:
                      "elastic_weight", "elastic_cap", "elastic_window", "elastic_step_penalty",
                      "elastic_min_share", "elastic_start_window", "elastic_prior",
                      "elastic_min_length", "elastic_min_bend", "elastic_min_branch_length",
-                     "elastic_candidate_gap"):
+                     "elastic_candidate_gap", "gap_weight"):
             value = getattr(self, name)
             if not (value >= 0.0) or value != value or value == float("inf"):
                 problems.append(f"{name} must be a finite number >= 0")
@@ -688,16 +702,17 @@ class Config:
                              ("repair_contact_points", 1, 10_000),
                              ("arclength_resolution", 2, 65_536), ("distance_grid", 2, 4096),
                              ("max_local_candidates", 1, 10_000_000),
+                             ("gap_candidates", 1, 100_000), ("gap_cycles", 1, 100),
                              ("seed", 0, 2**63 - 1)):
             if not lo <= getattr(self, name) <= hi:
                 problems.append(f"{name} must be between {lo} and {hi}")
         for name, top in (("descriptor_radius", 1e6), ("descriptor_spacing", 1e6),
                           ("scale_size", 1e6), ("svg_arc_max_degrees", 360.0),
-                          ("max_coordinate", 1e300)):
+                          ("max_coordinate", 1e300), ("gap_cap", 1e9)):
             if not 0.0 < getattr(self, name) <= top:
                 problems.append(f"{name} must be above 0 and at most {top:g}")
         for name in ("smooth_weight", "reliable_weight", "unreliable_weight", "along_weight",
-                     "label_cost", "data_cost_cap"):  # the graph cut's energies stay in range
+                     "label_cost", "data_cost_cap", "gap_weight"):  # energies stay in range
             if getattr(self, name) > 1e9:
                 problems.append(f"{name} must be at most 1e9")
         for name in ("min_extent", "svg_singular_tolerance"):

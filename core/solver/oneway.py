@@ -11,6 +11,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import replace
 
 import numpy as np
 
@@ -18,6 +19,7 @@ from ..config import Config
 from ..geometry import Array
 from . import candidates as cand
 from . import helper
+from .gapcut import refine
 from .graphcut import CutProblem, Labelling
 from .progress import sub
 from .reuse import Reuse
@@ -77,9 +79,27 @@ def unidirectional(setup: Setup, state: State, direction: str, config: Config,
     costs = costs_of(setup, state, direction, config, sub(cancel, 0.0, 0.6), adjust, reuse)
     if costs is None:
         return None
-    step = _labelled(state, direction, costs, _cut(_problem(setup, direction, costs, config),
-                                                   cancel, reuse))
+    run = _gap_refined(setup, state, direction, costs, config,
+                       _cut(_problem(setup, direction, costs, config), cancel, reuse), cancel)
+    step = _labelled(state, direction, costs, run)
     return None if step is None else (step[1], step[2])
+
+
+def _gap_refined(setup: Setup, state: State, direction: str, costs: Array, config: Config,
+                 run: Labelling, cancel=None) -> Labelling:
+    """``run`` lowered in the joint-gap energy (:mod:`.gapcut`); ``run`` itself when
+    ``gap_weight`` is 0 or the cut was cancelled."""
+    if config.gap_weight <= 0.0 or run.cancelled:
+        return run
+    forward = direction == "forward"
+    edges = setup.ref_edges if forward else setup.def_edges
+    points = setup.p if forward else setup.q
+    mats = (state.pool if forward else state.pool.inverse()).matrices()
+    labels, cancelled = refine(costs, edges, np.full(len(edges), config.smooth_weight), points,
+                               mats, config.label_cost, run.labels, config.gap_weight,
+                               config.gap_cap, config.gap_candidates, config.gap_cycles,
+                               sub(cancel, 1.0, 1.0))
+    return replace(run, labels=labels, cancelled=cancelled)
 
 
 def reverse_result(pending: helper.Pending, cancel) -> Labelling:
@@ -140,8 +160,9 @@ def both_ways(setup: Setup, state: State, config: Config, cancel,
             _stop(pending)
             yield None
             return
-        forward_step = _labelled(state, "forward", d_fwd,
-                                 _cut(_problem(setup, "forward", d_fwd, config), cancel, reuse))
+        forward_step = _labelled(state, "forward", d_fwd, _gap_refined(
+            setup, state, "forward", d_fwd, config,
+            _cut(_problem(setup, "forward", d_fwd, config), cancel, reuse), cancel))
         pace["forward"] = (time.perf_counter() - start, entries)
         if forward_step is None:
             _stop(pending)
@@ -160,7 +181,9 @@ def both_ways(setup: Setup, state: State, config: Config, cancel,
             run = reverse_result(pending, cancel)
             if reuse is not None:
                 reuse.keep_cut(rev, run)
-        yield _labelled(forward_step[1], "reverse", d_rev, run)
+        yield _labelled(forward_step[1], "reverse", d_rev,
+                        _gap_refined(setup, forward_step[1], "reverse", d_rev, config, run,
+                                     cancel))
     finally:  # an error or a closed generator: stop the helper's cut, free the helper
         _stop(pending)  # (nothing if it was waited for: a pending cut is waited for once)
 
