@@ -156,8 +156,8 @@ class Config:
     #: one-way cut, neighbours with different labels also pay this much per unit of
     #: distance between where their two handles take them (at most ``gap_cap`` units), and
     #: expansion moves lower that energy. 0 (default): Potts only. 4 mends look-alike parts
-    #: laid on each other's places (a mirrored finger: soft held out t = 1/2 1.48 -> 1.19 %)
-    #: but loses on cut-outs (``turns.py`` held out 0.940 -> 0.870) and costs time
+    #: laid on each other's places (a mirrored finger: soft held out t = 1/2 1.48 -> 1.23 %)
+    #: but loses on cut-outs (``turns.py`` held out 0.940 -> 0.847) and costs time
     #: (docs/solver.md, "Session 17").
     gap_weight: float = 0.0
     #: ... the gap counted up to this many units (a truncated metric: each move stays one cut).
