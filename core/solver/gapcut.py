@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import Array
-from .graphcut_maxflow import _cut_batch
+from .graphcut_maxflow import _cut_batch, label_cost_graph
 from .progress import checkpoint
 
 #: A move is applied when it lowers the energy by more than this fraction of it.
@@ -96,33 +96,8 @@ def _move_graph(data: Array, edges: NDArray[np.int64], cost, labels: NDArray[np.
     tails = [node[p_b], np.full(n, -1), ids]
     heads = [node[q_b], ids, np.full(n, -2)]
     caps = [pair, np.maximum(d, 0.0), np.maximum(-d, 0.0)]
-    infinite_t: list[NDArray[np.int64]] = []
-    infinite_h: list[NDArray[np.int64]] = []
-    n_nodes = n
-    if label_cost > 0.0:
-        counts = np.bincount(f, minlength=data.shape[1])
-        if counts[alpha] == 0:
-            y = n_nodes
-            n_nodes += 1
-            tails.append(np.array([-1]))
-            heads.append(np.array([y]))
-            caps.append(np.array([label_cost]))
-            infinite_t.append(np.full(n, y))
-            infinite_h.append(ids)
-        others = np.flatnonzero(counts)
-        others = others[others != alpha]
-        z = np.full(data.shape[1], -1, np.int64)
-        z[others] = n_nodes + np.arange(others.size)
-        n_nodes += others.size
-        tails.append(z[others])
-        heads.append(np.full(others.size, -2))
-        caps.append(np.full(others.size, label_cost))
-        infinite_t.append(ids)
-        infinite_h.append(z[f[sites]])
-    inf_t = np.concatenate(infinite_t) if infinite_t else np.zeros(0, np.int64)
-    inf_h = np.concatenate(infinite_h) if infinite_h else np.zeros(0, np.int64)
-    return (sites, n_nodes, np.concatenate(tails), np.concatenate(heads), np.concatenate(caps),
-            inf_t, inf_h)
+    return label_cost_graph(sites, f[sites], np.bincount(f, minlength=data.shape[1]),
+                            label_cost, alpha, tails, heads, caps)
 
 
 def shortlist(data: Array, labels: NDArray[np.int64], most: int) -> NDArray[np.int64]:

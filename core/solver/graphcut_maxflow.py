@@ -156,13 +156,28 @@ def _move_graph(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
     tails = [sa, sb, node[edges[diff, 0]], np.full(n, -1), ids]
     heads = [sb, sa, node[edges[diff, 1]], ids, np.full(n, -2)]
     caps = [weights[same], weights[same], weights[diff], np.maximum(d, 0.0), np.maximum(-d, 0.0)]
+    return label_cost_graph(sites, f[sites], state.counts, label_cost, alpha, tails, heads, caps)
+
+
+def label_cost_graph(sites: NDArray[np.int64], site_labels: NDArray[np.int64],
+                     counts: NDArray[np.int64], label_cost: float, alpha: int,
+                     tails: list, heads: list, caps: list):
+    """An expansion move's graph (:func:`_move_graph`'s tuple) from its site arcs, with the
+    label-cost nodes and arcs of Delong et al. (2012) added.
+
+    ``sites`` are the sites that may change (node ``i`` is ``sites[i]``), ``site_labels``
+    their labels now, ``counts`` the sites per label now; ``tails``, ``heads`` and ``caps``
+    the finite arcs so far (source ``-1``, sink ``-2``).
+    """
+    n = sites.size
+    ids = np.arange(n)
     infinite_t: list[NDArray[np.int64]] = []
     infinite_h: list[NDArray[np.int64]] = []
     n_nodes = n
     if label_cost > 0.0:
         # Delong et al. (2012), eq. (8): α unused -> h [some x_p = 1]: node y paid when on the
         # sink side, with y -> p infinite (x_p = 1 forces y = 1).
-        if state.counts[alpha] == 0:
+        if counts[alpha] == 0:
             y = n_nodes
             n_nodes += 1
             tails.append(np.array([-1]))
@@ -172,16 +187,16 @@ def _move_graph(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
             infinite_h.append(ids)
         # Each other label l in use -> h [some x_p = 0, l_p = l]: node z_l paid when on the
         # source side, with p -> z_l infinite (x_p = 0 forces z_l = 0).
-        others = np.flatnonzero(state.counts)
+        others = np.flatnonzero(counts)
         others = others[others != alpha]
-        z = np.full(data.shape[1], -1, np.int64)
+        z = np.full(counts.size, -1, np.int64)
         z[others] = n_nodes + np.arange(others.size)
         n_nodes += others.size
         tails.append(z[others])
         heads.append(np.full(others.size, -2))
         caps.append(np.full(others.size, label_cost))
         infinite_t.append(ids)
-        infinite_h.append(z[f[sites]])
+        infinite_h.append(z[site_labels])
     fin_t, fin_h, fin_c = np.concatenate(tails), np.concatenate(heads), np.concatenate(caps)
     inf_t = np.concatenate(infinite_t) if infinite_t else np.zeros(0, np.int64)
     inf_h = np.concatenate(infinite_h) if infinite_h else np.zeros(0, np.int64)
