@@ -65,6 +65,31 @@ def test_a_solve_with_the_helper_is_the_serial_solve(person):
     assert helper._HELPER.started >= max(before, 1)
 
 
+def test_with_the_joint_gap_moves_the_helper_solve_is_still_the_serial_one(person,
+                                                                            monkeypatch):
+    # the moves run here on both directions' cuts, whichever process made the cut
+    from toonrig.core.solver import oneway
+
+    calls = {"serial": 0, "both": 0}
+    mode = ["serial"]
+    original = oneway.refine
+
+    def counted(*args, **kwargs):
+        calls[mode[0]] += 1
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(oneway, "refine", counted)
+    gap = SMALL.replace(gap_weight=4.0)
+    serial = solve(*person, gap.replace(parallel_cuts=False))
+    mode[0] = "both"
+    both = solve(*person, gap.replace(parallel_min_entries=0))
+    assert serial is not None and both is not None
+    same(serial, both)
+    # every iteration's two one-way cuts were refined, in either process layout
+    assert calls["serial"] == calls["both"] > 0
+    assert calls["serial"] % 2 == 0
+
+
 def test_a_cancelled_wait_stops_the_helper_and_the_next_cut_starts_a_new_one():
     big = problem(3000, 400, seed=1)
     pending = helper.submit(big)

@@ -20,7 +20,7 @@ from ..geometry import Array
 from . import candidates as cand
 from . import helper
 from .gapcut import refine
-from .graphcut import CutProblem, Labelling
+from .graphcut import CutProblem, Labelling, energy
 from .progress import sub
 from .reuse import Reuse
 from .state import Setup, State
@@ -95,11 +95,13 @@ def _gap_refined(setup: Setup, state: State, direction: str, costs: Array, confi
     edges = setup.ref_edges if forward else setup.def_edges
     points = setup.p if forward else setup.q
     mats = (state.pool if forward else state.pool.inverse()).matrices()
-    labels, cancelled = refine(costs, edges, np.full(len(edges), config.smooth_weight), points,
-                               mats, config.label_cost, run.labels, config.gap_weight,
-                               config.gap_cap, config.gap_candidates, config.gap_cycles,
-                               sub(cancel, 1.0, 1.0))
-    return replace(run, labels=labels, cancelled=cancelled)
+    weights = np.full(len(edges), config.smooth_weight)
+    labels, cancelled = refine(costs, edges, weights, points, mats, config.label_cost,
+                               run.labels, config.gap_weight, config.gap_cap,
+                               config.gap_candidates, config.gap_cycles, sub(cancel, 1.0, 1.0))
+    # the energy reported stays eq. 4.1's (Potts), now of the refined labels
+    return replace(run, labels=labels, cancelled=cancelled,
+                   energy=energy(costs, edges, weights, config.label_cost, labels))
 
 
 def reverse_result(pending: helper.Pending, cancel) -> Labelling:
