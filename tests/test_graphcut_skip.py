@@ -128,3 +128,39 @@ def test_skipping_moves_fewer_labels(monkeypatch) -> None:
 def test_skip_is_on_by_default() -> None:
     assert Config().cut_skip is True
     assert Config(cut_skip=False).cut_skip is False
+
+
+@needs_gco
+@pytest.mark.parametrize("skip", [False, True])
+@pytest.mark.parametrize("seed", range(4))
+def test_moves_known_to_change_nothing_are_skipped_with_the_same_labelling(
+        monkeypatch, seed, skip) -> None:
+    # a label whose move left this very labelling unchanged is not tried again until another
+    # move changes it (graphcut.Tried); trying every label every cycle gives the same cut
+    monkeypatch.setattr(gs, "MIN_ENTRIES", 0)
+    monkeypatch.setattr(gs, "MIN_SITES", 0)
+    make = chains if seed % 2 else strokes
+    data, edges, weights, label_cost = make(seed, 360, 120, 8.0 * (seed % 3 > 0))
+    import gco
+
+    calls: list[int] = []
+    original = gco.GCOGeneralGraph.alpha_expansion
+
+    def counting(self, alpha):
+        calls.append(alpha)
+        return original(self, alpha)
+
+    monkeypatch.setattr(gco.GCOGeneralGraph, "alpha_expansion", counting)
+    known = graphcut.Tried.known
+    monkeypatch.setattr(graphcut.Tried, "known", lambda self, alpha: False)
+    every = graphcut.expand(data, edges, weights, label_cost, 8, backend="gco", skip=skip)
+    every_calls = len(calls)
+    calls.clear()
+    monkeypatch.setattr(graphcut.Tried, "known", known)
+    fewer = graphcut.expand(data, edges, weights, label_cost, 8, backend="gco", skip=skip)
+    assert fewer.labels.tolist() == every.labels.tolist()
+    assert fewer.energy == every.energy
+    if skip:  # the bounds may already skip every label after the first cycle
+        assert len(calls) <= every_calls
+    else:  # at least the last cycle's confirmations were skipped
+        assert len(calls) < every_calls

@@ -212,12 +212,13 @@ def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
         graph.set_label(s, start)
     short = short_labels(data, shortlist, start)
     order = np.arange(n_labels)
+    tried = Tried(graph)
     if short is None and skip and big_problem(data):
-        cancelled = (_cycles(graph, order, 1, cancel)
+        cancelled = (_cycles(graph, order, 1, cancel, tried)
                      or _skipping_cycles(graph, data, edges, weights, label_cost, max_cycles - 1,
-                                         cancel))
+                                         cancel, tried))
     elif short is None:
-        cancelled = _cycles(graph, order, max_cycles, cancel)
+        cancelled = _cycles(graph, order, max_cycles, cancel, tried)
     else:  # one cycle over the short list, then only the labels that could still help
         cancelled = (_cycles(graph, short, 1, cancel)
                      or _certify(graph, data, edges, weights, label_cost, max_cycles, cancel))
@@ -233,18 +234,63 @@ def _converged(current: float, previous: float) -> bool:
     return current >= previous - 1e-9 * max(1.0, abs(previous))
 
 
-def _cycles(graph, order: NDArray[np.int64], max_cycles: int, cancel) -> bool:
+class Tried:
+    """Which labels' expansion moves are known to change nothing *now*.
+
+    gco's move is a function of the labelling (it builds the move's graph from the labels,
+    cuts it, and applies the cut only if the energy drops), so a label whose move left the
+    labelling as it was will leave it so again until some other move changes it. A cycle
+    may skip such labels and make the same moves as trying them: the same labellings from
+    fewer max-flows (the last cycle of a cut, which only confirms that nothing moves, is
+    mostly skipped). ``alpha_expansion`` answers ``True`` for some moves that change no label
+    (252 of 354 in boy.svg's later cycles), so a ``True`` is checked against the labels.
+
+    Parameters
+    ----------
+    graph : gco.GCOGeneralGraph
+        With its starting labels set.
+    """
+
+    def __init__(self, graph) -> None:
+        self.sites = int(graph.num_sites)
+        self.labels = _read(graph, self.sites)
+        self.version = 0  # moves that changed the labelling so far
+        self.unchanged_at = np.full(int(graph.num_labels), -1, np.int64)
+
+    def known(self, alpha: int) -> bool:
+        """Whether ``alpha``'s move already left this very labelling unchanged."""
+        return bool(self.unchanged_at[alpha] == self.version)
+
+    def expand(self, graph, alpha: int) -> bool:
+        """``graph.alpha_expansion(alpha)``, noted; whether it changed the labelling (then
+        ``labels`` are the new ones)."""
+        if graph.alpha_expansion(alpha):
+            labels = _read(graph, self.sites)
+            if not np.array_equal(labels, self.labels):
+                self.labels = labels
+                self.version += 1
+                return True
+        self.unchanged_at[alpha] = self.version
+        return False
+
+
+def _cycles(graph, order: NDArray[np.int64], max_cycles: int, cancel,
+            tried: Tried | None = None) -> bool:
     """Expansion cycles over the labels ``order`` until one lowers the energy no more (at
-    most ``max_cycles``); whether cancel stopped them."""
+    most ``max_cycles``), each skipping the labels ``tried`` knows change nothing; whether
+    cancel stopped them."""
+    tried = Tried(graph) if tried is None else tried
     previous = np.inf
     for _ in range(max_cycles):
         # One cycle, label by label (what ``graph.expansion(1)`` does, with the same labels
         # and energies, tested): a cancel check and a progress heartbeat between expansions,
         # so a cycle over thousands of labels on a big drawing does not go silent (issue 16).
         for alpha in order.tolist():
+            if tried.known(alpha):
+                continue
             if cancel is not None and cancel.is_set():
                 return True
-            graph.alpha_expansion(alpha)
+            tried.expand(graph, alpha)
         current = graph.energy
         if _converged(current, previous):
             break
@@ -253,16 +299,18 @@ def _cycles(graph, order: NDArray[np.int64], max_cycles: int, cancel) -> bool:
 
 
 def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Array,
-                     label_cost: float, max_cycles: int, cancel) -> bool:
+                     label_cost: float, max_cycles: int, cancel,
+                     tried: Tried | None = None) -> bool:
     """The cycles after the first, as :func:`_cycles` over every label in order, but a label
     whose forest bound (:class:`.TreeBounds`) is not negative is skipped: its expansion
     cannot lower the energy, so gco would leave the labelling as it is (it applies a move
     only when the energy drops). After each move that changed the labelling, the bounds of
     the trees it touched are recomputed before the next label is judged. So the labellings
     are those of plain cycles (tested), from the few moves that can change them; whether
-    cancel stopped it."""
+    cancel stopped it. Labels ``tried`` knows change nothing are skipped too."""
     sites, n_labels = data.shape
-    labels = _read(graph, sites)
+    tried = Tried(graph) if tried is None else tried
+    labels = tried.labels
     bounds = TreeBounds(data, edges, weights, label_cost, labels)
     counts = np.bincount(labels, minlength=n_labels)
     previous = graph.energy
@@ -277,12 +325,14 @@ def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Arra
                 bounds.update(labels, dirty, alpha, counts)
                 stale = np.union1d(stale, dirty)
                 dirty = np.zeros(0, np.int64)
+            if tried.known(alpha):
+                continue
             if bounds.lower(alpha, counts) >= 0.0:  # no tolerance: ties are tried, as gco
                 continue
             if cancel is not None and cancel.is_set():
                 return True
-            if graph.alpha_expansion(alpha):
-                before, labels = labels, _read(graph, sites)
+            if tried.expand(graph, alpha):
+                before, labels = labels, tried.labels
                 counts = np.bincount(labels, minlength=n_labels)
                 dirty = bounds.moved(before, labels)
         current = graph.energy
