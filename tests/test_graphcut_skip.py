@@ -103,21 +103,27 @@ def test_skipping_cycles_give_the_labelling_of_plain_cycles(monkeypatch, seed,
     assert fast.energy == plain.energy
 
 
+def counted_moves(monkeypatch) -> list[int]:
+    """The labels of every gco expansion move made from now on (in call order)."""
+    import gco
+
+    calls: list[int] = []
+    original = gco.GCOGeneralGraph.alpha_expansion
+
+    def counting(self, alpha):
+        calls.append(alpha)
+        return original(self, alpha)
+
+    monkeypatch.setattr(gco.GCOGeneralGraph, "alpha_expansion", counting)
+    return calls
+
+
 @needs_gco
 def test_skipping_moves_fewer_labels(monkeypatch) -> None:
     monkeypatch.setattr(gs, "MIN_ENTRIES", 0)
     monkeypatch.setattr(gs, "MIN_SITES", 0)
     data, edges, weights, label_cost = strokes(0, 360, 120)
-    import gco
-
-    tried: list[int] = []
-    original = gco.GCOGeneralGraph.alpha_expansion
-
-    def counting(self, alpha):
-        tried.append(alpha)
-        return original(self, alpha)
-
-    monkeypatch.setattr(gco.GCOGeneralGraph, "alpha_expansion", counting)
+    tried = counted_moves(monkeypatch)
     graphcut.expand(data, edges, weights, label_cost, 8, backend="gco")
     plain = len(tried)
     tried.clear()
@@ -141,16 +147,7 @@ def test_moves_known_to_change_nothing_are_skipped_with_the_same_labelling(
     monkeypatch.setattr(gs, "MIN_SITES", 0)
     make = chains if seed % 2 else strokes
     data, edges, weights, label_cost = make(seed, 360, 120, 8.0 * (seed % 3 > 0))
-    import gco
-
-    calls: list[int] = []
-    original = gco.GCOGeneralGraph.alpha_expansion
-
-    def counting(self, alpha):
-        calls.append(alpha)
-        return original(self, alpha)
-
-    monkeypatch.setattr(gco.GCOGeneralGraph, "alpha_expansion", counting)
+    calls = counted_moves(monkeypatch)
     known = graphcut.Tried.known
     monkeypatch.setattr(graphcut.Tried, "known", lambda self, alpha: False)
     every = graphcut.expand(data, edges, weights, label_cost, 8, backend="gco", skip=skip)
