@@ -252,22 +252,38 @@ class Tried:
     """
 
     def __init__(self, graph) -> None:
+        self.graph = graph
         self.sites = int(graph.num_sites)
-        self.labels = _read(graph, self.sites)
+        self._labels: NDArray[np.int64] | None = _read(graph, self.sites)
+        self.energy = float(graph.energy)
         self.version = 0  # moves that changed the labelling so far
         self.unchanged_at = np.full(int(graph.num_labels), -1, np.int64)
+
+    @property
+    def labels(self) -> NDArray[np.int64]:
+        """The labelling now (read from the graph once after each change)."""
+        if self._labels is None:
+            self._labels = _read(self.graph, self.sites)
+        return self._labels
 
     def known(self, alpha: int) -> bool:
         """Whether ``alpha``'s move already left this very labelling unchanged."""
         return bool(self.unchanged_at[alpha] == self.version)
 
     def expand(self, graph, alpha: int) -> bool:
-        """``graph.alpha_expansion(alpha)``, noted; whether it changed the labelling (then
-        ``labels`` are the new ones)."""
+        """``graph.alpha_expansion(alpha)``, noted; whether it changed the labelling.
+
+        The energy is a function of the labels, so a new energy means new labels; only a
+        ``True`` at the same energy is checked against the labels read back."""
         if graph.alpha_expansion(alpha):
+            energy = float(graph.energy)
+            if energy != self.energy:
+                self.energy, self._labels = energy, None
+                self.version += 1
+                return True
             labels = _read(graph, self.sites)
             if not np.array_equal(labels, self.labels):
-                self.labels = labels
+                self._labels = labels
                 self.version += 1
                 return True
         self.unchanged_at[alpha] = self.version
