@@ -54,3 +54,17 @@ def test_the_oracle_pool_holds_every_true_motion_and_is_undone():
     moved = setup.p[core] @ truth[root, :, :2].T + truth[root, :, 2]
     true1 = setup.norm.to_units(case.points_at(s.curve[core], s.t[core], 1.0))
     assert np.median(np.linalg.norm(moved - true1, axis=1)) < 1.0
+
+
+def test_the_energy_probe_prices_the_truth_higher_when_the_limb_bends():
+    # --energy: the first forward cut beside the true parts' own labelling. Bending the
+    # limb raises what its true motions cost per sample (the shape contexts change under
+    # articulation, docs/solver.md "Session 17"); on this limb, as on every soft case
+    # measured, the cut finds an energy at most the truth's, whose labels it also had.
+    rigid = soft_diagnose.first_cut_energy(_case(0.0), DEFAULT_CONFIG)
+    bent = soft_diagnose.first_cut_energy(_case(30.0), DEFAULT_CONFIG)
+    for row in (rigid, bent):
+        assert row["labels"] > row["parts"]  # the initial pool and the true motions
+        assert 0.0 < row["cut"] <= row["truth"] + 1e-6
+        assert row["cut labels"] >= 1
+    assert bent["data truth"] > rigid["data truth"]
