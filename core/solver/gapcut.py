@@ -21,11 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry import Array
-from .graphcut_maxflow import _cut_batch, label_cost_graph
+from .graphcut_maxflow import RELATIVE_TOLERANCE, _cut_batch, label_cost_graph
 from .progress import checkpoint
-
-#: A move is applied when it lowers the energy by more than this fraction of it.
-RELATIVE_TOLERANCE = 1e-9
 
 
 def pair_costs(matrices: Array, mid: Array, weights: Array, gap_weight: float, gap_cap: float,
@@ -62,9 +59,10 @@ def gap_energy(data: Array, edges: NDArray[np.int64], pair: Array, label_cost: f
 
 
 def _move_graph(data: Array, edges: NDArray[np.int64], cost, labels: NDArray[np.int64],
-                label_cost: float, alpha: int):
+                label_cost: float, alpha: int, now: Array | None = None):
     """The s-t graph of expanding ``alpha`` (x_p = 1: site p takes α; sink side), in the
-    tuple layout of :func:`.graphcut_maxflow._cut_batch`."""
+    tuple layout of :func:`.graphcut_maxflow._cut_batch`; ``now`` the edges' pair costs at
+    ``labels`` when the caller has them."""
     f = labels
     sites_all = data.shape[0]
     active = f != alpha
@@ -72,7 +70,7 @@ def _move_graph(data: Array, edges: NDArray[np.int64], cost, labels: NDArray[np.
     node = np.cumsum(active) - 1
     fa, fb = f[edges[:, 0]], f[edges[:, 1]]
     alpha_e = np.full(len(edges), alpha)
-    e_ab = cost(fa, fb)  # A = V(f_p, f_q)
+    e_ab = cost(fa, fb) if now is None else now  # A = V(f_p, f_q)
     e_pa = cost(fa, alpha_e)  # B = V(f_p, α)
     e_aq = cost(alpha_e, fb)  # C = V(α, f_q)
     keep = data[np.arange(sites_all), f].copy()  # cost of x_p = 0
@@ -145,13 +143,14 @@ def refine(data: Array, edges: NDArray[np.int64], weights: Array, points: Array,
         return pair_costs(matrices, mid, weights, gap_weight, gap_cap, a, b)
 
     f = labels.copy()
-    current = gap_energy(data, edges, cost(f[edges[:, 0]], f[edges[:, 1]]), label_cost, f)
+    now = cost(f[edges[:, 0]], f[edges[:, 1]])  # the pair costs at ``f``
+    current = gap_energy(data, edges, now, label_cost, f)
     for _ in range(max_cycles):
         improved = False
         for alpha in shortlist(data, f, candidates):
             if checkpoint(cancel, 1.0):
                 return f, True
-            graph = _move_graph(data, edges, cost, f, label_cost, int(alpha))
+            graph = _move_graph(data, edges, cost, f, label_cost, int(alpha), now)
             if graph[0].size == 0:
                 continue
             moves = _cut_batch([graph])[0]
@@ -159,10 +158,10 @@ def refine(data: Array, edges: NDArray[np.int64], weights: Array, points: Array,
                 continue
             trial = f.copy()
             trial[graph[0][moves]] = alpha
-            e = gap_energy(data, edges, cost(trial[edges[:, 0]], trial[edges[:, 1]]),
-                           label_cost, trial)
+            pair = cost(trial[edges[:, 0]], trial[edges[:, 1]])
+            e = gap_energy(data, edges, pair, label_cost, trial)
             if e < current - RELATIVE_TOLERANCE * abs(current):
-                f, current, improved = trial, e, True
+                f, now, current, improved = trial, pair, e, True
         if not improved:
             break
     return f, False

@@ -270,11 +270,12 @@ class Tried:
         """Whether ``alpha``'s move already left this very labelling unchanged."""
         return bool(self.unchanged_at[alpha] == self.version)
 
-    def expand(self, graph, alpha: int) -> bool:
+    def expand(self, alpha: int) -> bool:
         """``graph.alpha_expansion(alpha)``, noted; whether it changed the labelling.
 
         The energy is a function of the labels, so a new energy means new labels; only a
         ``True`` at the same energy is checked against the labels read back."""
+        graph = self.graph
         if graph.alpha_expansion(alpha):
             energy = float(graph.energy)
             if energy != self.energy:
@@ -306,7 +307,7 @@ def _cycles(graph, order: NDArray[np.int64], max_cycles: int, cancel,
                 continue
             if cancel is not None and cancel.is_set():
                 return True
-            tried.expand(graph, alpha)
+            tried.expand(alpha)
         current = graph.energy
         if _converged(current, previous):
             break
@@ -324,7 +325,7 @@ def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Arra
     the trees it touched are recomputed before the next label is judged. So the labellings
     are those of plain cycles (tested), from the few moves that can change them; whether
     cancel stopped it. Labels ``tried`` knows change nothing are skipped too."""
-    sites, n_labels = data.shape
+    n_labels = data.shape[1]
     tried = Tried(graph) if tried is None else tried
     labels = tried.labels
     bounds = TreeBounds(data, edges, weights, label_cost, labels)
@@ -347,7 +348,7 @@ def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Arra
                 continue
             if cancel is not None and cancel.is_set():
                 return True
-            if tried.expand(graph, alpha):
+            if tried.expand(alpha):
                 before, labels = labels, tried.labels
                 counts = np.bincount(labels, minlength=n_labels)
                 dirty = bounds.moved(before, labels)
