@@ -60,12 +60,14 @@ def export_folder(folder: PathLike) -> Iterator[Path]:
     created = _make_folders(folder)
     try:
         with _locked(folder):
-            yield folder
-    except BaseException:
-        _remove_created(created)
-        raise
-    else:
-        _remove_created(created, only_if_empty=True)
+            try:
+                yield folder
+            except BaseException:  # still locked: what is in a new folder is this export's
+                if created:
+                    _clear(folder, keep=folder / LOCK_NAME)
+                raise
+    finally:  # unlocked: only empty ones go (a refused export's new folder is the holder's)
+        _remove_empty(created)
 
 
 def _make_folders(folder: Path) -> list[Path]:
@@ -86,16 +88,22 @@ def _make_folders(folder: Path) -> list[Path]:
     return missing[::-1]
 
 
-def _remove_created(created: list[Path], only_if_empty: bool = False) -> None:
-    """Remove the folders this export created (deepest first)."""
+def _clear(folder: Path, keep: Path) -> None:
+    """Delete what is in ``folder`` (a folder this export created and still holds the lock
+    ``keep`` of), except ``keep``."""
+    with contextlib.suppress(OSError):
+        for child in folder.iterdir():
+            if child == keep:
+                continue
+            if child.is_dir() and not child.is_symlink():
+                shutil.rmtree(child, ignore_errors=True)
+            else:
+                child.unlink()
+
+
+def _remove_empty(created: list[Path]) -> None:
+    """Remove the folders this export created that are empty (deepest first)."""
     for path in reversed(created):
-        if not only_if_empty:
-            with contextlib.suppress(OSError):
-                for child in path.iterdir():
-                    if child.is_dir() and not child.is_symlink():
-                        shutil.rmtree(child, ignore_errors=True)
-                    else:
-                        child.unlink()
         with contextlib.suppress(OSError):
             path.rmdir()
 

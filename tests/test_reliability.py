@@ -169,6 +169,43 @@ def test_a_second_export_into_a_busy_folder_is_refused(made, tmp_path, capsys) -
     assert len(_set(out)) == 3 and not (out / exportset.LOCK_NAME).exists()
 
 
+def test_an_export_refused_from_a_folder_it_created_leaves_the_holders_files(
+        tmp_path, monkeypatch) -> None:
+    # two exports into a new folder: this one creates it, the other locks it first and
+    # stages its frames; the refused one must not clear the folder it "created"
+    out = tmp_path / "new" / "frames"
+    made_folders = exportset._make_folders
+    held = []
+
+    def created_then_taken(folder):
+        created = made_folders(folder)
+        fd = os.open(folder / exportset.LOCK_NAME, os.O_RDWR | os.O_CREAT)
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        (folder / ".toonrig-stage-other").mkdir()
+        (folder / ".toonrig-stage-other" / "frame_0000.svg").write_text("<svg/>")
+        held.append(fd)
+        return created
+
+    monkeypatch.setattr(exportset, "_make_folders", created_then_taken)
+    try:
+        with (pytest.raises(OutputError, match="another toonrig export"),
+              exportset.export_folder(out)):
+            pass
+        assert (out / exportset.LOCK_NAME).exists()
+        assert (out / ".toonrig-stage-other" / "frame_0000.svg").read_text() == "<svg/>"
+    finally:
+        for fd in held:
+            os.close(fd)
+
+
+def test_a_failed_export_into_a_new_folder_removes_it_and_what_it_wrote(tmp_path) -> None:
+    out = tmp_path / "new" / "frames"
+    with pytest.raises(RuntimeError), exportset.export_folder(out) as folder:
+        (folder / "frame_0000.svg").write_text("<svg/>")
+        raise RuntimeError("cancelled")
+    assert not (tmp_path / "new").exists()
+
+
 def test_two_real_processes_never_mix_their_sets(made, tmp_path) -> None:
     rig_file = _copy(made, tmp_path / "r")
     out = tmp_path / "frames"
