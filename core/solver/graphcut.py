@@ -201,7 +201,8 @@ def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
 
     sites, n_labels = data.shape
     graph = gco.GCOGeneralGraph(sites, n_labels)
-    graph.set_data_cost(np.ascontiguousarray(data, dtype=np.float64))
+    costs = np.ascontiguousarray(data, dtype=np.float64)
+    graph.set_data_cost(costs)
     for (a, b), w in zip(edges.tolist(), weights.tolist(), strict=True):
         graph.set_neighbors(a, b, w)
     if label_cost > 0.0:
@@ -212,7 +213,7 @@ def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
         graph.set_label(s, start)
     short = short_labels(data, shortlist, start)
     order = np.arange(n_labels)
-    tried = Tried(graph)
+    tried = Tried(graph, costs)
     if short is None and skip and big_problem(data):
         cancelled = (_cycles(graph, order, 1, cancel, tried)
                      or _skipping_cycles(graph, data, edges, weights, label_cost, max_cycles - 1,
@@ -220,7 +221,7 @@ def _expand_gco(data: Array, edges: NDArray[np.int64], weights: Array, label_cos
     elif short is None:
         cancelled = _cycles(graph, order, max_cycles, cancel, tried)
     else:  # one cycle over the short list, then only the labels that could still help
-        cancelled = (_cycles(graph, short, 1, cancel)
+        cancelled = (_cycles(graph, short, 1, cancel, tried)
                      or _certify(graph, data, edges, weights, label_cost, max_cycles, cancel))
     labels = _read(graph, sites)
     return Labelling(labels, energy(data, edges, weights, label_cost, labels), cancelled)
@@ -243,19 +244,33 @@ class Tried:
     may skip such labels and make the same moves as trying them: the same labellings from
     fewer max-flows (the last cycle of a cut, which only confirms that nothing moves, is
     mostly skipped). ``alpha_expansion`` answers ``True`` for some moves that change no label
-    (252 of 354 in boy.svg's later cycles), so a ``True`` is checked against the labels.
+    (252 of 354 in boy.svg's later cycles: the max-flow's value rounds below the energy
+    before), and some moves do change labels at an unchanged energy (sites trading labels of
+    equal cost: the fish example has them), so a ``True`` that leaves the energy as it was
+    is checked against the labels last read (the first such move after a change reads them
+    and counts as unchanged, as before Round 10). Reading every label back site by site
+    took 3 ms a check at 10,000 samples (2 s of a 22 s solve), so the check is cheaper and
+    as exact: if the energy's three parts (data, smooth, label; sums gco computes in C) are
+    unchanged too, a changed set of sites must trade costs that cancel, so one of them had a
+    cost at ``alpha`` no higher than at its label (up to the sums' rounding); only those
+    sites are read back.
 
     Parameters
     ----------
     graph : gco.GCOGeneralGraph
         With its starting labels set.
+    data : (sites, labels) float64
+        The graph's data costs.
     """
 
-    def __init__(self, graph) -> None:
+    def __init__(self, graph, data: Array) -> None:
         self.graph = graph
+        self.data = data
         self.sites = int(graph.num_sites)
         self._labels: NDArray[np.int64] | None = _read(graph, self.sites)
+        self._costs: Array | None = None  # each site's data cost at its label now
         self.energy = float(graph.energy)
+        self.parts = _parts(graph)
         self.version = 0  # moves that changed the labelling so far
         self.unchanged_at = np.full(int(graph.num_labels), -1, np.int64)
 
@@ -263,7 +278,7 @@ class Tried:
     def labels(self) -> NDArray[np.int64]:
         """The labelling now (read from the graph once after each change)."""
         if self._labels is None:
-            self._labels = _read(self.graph, self.sites)
+            self._labels, self._costs = _read(self.graph, self.sites), None
         return self._labels
 
     def known(self, alpha: int) -> bool:
@@ -273,30 +288,48 @@ class Tried:
     def expand(self, alpha: int) -> bool:
         """``graph.alpha_expansion(alpha)``, noted; whether it changed the labelling.
 
-        The energy is a function of the labels, so a new energy means new labels; only a
-        ``True`` at the same energy is checked against the labels read back."""
+        The energy is a function of the labels, so a new energy means new labels; a
+        ``True`` at the same energy is checked (:meth:`_moved`)."""
         graph = self.graph
         if graph.alpha_expansion(alpha):
-            energy = float(graph.energy)
-            if energy != self.energy:
-                self.energy, self._labels = energy, None
-                self.version += 1
-                return True
-            labels = _read(graph, self.sites)
-            if not np.array_equal(labels, self.labels):
-                self._labels = labels
+            energy, parts = float(graph.energy), _parts(graph)
+            if energy != self.energy or parts != self.parts or self._moved(alpha):
+                self.energy, self.parts, self._labels = energy, parts, None
                 self.version += 1
                 return True
         self.unchanged_at[alpha] = self.version
         return False
 
+    def _moved(self, alpha: int) -> bool:
+        """Whether a move to ``alpha`` that left the energy and its parts as they were
+        relabelled a site: one whose cost at ``alpha`` is within the sums' rounding of, or
+        below, its cost now (any set of sites whose changes cancel has one)."""
+        if self._labels is None:  # not read since the last change: read now, count unchanged
+            self._labels, self._costs = _read(self.graph, self.sites), None
+            return False
+        labels = self._labels
+        if self._costs is None:
+            self._costs = self.data[np.arange(self.sites), labels]
+        slack = _TIE_ROUNDING * max(1.0, abs(self.parts[0]))
+        sites = np.flatnonzero((self.data[:, alpha] <= self._costs + slack) & (labels != alpha))
+        get = self.graph.get_label
+        return any(get(s) == alpha for s in sites.tolist())
 
-def _cycles(graph, order: NDArray[np.int64], max_cycles: int, cancel,
-            tried: Tried | None = None) -> bool:
+
+#: Relative rounding of gco's sums of float64 costs below which a set of changes may cancel
+#: exactly (far above ``sites * 2**-52`` for any drawing).
+_TIE_ROUNDING = 1e-9
+
+
+def _parts(graph) -> tuple[float, float, float]:
+    """The data, smooth and label sums of a gco graph's energy now."""
+    return float(graph.data_energy), float(graph.smooth_energy), float(graph.label_energy)
+
+
+def _cycles(graph, order: NDArray[np.int64], max_cycles: int, cancel, tried: Tried) -> bool:
     """Expansion cycles over the labels ``order`` until one lowers the energy no more (at
     most ``max_cycles``), each skipping the labels ``tried`` knows change nothing; whether
     cancel stopped them."""
-    tried = Tried(graph) if tried is None else tried
     previous = np.inf
     for _ in range(max_cycles):
         # One cycle, label by label (what ``graph.expansion(1)`` does, with the same labels
@@ -326,7 +359,7 @@ def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Arra
     are those of plain cycles (tested), from the few moves that can change them; whether
     cancel stopped it. Labels ``tried`` knows change nothing are skipped too."""
     n_labels = data.shape[1]
-    tried = Tried(graph) if tried is None else tried
+    tried = Tried(graph, data) if tried is None else tried
     labels = tried.labels
     bounds = TreeBounds(data, edges, weights, label_cost, labels)
     counts = np.bincount(labels, minlength=n_labels)
