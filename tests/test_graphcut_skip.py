@@ -161,3 +161,48 @@ def test_moves_known_to_change_nothing_are_skipped_with_the_same_labelling(
         assert len(calls) <= every_calls
     else:  # at least the last cycle's confirmations were skipped
         assert len(calls) < every_calls
+
+
+class _TieGraph:
+    """A gco graph whose next move to ``alpha`` relabels ``sites`` without changing any cost
+    (labels of equal cost there, no neighbours) and answers True, as gco does when the
+    max-flow's value rounds below the energy before; other moves are the real ones."""
+
+    def __init__(self, graph, alpha: int, sites: list[int]) -> None:
+        self._graph, self._alpha, self._sites = graph, alpha, sites
+
+    def __getattr__(self, name):
+        return getattr(self._graph, name)
+
+    def alpha_expansion(self, alpha: int) -> bool:
+        if alpha != self._alpha:
+            return self._graph.alpha_expansion(alpha)
+        for s in self._sites:
+            self._graph.set_label(s, alpha)
+        return True
+
+
+@needs_gco
+@pytest.mark.parametrize(("flipped", "label_cost"),
+                         [([], 2.0), ([3], 0.0), ([0, 5], 0.0), (list(range(6)), 2.0)])
+def test_a_true_move_at_the_same_energy_is_checked_against_the_labels(flipped,
+                                                                       label_cost) -> None:
+    # labels 1 and 2 cost the same everywhere, so a move 1 -> 2 keeps the energy and each
+    # of its parts: Tried must still see that labels changed (and not when none did)
+    import gco
+
+    data = np.tile(np.array([5.0, 1.0, 1.0, 3.0]), (6, 1))
+    graph = gco.GCOGeneralGraph(6, 4)
+    graph.set_data_cost(data)
+    if label_cost:
+        graph.set_label_cost(label_cost)
+    for s in range(6):
+        graph.set_label(s, 1)
+    tie = _TieGraph(graph, 2, flipped)
+    tried = graphcut.Tried(tie, data)
+    energy = tried.energy
+    assert tried.expand(2) is bool(flipped)
+    assert tried.energy == energy == float(graph.energy)
+    assert tried.version == int(bool(flipped))
+    assert tried.known(2) is not bool(flipped)
+    assert tried.labels.tolist() == [2 if s in flipped else 1 for s in range(6)]
