@@ -130,6 +130,14 @@ class Config:
     tangent_weight: float = 2.0
     #: Weight of the shape-context disagreement (L1 of two histograms, 0..2) added to the cost.
     descriptor_weight: float = 5.0
+    #: Most a sample's shape-context disagreement may count (L1, 0..2; 0: no cap, the
+    #: default). Under articulation a context that straddles a joint disagrees at the true
+    #: motion (the neighbouring part turned), and those samples pulled the labels onto slid
+    #: or swapped places (docs/solver.md, "Session 18"). 0.6 helps drawings whose parts
+    #: bend inside one outline (soft held out t = 1/2 1.48 -> 1.15 %, silhouettes 1.82 ->
+    #: 0.85 %) but loses where only the contexts tell a symmetric part's ends apart
+    #: (``turns.py`` held out 0.940 -> 0.911, tuning 0.958 -> 0.805).
+    descriptor_cap: float = 0.0
     #: Resolution (cells along the longest side) of the distance field used for nearest points.
     distance_grid: int = 256
     #: Curves a match is scored against at each cell of that field: 1 (the default) is the
@@ -583,6 +591,11 @@ class Config:
         hybrid's ``sample_label_iterations``; 0 without whole-curve clusters)."""
         return self.sample_label_iterations if self.curve_level_clusters else 0
 
+    @property
+    def context_cap(self) -> float:
+        """``descriptor_cap`` as the bound the data costs apply (``inf``: no cap)."""
+        return self.descriptor_cap if self.descriptor_cap > 0.0 else float("inf")
+
     def to_dict(self) -> dict[str, Any]:
         """All fields as a JSON-ready dict."""
         return asdict(self)
@@ -610,7 +623,7 @@ class Config:
                      "elastic_weight", "elastic_cap", "elastic_window", "elastic_step_penalty",
                      "elastic_min_share", "elastic_start_window", "elastic_prior",
                      "elastic_min_length", "elastic_min_bend", "elastic_min_branch_length",
-                     "elastic_candidate_gap", "gap_weight"):
+                     "elastic_candidate_gap", "gap_weight", "descriptor_cap"):
             value = getattr(self, name)
             if not (value >= 0.0) or value != value or value == float("inf"):
                 problems.append(f"{name} must be a finite number >= 0")

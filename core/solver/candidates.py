@@ -289,7 +289,7 @@ def _cost_matrix(
             kernels.cost_block(cos[sl], sin[sl], pool.shift[sl], sign[sl], pool.mirror[sl],
                                points, tangents, descriptors, mirrored, field, cap,
                                config.tangent_weight, config.descriptor_weight,
-                               config.mirror_penalty, out, start)
+                               config.mirror_penalty, out, start, config.context_cap)
 
         starts = range(0, len(pool), step)
         for k in range(0, len(starts), threads):
@@ -336,7 +336,8 @@ def _cost_matrix(
                 if mirrored is not None:
                     desc = np.where(chunk.mirror[li, None], mirrored[si], desc)
             block[li, si] = point_costs(field, tp[li, si], tt[li, si], cap,
-                                        config.tangent_weight, desc, config.descriptor_weight)
+                                        config.tangent_weight, desc, config.descriptor_weight,
+                                        config.context_cap)
         if chunk.mirror.any():
             block[chunk.mirror] = np.minimum(block[chunk.mirror] + config.mirror_penalty, cap)
         out[:, start : start + len(chunk)] = block.T
@@ -385,7 +386,10 @@ def _dense_costs(pool: Candidates, sl: slice, points: Array, tangents: Array,
     n = points.shape[0]
     qrow = np.arange(n)[None, :] + n * mirror[:, None]
     frow = field.context_sample[idx] + (field.descriptors.shape[0] // 2) * (signed < 0.0)
-    term = config.descriptor_weight * table[qrow, frow]
+    l1 = table[qrow, frow]
+    if config.context_cap < np.inf:
+        l1 = np.minimum(l1, np.float32(config.context_cap))
+    term = config.descriptor_weight * l1
     cost = np.where(cost < cap, cost + term, cost)
     cost = np.where(near, np.minimum(cost, cap), cap)
     if mirror.any():

@@ -399,6 +399,7 @@ def point_costs(
     tangent_weight: float,
     query_descriptor: NDArray[np.float32] | None = None,
     descriptor_weight: float = 0.0,
+    descriptor_cap: float = np.inf,
 ) -> Array:
     """Robust data cost of query points against a frame (eq. 4.3, extended).
 
@@ -414,7 +415,8 @@ def point_costs(
         Shape contexts of the query points (in their own frame); with ``descriptor_weight``
         their L1 distance to the matched point's context (straight or reversed, as the
         tangents agree) is added: shapes that fit locally but differ around (an arc that
-        slides along itself, the thesis's C-shape ambiguity) then cost more.
+        slides along itself, the thesis's C-shape ambiguity) then cost more, by at most
+        ``descriptor_cap`` (``Config.context_cap``).
     """
     idx, inside = field.nearest(query)
     contexts = None
@@ -423,7 +425,7 @@ def point_costs(
         rows = np.arange(flat.shape[0]).reshape(query_descriptor.shape[:-1])
         contexts = ContextTerm(flat, np.broadcast_to(rows, idx.shape))
     cost = costs_at(field, query, query_tangent, idx, cap, tangent_weight, contexts,
-                    descriptor_weight)
+                    descriptor_weight, descriptor_cap)
     cost[~inside] = cap
     return cost
 
@@ -481,7 +483,7 @@ def context_table(query: NDArray[np.float32], nearest: NearestField) -> NDArray[
 
 def costs_at(field: NearestField, query: Array, query_tangent: Array, idx: NDArray[np.int64],
              cap: float, tangent_weight: float, contexts: ContextTerm | None = None,
-             descriptor_weight: float = 0.0) -> Array:
+             descriptor_weight: float = 0.0, descriptor_cap: float = np.inf) -> Array:
     """:func:`point_costs` of query points whose nearest dense points ``idx`` are known.
 
     The grid test is the caller's (a point outside the grid costs ``cap``; ``idx`` there is
@@ -501,5 +503,7 @@ def costs_at(field: NearestField, query: Array, query_tangent: Array, idx: NDArr
             diff = contexts.table[qrow, row]
         else:
             diff = np.abs(field.descriptors[row] - contexts.descriptors[qrow]).sum(-1)
+        if descriptor_cap < np.inf:
+            diff = np.minimum(diff, np.float32(descriptor_cap))
         cost[open_] += descriptor_weight * diff
     return np.minimum(cost, cap)

@@ -93,7 +93,7 @@ def cost_block(cos: np.ndarray, sin: np.ndarray, shift: np.ndarray, sign: np.nda
                mirror: np.ndarray, points: np.ndarray, tangents: np.ndarray,
                desc: np.ndarray | None, mdesc: np.ndarray | None, field: Any, cap: float,
                tangent_weight: float, descriptor_weight: float, mirror_penalty: float,
-               out: np.ndarray, col0: int) -> None:
+               out: np.ndarray, col0: int, descriptor_cap: float = np.inf) -> None:
     """Fill ``out[:, col0 : col0 + L]`` with the data costs of ``L`` candidates (compiled).
 
     Parameters
@@ -107,6 +107,8 @@ def cost_block(cos: np.ndarray, sin: np.ndarray, shift: np.ndarray, sign: np.nda
         The points' shape contexts and their mirror images (``None``: no context term).
     field : NearestField
     out : (N, >= col0 + L) float64
+    descriptor_cap : float
+        Most a context's L1 counts (``Config.context_cap``; ``inf``: no cap).
     """
     kernels = _load()
     assert kernels is not None
@@ -122,8 +124,8 @@ def cost_block(cos: np.ndarray, sin: np.ndarray, shift: np.ndarray, sign: np.nda
         np.ascontiguousarray(mdesc), use_desc, float(field.origin[0]), float(field.origin[1]),
         float(field.cell), field.distance, field.index, field.points, field.tangents,
         field.context_sample, field.descriptors, float(cap), np.float32(cap),
-        float(tangent_weight), np.float32(descriptor_weight), float(mirror_penalty), out,
-        int(col0))
+        float(tangent_weight), np.float32(descriptor_weight), np.float32(descriptor_cap),
+        float(mirror_penalty), out, int(col0))
 
 
 def support_block(cos: np.ndarray, sin: np.ndarray, shift: np.ndarray, sign: np.ndarray,

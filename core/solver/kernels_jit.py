@@ -57,7 +57,7 @@ def costs(cos: Any, sin: Any, shift: Any, sign: Any, mirror: Any, points: Any,
           tangents: Any, desc: Any, mdesc: Any, use_desc: bool, ox: float, oy: float,
           cell: float, dist_grid: Any, index_grid: Any, fpoints: Any, ftangents: Any,
           context_sample: Any, fdesc: Any, cap: float, cap32: Any, tangent_weight: float,
-          weight32: Any, mirror_penalty: float, out: Any, col0: int) -> None:
+          weight32: Any, ctx_cap32: Any, mirror_penalty: float, out: Any, col0: int) -> None:
     # pragma: no cover - compiled
     h, w = dist_grid.shape
     n = points.shape[0]
@@ -99,7 +99,10 @@ def costs(cos: Any, sin: Any, shift: Any, sign: Any, mirror: Any, points: Any,
                                     buf[d] = abs(fdesc[row, d] - mdesc[i, d])
                                 else:
                                     buf[d] = abs(fdesc[row, d] - desc[i, d])
-                            value += np.float64(weight32 * reduce32(buf, width))
+                            l1 = reduce32(buf, width)
+                            if l1 > ctx_cap32:
+                                l1 = ctx_cap32
+                            value += np.float64(weight32 * l1)
                         value = min(value, cap)
                 if mir:
                     value = min(value + mirror_penalty, cap)
