@@ -136,7 +136,8 @@ class Config:
     #: or swapped places (docs/solver.md, "Session 18"). 0.6 helps drawings whose parts
     #: bend inside one outline (soft held out t = 1/2 1.48 -> 1.15 %, silhouettes 1.82 ->
     #: 0.85 %) but loses where only the contexts tell a symmetric part's ends apart
-    #: (``turns.py`` held out 0.940 -> 0.911, tuning 0.958 -> 0.805).
+    #: (``turns.py`` held out 0.940 -> 0.911, tuning 0.958 -> 0.805), and one test leg's knee
+    #: tears with it (``tools/bending_renders.py``).
     descriptor_cap: float = 0.0
     #: Resolution (cells along the longest side) of the distance field used for nearest points.
     distance_grid: int = 256
