@@ -210,3 +210,39 @@ def test_two_threads_fill_the_data_costs_as_one_does(problem, monkeypatch):
 def test_cost_threads_is_validated():
     with pytest.raises(ValueError, match="cost_threads"):
         Config(cost_threads=0)
+
+
+def test_the_next_pools_table_checks_cancel_block_by_block():
+    """The next pool's saved-cost table (``n x`` initial labels: over a second at 20,000
+    samples) asks its checkpoint before each block, and stops when told."""
+    rng = np.random.default_rng(5)
+    now, table = rng.uniform(0, 20, 400), rng.uniform(0, 20, (400, 90))
+    asked: list[float] = []
+    want = stages.saved_costs(now, table, 4000)
+    got = stages.saved_costs(now, table, 4000, lambda f: asked.append(f) or False)
+    assert got is not None and np.array_equal(got, want)  # the same sums, bit for bit
+    assert len(asked) == 9 and asked == sorted(asked)  # a check per block of 10 columns
+    assert stages.saved_costs(now, table, 4000, lambda f: f > 0.5) is None
+
+
+def test_a_cancel_during_the_next_pool_stops_the_solve(problem, monkeypatch):
+    """Cancel set while the next pool is built: the solve stops there (``None``) instead of
+    running that iteration's cuts."""
+    from toonrig.core.solver import loop
+
+    _, config = problem
+    cancel = threading.Event()
+    original = stages.saved_costs
+    entered: list[bool] = []
+
+    def cancelled_midway(now, initial, elements, checkpoint=None):
+        cancel.set()
+        entered.append(checkpoint is not None and bool(checkpoint(0.0)))
+        return original(now, initial, elements, checkpoint)
+
+    monkeypatch.setattr(stages, "saved_costs", cancelled_midway)
+    ref, dfm = strokes(60), strokes(60)
+    dfm = geo.apply(geo.rigid(0.2, np.array([1.0, 0.0])), dfm)
+    result = loop.solve(drawing_from_curves(ref), drawing_from_curves(dfm),
+                        config.replace(iterations=3, random_choices=False), cancel)
+    assert result is None and entered == [True]

@@ -141,8 +141,10 @@ def iter_solve(
                       def_ids=np.full(pool_setup.m, -1, np.int64))
     else:  # another correction: the last iterations again, from where the last solve ended
         first = runs - config.resolve_iterations
-        state = stages.warm_start(setup, warm, initial, config, rng)
-        state = state.but(pool=constraints.with_candidates(state.pool, active))
+        warmed = stages.warm_start(setup, warm, initial, config, rng, watch.heartbeat)
+        if warmed is None:
+            return None
+        state = warmed.but(pool=constraints.with_candidates(warmed.pool, active))
     full = small is None  # whether the iterations run at full resolution yet
 
     def snap(state: State, stage: str, it: int, energy: float) -> Snapshot:
@@ -171,10 +173,13 @@ def iter_solve(
             energies = state.energies
             # its pool: the coarse handles, their half-turns and joint-keeping alternatives and
             # ``refine_random_labels`` of the initial pool
-            state = stages.warm_start(setup, small.carry(state), initial,
-                                      config.replace(random_labels=config.refine_random_labels),
-                                      rng).but(energies=energies)
-            state = state.but(pool=constraints.with_candidates(state.pool, active))
+            warmed = stages.warm_start(setup, small.carry(state), initial,
+                                       config.replace(random_labels=config.refine_random_labels),
+                                       rng, watch.heartbeat)
+            if warmed is None:
+                return None
+            state = warmed.but(energies=energies,
+                               pool=constraints.with_candidates(warmed.pool, active))
         hook = constraints.cost_hook(here, config)
         if small is None and it >= max(1, config.elastic_after):
             state, goal = stages.elastic(setup, state, config)
@@ -222,8 +227,10 @@ def iter_solve(
             return None
         if it + 1 < runs_all and (full or it + 1 < runs):
             # the last iteration builds no next pool, nor the last coarse one (warm_start does)
-            state = stages.next_pool(setup, state, initial, config, rng)
-            state = state.but(pool=constraints.with_candidates(state.pool, here))
+            pooled = stages.next_pool(setup, state, initial, config, rng, watch.heartbeat)
+            if pooled is None:
+                return None
+            state = pooled.but(pool=constraints.with_candidates(pooled.pool, here))
     state = stages.prefer_rotations(setup, state, config, initial)
     if reuse is not None:
         reuse.keep_state(corrections, state)

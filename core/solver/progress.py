@@ -101,6 +101,11 @@ class Watch(threading.Event):
             self(self._fraction)  # a heartbeat from inside a long stage (e.g. between cuts)
         return self._stopped()
 
+    def heartbeat(self, fraction: float = 0.0) -> bool:
+        """A checkpoint for work between stages (the next pool): :meth:`is_set`, a cancel
+        check and a heartbeat at the stage's last fraction; ``fraction`` is not reported."""
+        return self.is_set()
+
     def _stopped(self) -> bool:
         return super().is_set() or (self.cancel is not None and self.cancel.is_set())
 

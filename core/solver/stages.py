@@ -28,7 +28,7 @@ from .elastic import target_candidates
 from .elastic import targets as elastic_targets
 from .graphcut import CutProblem
 from .joints import free_from_mirrors, handle_motion, handle_tree
-from .progress import sub
+from .progress import checkpoint, sub
 from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
 from .repair import repair_joints
 from .result import Snapshot, SolveResult
@@ -366,49 +366,58 @@ def refit(setup: Setup, state: State, config: Config) -> State:
                      def_ids=remap[def_ids])
 
 
-def _hopeful_labels(state: State, size: int, k: int, elements: int
-                    ) -> tuple[State, IntArray]:
+def _hopeful_labels(state: State, size: int, k: int, elements: int, cancel=None
+                    ) -> tuple[State, IntArray] | None:
     """The ``k`` labels of the initial pool (its first ``size`` labels) that would fit the
     reference samples this iteration's forward labelling fits worst: by ``Σ_s max(0, D(s,
     l_s) - D0(s, l))``, the data cost they could save, ties in pool order. No seed enters
     (``Config.random_choices`` off); the initial pool's costs ``D0`` are those of the first
-    iteration, whose pool it was, kept in the state."""
+    iteration, whose pool it was, kept in the state. ``None`` if ``cancel`` stopped it."""
     d_fwd, labels, initial = state.d_fwd, state.fwd_labels, state.initial_costs
     assert d_fwd is not None and labels is not None
     if initial is None:
         initial = d_fwd[:, :size]
         state = state.but(initial_costs=initial)
     now = d_fwd[np.arange(labels.size), labels]
-    gain = saved_costs(now, initial, elements)
+    gain = saved_costs(now, initial, elements, cancel)
+    if gain is None:
+        return None
     return state, np.sort(np.argsort(-gain, kind="stable")[:k])
 
 
-def saved_costs(now: Array, initial: Array, elements: int) -> Array:
+def saved_costs(now: Array, initial: Array, elements: int, cancel=None) -> Array | None:
     """``np.maximum(now[:, None] - initial, 0.0).sum(0)`` ``(L,)`` for ``now`` ``(n,)`` and
     ``initial`` ``(n, L)``, in blocks of about ``elements`` entries (issue 16: two ``n x L``
     temporaries were 800 MB at 20,000 samples). Bit for bit the same: each block's column sums
     run down the rows as the whole table's did; no block is a single column (numpy would sum
-    that one pairwise)."""
+    that one pairwise). ``cancel`` (a checkpoint) is asked before each block: ``None`` if it
+    stops the work (20,000 samples' table took over a second without a check)."""
     n, size = initial.shape
     step = max(2, elements // max(1, n))
     if size <= step:
         return np.maximum(now[:, None] - initial, 0.0).sum(0)
     out = np.empty(size)
     for start in range(0, size, step):
+        if checkpoint(cancel, start / size):
+            return None
         lo, stop = min(start, size - 2), min(size, start + step)
         out[lo:stop] = np.maximum(now[:, None] - initial[:, lo:stop], 0.0).sum(0)
     return out
 
 
 def next_pool(setup: Setup, state: State, initial: cand.Candidates, config: Config,
-              rng: np.random.Generator) -> State:
+              rng: np.random.Generator, cancel=None) -> State | None:
     """Termination criteria (4.8): the labels in use plus random labels from the initial
-    (pruned) pool, each handle's half-turn and joint-keeping alternatives."""
+    (pruned) pool, each handle's half-turn and joint-keeping alternatives; ``None`` if
+    ``cancel`` (a checkpoint) stopped it."""
     k = min(config.random_labels, len(initial))
     if config.random_choices:
         chosen = rng.choice(len(initial), size=k, replace=False)
     else:
-        state, chosen = _hopeful_labels(state, len(initial), k, config.chunk_elements)
+        hopeful = _hopeful_labels(state, len(initial), k, config.chunk_elements, cancel)
+        if hopeful is None:
+            return None
+        state, chosen = hopeful
     extra = initial.take(chosen)
     pools = [state.pool, extra]
     parents, pivots = tree(state.handles, setup.p, state.ref_ids, setup.touch, config,
@@ -422,26 +431,38 @@ def next_pool(setup: Setup, state: State, initial: cand.Candidates, config: Conf
 
 
 def warm_start(setup: Setup, state: State, initial: cand.Candidates, config: Config,
-               rng: np.random.Generator) -> State:
+               rng: np.random.Generator, cancel=None) -> State | None:
     """A re-solve's first pool from a previous solve's last state (``Config.resolve_iterations``,
     :mod:`.reuse`): its handles in use, then as :func:`next_pool` (labels that could fit the
-    samples those handles fit worst, half-turns, joint-keeping alternatives)."""
+    samples those handles fit worst, half-turns, joint-keeping alternatives). ``None`` if
+    ``cancel`` (a checkpoint) stopped it: the initial pool's costs on every sample of a big
+    drawing's refinement are seconds of work."""
     handles = state.handles
-    d_fwd = _cluster_costs(setup, config, handles, np.arange(setup.n))
+    d_fwd = _costs_on(setup, config, handles, np.arange(setup.n), cancel)
+    if d_fwd is None:
+        return None
     if state.initial_costs is None:
-        state = state.but(initial_costs=_cluster_costs(setup, config, initial.matrices(),
-                                                       np.arange(setup.n)))
+        initial_costs = _costs_on(setup, config, initial.matrices(), np.arange(setup.n), cancel)
+        if initial_costs is None:
+            return None
+        state = state.but(initial_costs=initial_costs)
     start = state.but(pool=cand.from_matrices(handles), d_fwd=d_fwd, fwd_labels=state.ref_ids)
-    return next_pool(setup, start, initial, config, rng).but(d_fwd=None, fwd_labels=None,
-                                                             energies=())
+    pooled = next_pool(setup, start, initial, config, rng, cancel)
+    return None if pooled is None else pooled.but(d_fwd=None, fwd_labels=None, energies=())
 
 
 def _cluster_costs(setup: Setup, config: Config, matrices: Array, rows: IntArray) -> Array:
     """Data costs ``(len(rows), K)`` of transforms ``(K, 2, 3)`` on some reference samples."""
-    costs = cand.cost_matrix(cand.from_matrices(matrices), setup.p[rows], setup.v[rows],
-                             setup.def_field, config, None, setup.p_desc[rows])
+    costs = _costs_on(setup, config, matrices, rows, None)
     assert costs is not None
     return costs
+
+
+def _costs_on(setup: Setup, config: Config, matrices: Array, rows: IntArray, cancel
+              ) -> Array | None:
+    """:func:`_cluster_costs`, ``None`` if ``cancel`` (a checkpoint) stopped them."""
+    return cand.cost_matrix(cand.from_matrices(matrices), setup.p[rows], setup.v[rows],
+                            setup.def_field, config, cancel, setup.p_desc[rows])
 
 
 def _same_place(matrices: Array, reference: Array, points: Array, tolerance: float
