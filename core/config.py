@@ -122,6 +122,10 @@ class Config:
     local_support: int = 12
     #: Array elements per vectorised chunk (bounds memory of the candidate stages).
     chunk_elements: int = 2_000_000
+    #: Table entries per block of the compiled data costs, a cancel check and a progress
+    #: event after each (or after each pair, with two threads): at 20,000 samples a block of
+    #: ``chunk_elements`` took 0.8 s. Blocks never change a cost (each entry is computed alone).
+    kernel_chunk_entries: int = 500_000
 
     # --- 5. data cost (eq. 4.3) ---------------------------------------------------------------
     #: Distances are truncated at this many units (robust cost; a wrong match costs at most this).
@@ -684,7 +688,7 @@ class Config:
         if not 2 <= self.motion_frames <= 1000:
             problems.append("motion_frames must be between 2 and 1000")
         for name in ("svg_max_tags", "max_coincident_curves", "context_pair_budget",
-                     "max_touching_ends"):
+                     "max_touching_ends", "kernel_chunk_entries"):
             if getattr(self, name) < 1:
                 problems.append(f"{name} must be at least 1")
         for name in ("key_min_fit", "pair_min_fit"):

@@ -206,3 +206,35 @@ def test_a_true_move_at_the_same_energy_is_checked_against_the_labels(flipped,
     assert tried.version == int(bool(flipped))
     assert tried.known(2) is not bool(flipped)
     assert tried.labels.tolist() == [2 if s in flipped else 1 for s in range(6)]
+
+
+@pytest.mark.parametrize("numba", [True, False])
+def test_tree_shares_in_blocks_of_labels_are_the_whole_updates(monkeypatch, numba) -> None:
+    # the shares are computed a block of labels at a time with a cancel check between
+    # (graphcut_skip.UPDATE_ENTRIES): the same numbers, and a cancel stops the blocks
+    import toonrig.core.solver.graphcut_skip as skip
+
+    if numba:
+        pytest.importorskip("numba")
+    else:
+        monkeypatch.setenv("TOONRIG_NO_NUMBA", "1")
+    data, edges, weights, label_cost = strokes(1, 180, 30, 8.0)
+    labels = np.random.default_rng(1).integers(0, 5, data.shape[0])
+    whole = TreeBounds(data, edges, weights, label_cost, labels)
+    monkeypatch.setattr(skip, "UPDATE_ENTRIES", 180 * 4)  # 4 labels a block
+    asked: list[int] = []
+
+    class Count:
+        def is_set(self) -> bool:
+            asked.append(1)
+            return False
+
+    blocks = TreeBounds(data, edges, weights, label_cost, labels, Count())
+    assert not blocks.cancelled and len(asked) == 7  # 8 blocks of the 30 labels
+    np.testing.assert_array_equal(blocks.shares, whole.shares)
+
+    class Stop:
+        def is_set(self) -> bool:
+            return True
+
+    assert TreeBounds(data, edges, weights, label_cost, labels, Stop()).cancelled

@@ -155,10 +155,13 @@ def test_a_graph_cut_stops_within_one_move_of_a_cancel(problem):
 @pytest.mark.parametrize("compiled", [True, False])
 def test_data_costs_check_cancel_every_chunk_of_work(problem, monkeypatch, compiled):
     """Work, not time: the data costs check cancel (and report progress) at least once per
-    ``chunk_elements`` table entries, compiled or not."""
+    ``chunk_elements`` table entries in numpy, ``kernel_chunk_entries`` compiled."""
     setup, config = problem
     pool = stages.initial_pool(setup, config, np.random.default_rng(0), None)
-    config = config.replace(chunk_elements=20 * setup.n)  # ~20 labels per check
+    # ~20 labels per check, the other path's budget far above it
+    config = (config.replace(chunk_elements=20 * setup.n, kernel_chunk_entries=10**9)
+              if not compiled else
+              config.replace(kernel_chunk_entries=20 * setup.n, chunk_elements=10**9))
     if compiled and not kernels.available():
         pytest.skip("numba is not installed")
     (_compiled if compiled else _numpy_only)(monkeypatch)
@@ -172,7 +175,8 @@ def test_data_costs_check_cancel_every_chunk_of_work(problem, monkeypatch, compi
                              setup.p_desc)
     assert costs is not None
     entries_per_check = setup.n * len(pool) / len(fractions)
-    assert entries_per_check <= config.chunk_elements
+    assert entries_per_check <= (config.kernel_chunk_entries if compiled
+                                 else config.chunk_elements)
     assert fractions == sorted(fractions) and fractions[-1] < 1.0
     stop = cand.cost_matrix(pool, setup.p, setup.v, setup.def_field, config,
                             lambda fraction: fraction > 0.3, setup.p_desc)
@@ -246,3 +250,28 @@ def test_a_cancel_during_the_next_pool_stops_the_solve(problem, monkeypatch):
     result = loop.solve(drawing_from_curves(ref), drawing_from_curves(dfm),
                         config.replace(iterations=3, random_choices=False), cancel)
     assert result is None and entered == [True]
+
+
+def test_the_cost_hooks_are_between_two_checks(problem):
+    """``oneway.costs_of`` asks its checkpoint before and after the hooks that rewrite the
+    whole table (the pins, the stay margin), so a cancel there stops before the cut."""
+    from toonrig.core.solver import oneway
+    from toonrig.core.solver.state import State
+
+    setup, config = problem
+    pool = stages.initial_pool(setup, config, np.random.default_rng(0), None)
+    state = State(pool=pool, ref_ids=np.full(setup.n, -1, np.int64),
+                  def_ids=np.full(setup.m, -1, np.int64))
+    hooked: list[int] = []
+
+    def hook(costs, labels, reverse):
+        hooked.append(1)
+        return costs
+
+    asked: list[float] = []
+    got = oneway.costs_of(setup, state, "forward", config,
+                          lambda f: asked.append(f) or False, hook)
+    assert got is not None and hooked == [1] and asked[-2:] == [1.0, 1.0]
+    hooked.clear()
+    stop = oneway.costs_of(setup, state, "forward", config, lambda f: f >= 1.0, hook)
+    assert stop is None and hooked == []

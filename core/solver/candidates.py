@@ -276,7 +276,7 @@ def _cost_matrix(
     if kernels.wanted(n * len(pool), kernels.MIN_ENTRIES):
         # The same costs, bit for bit, one entry at a time (no N x L temporaries): issue 16.
         cos, sin, sign = np.cos(pool.angle), np.sin(pool.angle), pool.signs()
-        step = max(1, config.chunk_elements // max(1, n))
+        step = max(1, config.kernel_chunk_entries // max(1, n))
         # a big table's blocks two at a time, one in the other thread (each entry is computed
         # alone, so the table is the same whichever thread fills it)
         threads = (2 if config.cost_threads > 1 and n * len(pool) >= kernels.THREAD_ENTRIES

@@ -361,18 +361,22 @@ def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Arra
     n_labels = data.shape[1]
     tried = Tried(graph, data) if tried is None else tried
     labels = tried.labels
-    bounds = TreeBounds(data, edges, weights, label_cost, labels)
+    bounds = TreeBounds(data, edges, weights, label_cost, labels, cancel)
+    if bounds.cancelled:
+        return True
     counts = np.bincount(labels, minlength=n_labels)
     previous = graph.energy
     stale = np.zeros(0, np.int64)  # trees whose bounds of labels already passed are old
     dirty = np.zeros(0, np.int64)  # trees the last move touched, not yet recomputed
     for cycle in range(max_cycles):
         if cycle > 0:  # the last label's move, too, loosened the bounds of its trees
-            bounds.update(labels, np.union1d(stale, dirty), 0, counts)
+            if bounds.update(labels, np.union1d(stale, dirty), 0, counts, cancel):
+                return True
             stale = dirty = np.zeros(0, np.int64)
         for alpha in range(n_labels):
             if dirty.size:
-                bounds.update(labels, dirty, alpha, counts)
+                if bounds.update(labels, dirty, alpha, counts, cancel):
+                    return True
                 stale = np.union1d(stale, dirty)
                 dirty = np.zeros(0, np.int64)
             if tried.known(alpha):

@@ -26,6 +26,10 @@ from numpy.typing import NDArray
 from ..geometry import Array
 from .graphcut_bound import compiled, deepest_first, forest, kernel_inputs, move_bound, relabel
 
+#: Sites x labels of bound shares computed between two cancel checks (a first cut's shares at
+#: 20,000 samples were 0.5 s of work in one call).
+UPDATE_ENTRIES = 2_000_000
+
 
 class TreeBounds:
     """Each forest tree's share of every label's move bound, for one cut's problem.
@@ -40,10 +44,13 @@ class TreeBounds:
     labels : (S,) int64
         The labelling the forest is built from (its same-label edges preferred) and the
         shares are first computed for.
+    cancel : threading.Event, optional
+        Asked between blocks of :data:`UPDATE_ENTRIES` (:attr:`cancelled` says if it stopped
+        the first shares).
     """
 
     def __init__(self, data: Array, edges: NDArray[np.int64], weights: Array,
-                 label_cost: float, labels: NDArray[np.int64]) -> None:
+                 label_cost: float, labels: NDArray[np.int64], cancel: Any = None) -> None:
         self.data = np.ascontiguousarray(data, dtype=np.float64)
         self.edges, self.weights, self.label_cost = edges, weights, label_cost
         tree = self.tree = forest(edges, weights, labels)
@@ -57,34 +64,46 @@ class TreeBounds:
         self._kernel: Any = compiled("root_bounds")
         #: (R, L) each tree's share of each label's bound
         self.shares = np.zeros((tree.roots.size, n_labels))
-        self.update(labels, np.arange(tree.roots.size), 0)
+        self.cancelled = self.update(labels, np.arange(tree.roots.size), 0, None, cancel)
 
     def update(self, labels: NDArray[np.int64], trees: NDArray[np.int64], first: int,
-               counts: NDArray[np.int64] | None = None) -> None:
+               counts: NDArray[np.int64] | None = None, cancel: Any = None) -> bool:
         """Recompute the shares of the trees ``trees`` (indices into ``tree.roots``) for the
         labels ``first, ..., L - 1``, for the labelling ``labels`` (``counts``: its sites per
-        label, if the caller has them)."""
+        label, if the caller has them), a block of labels at a time (each label's share is
+        its own, so the blocks give the whole update's numbers); whether ``cancel`` stopped
+        it (the shares are then part old, part new: a stopped cut uses them no more)."""
         data, edges, weights, h = self.data, self.edges, self.weights, self.label_cost
         n_labels = data.shape[1]
         if trees.size == 0 or first >= n_labels:
-            return
-        alphas = np.arange(first, n_labels)
+            return False
         if counts is None:
             counts = np.bincount(labels, minlength=n_labels)
         if self._kernel is None:
             tree = relabel(self.tree, edges, weights, labels)
-            self.shares[:, first:] = move_bound(data, edges, weights, h, labels, counts, tree,
-                                                alphas, by_tree=True)
-            return
+            step = max(1, UPDATE_ENTRIES // max(1, data.shape[0]))
+            for lo in range(first, n_labels, step):
+                if lo > first and cancel is not None and cancel.is_set():
+                    return True
+                alphas = np.arange(lo, min(lo + step, n_labels))
+                self.shares[:, alphas] = move_bound(data, edges, weights, h, labels, counts,
+                                                    tree, alphas, by_tree=True)
+            return False
         inside = np.zeros(self.tree.roots.size, bool)
         inside[trees] = True
         site_in = inside[self.tree_of]
         base, cut_p, cut_q, cut_w = kernel_inputs(data, edges, weights, h, labels, counts,
                                                   self.tree, site_in)
-        self.shares[trees, first:] = self._kernel(
-            data, alphas, labels, base, cut_p, cut_q, cut_w, np.flatnonzero(site_in),
-            self.order[site_in[self.order]], self.tree.parent, self.tree.weight,
-            self.tree.roots[trees])
+        sites, order = np.flatnonzero(site_in), self.order[site_in[self.order]]
+        step = max(1, UPDATE_ENTRIES // max(1, sites.size))
+        for lo in range(first, n_labels, step):
+            if lo > first and cancel is not None and cancel.is_set():
+                return True
+            stop = min(lo + step, n_labels)
+            self.shares[trees, lo:stop] = self._kernel(
+                data, np.arange(lo, stop), labels, base, cut_p, cut_q, cut_w, sites, order,
+                self.tree.parent, self.tree.weight, self.tree.roots[trees])
+        return False
 
     def lower(self, alpha: int, counts: NDArray[np.int64]) -> float:
         """A lower bound of the energy change of label ``alpha``'s best expansion move

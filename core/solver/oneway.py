@@ -21,7 +21,7 @@ from . import candidates as cand
 from . import helper
 from .gapcut import refine
 from .graphcut import CutProblem, Labelling, energy
-from .progress import sub
+from .progress import checkpoint, sub
 from .reuse import Reuse
 from .state import Setup, State
 
@@ -43,7 +43,13 @@ def costs_of(setup: Setup, state: State, direction: str, config: Config, cancel,
     cost_matrix = cand.cost_matrix if reuse is None else reuse.cost_matrix(direction)
     costs = cost_matrix(labels_of, pts, tangents, field, config, cancel, desc)
     if costs is not None and adjust is not None:
+        # the hooks rewrite the whole table (half a second at 20,000 samples): a check on
+        # each side of them
+        if checkpoint(cancel, 1.0):
+            return None
         costs = adjust(costs, labels_of, direction == "reverse")
+        if checkpoint(cancel, 1.0):
+            return None
     return costs
 
 
