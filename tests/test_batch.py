@@ -319,6 +319,12 @@ def test_scheduler_without_dask_says_how_to_install_it(tmp_path, capsys, monkeyp
     assert code == 2 and "--jobs must be at least 1" in err
 
 
+def _terminal_sigint() -> None:
+    """In the child before it runs: SIGINT as a terminal's foreground command has it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
 def test_ctrl_c_stops_cleanly_and_a_rerun_resumes(tmp_path) -> None:
     ref, de = example_pairs()["arm"]
     pref, pdef = example_pairs()["person"]
@@ -330,9 +336,14 @@ def test_ctrl_c_stops_cleanly_and_a_rerun_resumes(tmp_path) -> None:
     toonrig = Path(sys.executable).with_name("toonrig")
     # (--time-limit only bounds the test if something goes wrong: the slow jobs are stopped
     # by Ctrl-C long before it.)
+    # Ctrl-C as in a terminal: SIGINT at its default and unblocked in the command, whatever
+    # this test process passes on (a shell's background job without job control passes
+    # SIG_IGN, and Python then never raises KeyboardInterrupt: in 2 of 4 full runs of a
+    # fresh clone the batch finished as if no Ctrl-C had come)
     proc = subprocess.Popen([str(toonrig), "batch", str(manifest), "--jobs", "2",
                              "--time-limit", "600"],
-                            stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+                            stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                            preexec_fn=_terminal_sigint)
     assert proc.stderr is not None
     seen = []
     for line in proc.stderr:  # the quick job finishes while the slow ones run
