@@ -25,6 +25,7 @@ from .progress import checkpoint, sub
 from .reuse import Reuse
 from .state import Setup, State
 
+#: ``adjust(costs, labels, reverse) -> costs``: a change to one direction's data costs.
 CostHook = Callable[[Array, cand.Candidates, bool], Array]
 #: One direction's outcome: (direction, new state, energy), or ``None`` when cancelled.
 Step = tuple[str, State, float] | None

@@ -12,7 +12,6 @@ only calls them in order and yields snapshots.
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +27,7 @@ from .elastic import target_candidates
 from .elastic import targets as elastic_targets
 from .graphcut import CutProblem
 from .joints import free_from_mirrors, handle_motion, handle_tree
+from .oneway import CostHook
 from .progress import checkpoint, sub
 from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
 from .repair import repair_joints
@@ -36,8 +36,6 @@ from .reuse import Reuse
 from .state import Setup, State
 
 IntArray = NDArray[np.int64]
-#: ``adjust(costs, labels, reverse) -> costs``: a change to one direction's data costs.
-CostHook = Callable[[Array, cand.Candidates, bool], Array]
 
 
 def cross_pairs(fwd_nearest: IntArray, rev_nearest: IntArray, mutual: bool) -> IntArray:
