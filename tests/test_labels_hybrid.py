@@ -78,7 +78,7 @@ def test_the_margin_composes_with_the_pins_hook():
     state = State(pool=pool, ref_ids=np.array([1]), def_ids=np.array([1]))
     seen = []
 
-    def pins(costs, labels, reverse):
+    def pins(costs, labels, reverse, cancel=None):
         seen.append(reverse)
         return costs + np.array([0.0, 0.0, 5.0])
 

@@ -264,7 +264,7 @@ def test_the_cost_hooks_are_between_two_checks(problem):
                   def_ids=np.full(setup.m, -1, np.int64))
     hooked: list[int] = []
 
-    def hook(costs, labels, reverse):
+    def hook(costs, labels, reverse, cancel=None):
         hooked.append(1)
         return costs
 
@@ -275,3 +275,25 @@ def test_the_cost_hooks_are_between_two_checks(problem):
     hooked.clear()
     stop = oneway.costs_of(setup, state, "forward", config, lambda f: f >= 1.0, hook)
     assert stop is None and hooked == []
+
+
+def test_the_stay_margin_rewrites_the_table_block_by_block():
+    """``stages.stay_hook`` adds its margin a block of labels at a time, asking the hook's
+    checkpoint before each: the same table, and ``None`` when told to stop."""
+    from toonrig.core.solver.state import State
+
+    rng = np.random.default_rng(6)
+    pool = cand.Candidates(rng.uniform(-1, 1, 50), rng.normal(0, 5, (50, 2)),
+                           np.zeros(50, np.int64), rng.random(50) < 0.2)
+    own = rng.integers(0, 50, 40)
+    state = State(pool=pool, ref_ids=own, def_ids=own)
+    costs = rng.uniform(0, 10, (40, 50))
+    whole = stages.stay_hook(state, 3.0, 6.0, 10.0)
+    blocks = stages.stay_hook(state, 3.0, 6.0, 10.0, elements=40 * 7)
+    assert whole is not None and blocks is not None
+    asked: list[float] = []
+    want = whole(costs, pool, False)
+    got = blocks(costs, pool, False, lambda f: asked.append(f) or False)
+    assert got is not None and np.array_equal(got, want)
+    assert len(asked) == 8 and asked == sorted(asked)  # 8 blocks of 7 labels
+    assert blocks(costs, pool, False, lambda f: f > 0.5) is None

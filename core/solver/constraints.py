@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -227,13 +228,14 @@ def pin_costs(costs: Array, labels: cand.Candidates, active: Active | None, reve
 
 
 def cost_hook(active: Active | None, config: Config
-              ) -> Callable[[Array, cand.Candidates, bool], Array] | None:
+              ) -> Callable[[Array, cand.Candidates, bool, Any], Array | None] | None:
     """:func:`pin_costs` as the ``adjust`` hook of ``stages.unidirectional`` (``None``
     without pins)."""
     if active is None or not len(active.pin_ref):
         return None
 
-    def adjust(costs: Array, labels: cand.Candidates, reverse: bool) -> Array:
+    def adjust(costs: Array, labels: cand.Candidates, reverse: bool, cancel: Any = None
+               ) -> Array:
         return pin_costs(costs, labels, active, reverse, config)
 
     return adjust

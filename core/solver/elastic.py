@@ -40,6 +40,7 @@ from ..config import Config
 from ..geometry import Array, kabsch
 from . import candidates as cand
 from .neighbors import strokes
+from .progress import checkpoint
 
 if TYPE_CHECKING:  # oneway imports the set-up, which imports this module
     from .oneway import CostHook
@@ -312,7 +313,7 @@ def targets(p: Array, q: Array, ref_strokes: list[tuple[IntArray, bool]],
 
 
 def _charge(costs: Array, labels: cand.Candidates, points: Array, goal: Array,
-            config: Config) -> Array:
+            config: Config, cancel=None) -> Array | None:
     """The data costs with the distance to the targets added.
 
     Parameters
@@ -328,7 +329,8 @@ def _charge(costs: Array, labels: cand.Candidates, points: Array, goal: Array,
     -------
     (k, L) float64
         ``costs`` plus ``elastic_weight`` per unit of distance (at most ``elastic_cap``)
-        between where each label moves each point and the point's target.
+        between where each label moves each point and the point's target; ``None`` if
+        ``cancel`` (a checkpoint, asked before each block of labels) stopped it.
     """
     rows = np.flatnonzero(~np.isnan(goal[:, 0]))
     if rows.size == 0:
@@ -337,6 +339,8 @@ def _charge(costs: Array, labels: cand.Candidates, points: Array, goal: Array,
     out = costs.copy()
     mats = labels.matrices()
     for start in range(0, mats.shape[0], step):
+        if checkpoint(cancel, start / max(1, mats.shape[0])):
+            return None
         block = mats[start:start + step]
         moved = np.einsum("lij,nj->nli", block[:, :, :2], points[rows]) + block[None, :, :, 2]
         gap = np.linalg.norm(moved - goal[rows][:, None, :], axis=2)
@@ -372,12 +376,16 @@ def target_hook(goal: Array, p: Array, config: Config, then: CostHook | None = N
     if config.elastic_weight <= 0.0 or not (have_fwd or have_rev):
         return then
 
-    def adjust(costs: Array, labels: cand.Candidates, backward: bool) -> Array:
+    def adjust(costs: Array, labels: cand.Candidates, backward: bool, cancel=None
+               ) -> Array | None:
         if then is not None:
-            costs = then(costs, labels, backward)
+            got = then(costs, labels, backward, cancel)
+            if got is None:
+                return None
+            costs = got
         if not backward:
-            return _charge(costs, labels, p, goal, config)
-        return costs if reverse is None else _charge(costs, labels, *reverse, config)
+            return _charge(costs, labels, p, goal, config, cancel)
+        return costs if reverse is None else _charge(costs, labels, *reverse, config, cancel)
 
     return adjust
 

@@ -196,7 +196,7 @@ def iter_solve(
                 locked = (fwd, rev)
             hook = stages.stay_hook(state, config.sample_label_margin,
                                     config.sample_label_free_cost, config.data_cost_cap, hook,
-                                    locked)
+                                    locked, config.chunk_elements)
         yield snap(state, "candidates", it, float("nan"))
         # forward, then reverse; a big drawing's reverse cut beside the forward one
         def enter_way(direction: str, it: int = it) -> bool:

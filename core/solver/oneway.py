@@ -12,6 +12,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -25,8 +26,9 @@ from .progress import checkpoint, sub
 from .reuse import Reuse
 from .state import Setup, State
 
-#: ``adjust(costs, labels, reverse) -> costs``: a change to one direction's data costs.
-CostHook = Callable[[Array, cand.Candidates, bool], Array]
+#: ``adjust(costs, labels, reverse, cancel) -> costs``: a change to one direction's data costs;
+#: ``cancel`` (a checkpoint, or ``None``) is asked between blocks of work, ``None`` if it stops.
+CostHook = Callable[[Array, cand.Candidates, bool, Any], Array | None]
 #: One direction's outcome: (direction, new state, energy), or ``None`` when cancelled.
 Step = tuple[str, State, float] | None
 
@@ -48,8 +50,8 @@ def costs_of(setup: Setup, state: State, direction: str, config: Config, cancel,
         # each side of them
         if checkpoint(cancel, 1.0):
             return None
-        costs = adjust(costs, labels_of, direction == "reverse")
-        if checkpoint(cancel, 1.0):
+        costs = adjust(costs, labels_of, direction == "reverse", cancel)
+        if costs is None or checkpoint(cancel, 1.0):
             return None
     return costs
 

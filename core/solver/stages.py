@@ -162,8 +162,8 @@ def initial_pool(setup: Setup, config: Config, rng: np.random.Generator,
 
 def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
               keep_flipped: float = 0.0, then: CostHook | None = None,
-              locked: tuple[NDArray[np.bool_], NDArray[np.bool_]] | None = None
-              ) -> CostHook | None:
+              locked: tuple[NDArray[np.bool_], NDArray[np.bool_]] | None = None,
+              elements: int | None = None) -> CostHook | None:
     """Data costs that make a sample keep its label unless another is clearly better.
 
     For the iterations with labels below the curve that follow whole-curve ones
@@ -176,15 +176,21 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
     axis fits its mirror and a rotation about equally sample by sample, and the whole-curve
     vote that chose the mirror (Kenney's arms) is the better judge. So do the samples marked
     in ``locked`` (forward ``(n,)``, reverse ``(m,)`` bool). ``then`` (the pins' hook) is
-    applied first.
+    applied first. The table is rewritten about ``elements`` entries at a time (all at once
+    if not given), the hook's checkpoint asked before each block (a 20,000-sample table took
+    over a second).
     """
     if margin <= 0:
         return then
     ref_ids, def_ids = state.ref_ids, state.def_ids
 
-    def adjust(costs: Array, labels: cand.Candidates, reverse: bool) -> Array:
+    def adjust(costs: Array, labels: cand.Candidates, reverse: bool, cancel=None
+               ) -> Array | None:
         if then is not None:
-            costs = then(costs, labels, reverse)
+            got = then(costs, labels, reverse, cancel)
+            if got is None:
+                return None
+            costs = got
         own = def_ids if reverse else ref_ids
         rows = np.flatnonzero((own >= 0) & (own < costs.shape[1]))
         flipped = np.linalg.det(labels.matrices()[own[rows], :, :2]) < 0.0
@@ -196,7 +202,14 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
         addend = np.zeros(costs.shape[0])
         for keep, extra in groups:
             addend[keep] = extra
-        out = np.add(costs, addend[:, None])
+        out = np.empty_like(costs)
+        width = costs.shape[1]
+        step = width if elements is None else max(1, elements // max(1, costs.shape[0]))
+        for start in range(0, width, step):
+            if checkpoint(cancel, start / max(1, width)):
+                return None
+            np.add(costs[:, start:start + step], addend[:, None],
+                   out=out[:, start:start + step])
         for keep, extra in groups:
             out[keep, own[keep]] -= extra
         return out
