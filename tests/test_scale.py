@@ -289,11 +289,11 @@ def test_the_stay_margin_rewrites_the_table_block_by_block():
     state = State(pool=pool, ref_ids=own, def_ids=own)
     costs = rng.uniform(0, 10, (40, 50))
     whole = stages.stay_hook(state, 3.0, 6.0, 10.0)
-    blocks = stages.stay_hook(state, 3.0, 6.0, 10.0, elements=40 * 7)
+    blocks = stages.stay_hook(state, 3.0, 6.0, 10.0, elements=50 * 5)
     assert whole is not None and blocks is not None
     asked: list[float] = []
     want = whole(costs, pool, False)
     got = blocks(costs, pool, False, lambda f: asked.append(f) or False)
     assert got is not None and np.array_equal(got, want)
-    assert len(asked) == 8 and asked == sorted(asked)  # 8 blocks of 7 labels
+    assert len(asked) == 8 and asked == sorted(asked)  # 8 blocks of 5 rows
     assert blocks(costs, pool, False, lambda f: f > 0.5) is None

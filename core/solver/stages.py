@@ -176,9 +176,9 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
     axis fits its mirror and a rotation about equally sample by sample, and the whole-curve
     vote that chose the mirror (Kenney's arms) is the better judge. So do the samples marked
     in ``locked`` (forward ``(n,)``, reverse ``(m,)`` bool). ``then`` (the pins' hook) is
-    applied first. The table is rewritten about ``elements`` entries at a time (all at once
-    if not given), the hook's checkpoint asked before each block (a 20,000-sample table took
-    over a second).
+    applied first. The table is rewritten about ``elements`` entries (whole rows) at a time
+    (all at once if not given), the hook's checkpoint asked before each block (a
+    20,000-sample table took over a second).
     """
     if margin <= 0:
         return then
@@ -202,14 +202,16 @@ def stay_hook(state: State, margin: float, free_cost: float = float("inf"),
         addend = np.zeros(costs.shape[0])
         for keep, extra in groups:
             addend[keep] = extra
+        # by blocks of rows, each its own stretch of memory (blocks of columns would touch
+        # every page of the new table at the first: 0.66 of 0.74 s at 20,000 samples)
         out = np.empty_like(costs)
-        width = costs.shape[1]
-        step = width if elements is None else max(1, elements // max(1, costs.shape[0]))
-        for start in range(0, width, step):
-            if checkpoint(cancel, start / max(1, width)):
+        height = costs.shape[0]
+        step = height if elements is None else max(1, elements // max(1, costs.shape[1]))
+        for start in range(0, height, step):
+            if checkpoint(cancel, start / max(1, height)):
                 return None
-            np.add(costs[:, start:start + step], addend[:, None],
-                   out=out[:, start:start + step])
+            rows_now = slice(start, start + step)
+            np.add(costs[rows_now], addend[rows_now, None], out=out[rows_now])
         for keep, extra in groups:
             out[keep, own[keep]] -= extra
         return out
