@@ -33,7 +33,7 @@ from .refit import curve_majority, dissolve_small, drop_orphans, refit_handle
 from .repair import repair_joints
 from .result import Snapshot, SolveResult
 from .reuse import Reuse
-from .state import Setup, State
+from .state import Setup, State, stopped
 
 IntArray = NDArray[np.int64]
 
@@ -287,7 +287,11 @@ def bidirectional(setup: Setup, state: State, config: Config,
                                                                      setup.p))[0]]
     rev_near = setup.ref_field.sample[setup.ref_field.nearest(_moved(inv, rev_labels,
                                                                      setup.q))[0]]
+    if stopped(cancel):  # the set-up is seconds' work on a big drawing: a check on each side
+        return None
     cross = cross_pairs(fwd_near, rev_near, config.mutual_pairs_only)
+    if stopped(cancel):
+        return None
     data = np.concatenate([state.d_fwd[:, used], state.d_rev[:, used]])
     edges = np.concatenate([setup.ref_edges, setup.def_edges + n,
                             cross + np.array([0, n], dtype=np.int64)])
