@@ -349,8 +349,7 @@ def _cycles(graph, order: NDArray[np.int64], max_cycles: int, cancel, tried: Tri
 
 
 def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Array,
-                     label_cost: float, max_cycles: int, cancel,
-                     tried: Tried | None = None) -> bool:
+                     label_cost: float, max_cycles: int, cancel, tried: Tried) -> bool:
     """The cycles after the first, as :func:`_cycles` over every label in order, but a label
     whose forest bound (:class:`.TreeBounds`) is not negative is skipped: its expansion
     cannot lower the energy, so gco would leave the labelling as it is (it applies a move
@@ -359,7 +358,6 @@ def _skipping_cycles(graph, data: Array, edges: NDArray[np.int64], weights: Arra
     are those of plain cycles (tested), from the few moves that can change them; whether
     cancel stopped it. Labels ``tried`` knows change nothing are skipped too."""
     n_labels = data.shape[1]
-    tried = Tried(graph, data) if tried is None else tried
     labels = tried.labels
     bounds = TreeBounds(data, edges, weights, label_cost, labels, cancel)
     if bounds.cancelled:

@@ -81,28 +81,30 @@ class TreeBounds:
             counts = np.bincount(labels, minlength=n_labels)
         if self._kernel is None:
             tree = relabel(self.tree, edges, weights, labels)
-            step = max(1, UPDATE_ENTRIES // max(1, data.shape[0]))
-            for lo in range(first, n_labels, step):
-                if lo > first and cancel is not None and cancel.is_set():
-                    return True
-                alphas = np.arange(lo, min(lo + step, n_labels))
-                self.shares[:, alphas] = move_bound(data, edges, weights, h, labels, counts,
-                                                    tree, alphas, by_tree=True)
-            return False
-        inside = np.zeros(self.tree.roots.size, bool)
-        inside[trees] = True
-        site_in = inside[self.tree_of]
-        base, cut_p, cut_q, cut_w = kernel_inputs(data, edges, weights, h, labels, counts,
-                                                  self.tree, site_in)
-        sites, order = np.flatnonzero(site_in), self.order[site_in[self.order]]
-        step = max(1, UPDATE_ENTRIES // max(1, sites.size))
+            rows, sites_in = np.arange(self.shares.shape[0]), data.shape[0]
+
+            def shares(alphas: NDArray[np.int64]) -> Array:
+                return move_bound(data, edges, weights, h, labels, counts, tree, alphas,
+                                  by_tree=True)
+        else:
+            inside = np.zeros(self.tree.roots.size, bool)
+            inside[trees] = True
+            site_in = inside[self.tree_of]
+            base, cut_p, cut_q, cut_w = kernel_inputs(data, edges, weights, h, labels, counts,
+                                                      self.tree, site_in)
+            sites, order = np.flatnonzero(site_in), self.order[site_in[self.order]]
+            rows, sites_in = trees, sites.size
+
+            def shares(alphas: NDArray[np.int64]) -> Array:
+                return self._kernel(data, alphas, labels, base, cut_p, cut_q, cut_w, sites,
+                                    order, self.tree.parent, self.tree.weight,
+                                    self.tree.roots[trees])
+        step = max(1, UPDATE_ENTRIES // max(1, sites_in))
         for lo in range(first, n_labels, step):
             if lo > first and cancel is not None and cancel.is_set():
                 return True
             stop = min(lo + step, n_labels)
-            self.shares[trees, lo:stop] = self._kernel(
-                data, np.arange(lo, stop), labels, base, cut_p, cut_q, cut_w, sites, order,
-                self.tree.parent, self.tree.weight, self.tree.roots[trees])
+            self.shares[rows, lo:stop] = shares(np.arange(lo, stop))
         return False
 
     def lower(self, alpha: int, counts: NDArray[np.int64]) -> float:
